@@ -1,7 +1,8 @@
 """Parameters of the braid controller and the paper's conditions C1-C5.
 
-Defaults come from DESIGN.md section 3 (a kinematic prototype of the method);
-where the paper is silent, the reason for each value is given beside it.
+Defaults come from a kinematic prototype of the method run before this code
+existed (docs/design.md, "Where the paper is silent"); the reason for each value
+is given beside it.
 """
 
 from __future__ import annotations
@@ -10,7 +11,61 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-CONDITIONS = ("C1", "C2", "C3", "C4", "C5")
+
+@dataclass(frozen=True)
+class BraidCondition:
+    """One experimental condition of the braid controller: what it changes in a
+    :class:`BraidConfig` (``w``: None keeps the configured weight), the one-line
+    description the command line and the report show, and whether it is one of
+    the paper's (run by the paper's protocol)."""
+
+    description: str
+    w: float | None
+    clustering: bool
+    true_paths: bool
+    paper: bool = False
+
+
+#: The braid controller's conditions, in the paper's order; adding a condition is
+#: one entry here (the study layer's registry picks every entry up).
+BRAID_CONDITIONS: dict[str, BraidCondition] = {
+    "C1": BraidCondition(
+        "braid controller with w = 1 (the paper's C1): its desired speed, others ignored",
+        w=1.0,
+        clustering=True,
+        true_paths=False,
+        paper=True,
+    ),
+    "C2": BraidCondition(
+        "braid inference, the paper's full method: inferred paths, outcomes by braid",
+        w=None,
+        clustering=True,
+        true_paths=False,
+        paper=True,
+    ),
+    "C3": BraidCondition(
+        "braid inference as C2, with the others' true paths known",
+        w=None,
+        clustering=True,
+        true_paths=True,
+        paper=True,
+    ),
+    "C4": BraidCondition(
+        "braid inference as C2 without clustering: every rollout its own outcome",
+        w=None,
+        clustering=False,
+        true_paths=False,
+        paper=True,
+    ),
+    "C5": BraidCondition(
+        "braid inference as C4, with the others' true paths known",
+        w=None,
+        clustering=False,
+        true_paths=True,
+        paper=True,
+    ),
+}
+CONDITIONS = tuple(BRAID_CONDITIONS)
 ENTROPY_FORMS = ("normalized", "unnormalized")
 
 
@@ -92,15 +147,12 @@ class BraidConfig:
                 raise ValueError(f"BraidConfig: {msg}")
 
     def for_condition(self, condition: str) -> BraidConfig:
-        """This configuration under one of the paper's conditions C1-C5."""
-        if condition not in CONDITIONS:
+        """This configuration under one of :data:`BRAID_CONDITIONS`."""
+        c = BRAID_CONDITIONS.get(condition)
+        if c is None:
             raise ValueError(f"unknown condition {condition!r}; allowed: {', '.join(CONDITIONS)}")
-        return replace(
-            self,
-            w=1.0 if condition == "C1" else self.w,
-            clustering=condition in ("C1", "C2", "C3"),
-            true_paths=condition in ("C3", "C5"),
-        )
+        w = self.w if c.w is None else c.w
+        return replace(self, w=w, clustering=c.clustering, true_paths=c.true_paths)
 
 
 def draw_p_high(seed: int, vehicle_index: int, p_range: tuple[float, float] = (0.6, 0.8)) -> float:

@@ -14,32 +14,19 @@ run started.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from .geometry import PathGeometry, movements_from
+
 NEGOTIATION, EXECUTION, DONE = 0, 1, 2
 ZONE_NAMES = ("negotiation", "execution", "done")
 
 
-@runtime_checkable
-class PathGeometry(Protocol):
-    """A movement's path as the controllers need it (``sumo_net.Movement`` is one)."""
-
-    index: int
-    from_lane: str
-    entry_s: float
-    exit_s: float
-    lateral_axis: np.ndarray
-
-    @property
-    def length(self) -> float: ...
-
-    def point_at(self, s: np.ndarray) -> np.ndarray: ...
-
-
-@dataclass(slots=True)
+@dataclass(slots=True, kw_only=True)
 class Observation:
     """The world as vehicle ``ego`` sees it at one decision.
 
@@ -85,18 +72,30 @@ class Observation:
 
     def movements_from(self, approach_lane: str) -> list[int]:
         """Indices of the movements that start on ``approach_lane``."""
-        return [m.index for m in self.movements if m.from_lane == approach_lane]
+        return movements_from(self.movements, approach_lane)
 
 
+@runtime_checkable
 class Controller(Protocol):
-    """A per-vehicle speed policy.
+    """A per-vehicle speed policy: what the co-simulation runtime reads.
 
-    ``decide`` returns the commanded speed (m/s, finite, >= 0). Optional
-    attributes the runtime reads: ``sees_true_paths`` (bool, default False),
-    ``name`` (str).
+    ``decide`` returns the commanded speed (m/s, finite, >= 0); ``name`` says what
+    drove the vehicle (recorded with the run); ``sees_true_paths`` asks for the
+    others' true movements in the observation (conditions C3, C5).
     """
 
+    name: str
+    sees_true_paths: bool
+
     def decide(self, obs: Observation) -> float: ...
+
+
+@runtime_checkable
+class ReportsStats(Protocol):
+    """A controller that also reports plain-data statistics of its run (counts
+    and parameters; numbers and strings only), read once when the run ends."""
+
+    def stats(self) -> Mapping[str, float | int | str]: ...
 
 
 class ConstantSpeed:

@@ -18,7 +18,7 @@ Modelling choices where the paper is silent (see also BraidConfig):
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
@@ -53,7 +53,9 @@ class Decision:
 
 
 class BraidController:
-    """Braid-inference speed policy of one vehicle.
+    """Braid-inference speed policy of one vehicle (a
+    :class:`~braid_controller.observation.Controller` that :meth:`stats` its
+    decisions).
 
     ``v_high`` (m/s): its preferred speed (it starts at it); ``p_high``: its
     P(v_high); ``config``: a :class:`BraidConfig` (already set for a condition, see
@@ -83,11 +85,16 @@ class BraidController:
         self.inattentive = inattentive
         self.sees_true_paths = self.config.true_paths
         self.command = self.v_high
-        self.stats = DecisionStats()
+        self.counts = DecisionStats()
         self.last: Decision | None = None
         self._v_seen: dict[str, float] = {}
-        self._atlas: tuple[object, PathAtlas | None] | None = None
+        self._atlas: tuple[object, PathAtlas] | None = None
         self._calls = 0
+
+    def stats(self) -> dict[str, float | int]:
+        """Plain-data statistics of this controller's run: the decision counts of
+        :class:`DecisionStats` and its ``p_high``."""
+        return {**asdict(self.counts), "p_high": self.p_high}
 
     def decide(self, obs: Observation) -> float:
         k = obs.ego
@@ -101,20 +108,17 @@ class BraidController:
             return self.command
         self._calls += 1
         if (self._calls - 1) % self.config.decision_period == 0:
-            self.command = self._choose(obs)
+            self.command = self.choose(obs)
         return self.command
 
     # -- the method -------------------------------------------------------------
 
-    def agents(self, obs: Observation) -> list[AgentOptions]:
-        """Path and speed options of every vehicle, as the ego models them.
+    def agents(self, obs: Observation) -> tuple[list[AgentOptions], int]:
+        """Path and speed options of every vehicle as the ego models them, and the
+        ego's index in that list.
 
         Vehicles with no movement through the junction (SUMO-driven traffic on
         other roads: no approach lane, arc length NaN) are left out."""
-        return self._agents(obs)[0]
-
-    def _agents(self, obs: Observation) -> tuple[list[AgentOptions], int]:
-        """:meth:`agents` and the ego's index in that list."""
         k = obs.ego
         ego_at = 0
         known = obs.known()
@@ -144,11 +148,13 @@ class BraidController:
             out.append(AgentOptions(paths, speeds, s0))
         return out, ego_at
 
-    def _choose(self, obs: Observation) -> float:
+    def choose(self, obs: Observation) -> float:
+        """Make one decision now (whatever the zone and decision period): build
+        the rollouts, the beliefs and entropies of both options, and return the
+        chosen speed (m/s); :attr:`last` keeps the details."""
         cfg = self.config
-        agents, k = self._agents(obs)
-        own = obs.movements[obs.own_movement]
-        angle = math.atan2(own.lateral_axis[1], own.lateral_axis[0]) + cfg.tilt
+        agents, k = self.agents(obs)
+        angle = obs.movements[obs.own_movement].projection_angle + cfg.tilt
         ro = build_rollouts(
             agents,
             k,
@@ -167,21 +173,23 @@ class BraidController:
         # the two options (high -> 0, low -> 1)
         cost = (self.w * 1.0 + (1 - self.w) * h[0], self.w * 0.0 + (1 - self.w) * h[1])
         choice = self.v_low if cost[0] < cost[1] else self.v_high
-        self.stats.decisions += 1
-        self.stats.rollouts += ro.count
-        self.stats.unclassified += cls.unclassified
-        self.stats.chose_low += choice == self.v_low
+        self.counts.decisions += 1
+        self.counts.rollouts += ro.count
+        self.counts.unclassified += cls.unclassified
+        self.counts.chose_low += choice == self.v_low
         self.last = Decision((self.v_low, self.v_high), h, cost, choice, ro.count, cls.count, bel)
         return choice
 
-    def _atlas_for(self, movements) -> PathAtlas | None:
-        """The atlas of the junction's paths (built once; None for paths without a
-        polyline, which are then asked one by one)."""
+    def _atlas_for(self, movements: tuple) -> PathAtlas:
+        """The atlas of the junction's paths, built once per movement tuple."""
         if self._atlas is None or self._atlas[0] is not movements:
-            ok = all(hasattr(m, "polyline") for m in movements) and all(
-                m.index == k for k, m in enumerate(movements)
-            )
-            self._atlas = (movements, PathAtlas(movements) if ok else None)
+            bad = next((k for k, m in enumerate(movements) if m.index != k), None)
+            if bad is not None:
+                raise ValueError(
+                    f"observation movements must be in index order: movements[{bad}] "
+                    f"has index {movements[bad].index}"
+                )
+            self._atlas = (movements, PathAtlas(movements))
         return self._atlas[1]
 
 

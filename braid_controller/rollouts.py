@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .braids.product import layout
-from .observation import PathGeometry
+from .geometry import PathGeometry
 
 
 @dataclass(frozen=True)
@@ -93,26 +93,11 @@ def horizon_samples(agents: Sequence[AgentOptions], cap: float, dt: float) -> in
     return int(math.ceil(h / dt - 1e-9)) + 1 if h > 0 else 2
 
 
-def _along(path: PathGeometry, s: np.ndarray, after_end: str) -> np.ndarray:
-    """Points at arc lengths ``s``; beyond the end per ``after_end``."""
-    L = path.length
-    pts = path.point_at(s)  # clamps to [0, L]
-    if after_end == "extend":
-        beyond = np.maximum(s - L, 0.0)
-        if beyond.any():
-            direction = getattr(path, "end_direction", None)
-            if direction is None:
-                end, before = path.point_at(np.array([L, max(L - 0.5, 0.0)]))
-                direction = (end - before) / max(float(np.hypot(*(end - before))), 1e-12)
-            pts = pts + beyond[..., None] * direction
-    return pts
-
-
 class PathAtlas:
     """Every path of a junction in one set of arrays, so that the points of all
     rollout options come out of one vectorised lookup per decision (instead of a
-    few numpy calls per path and option). Needs paths with a ``polyline``
-    (``sumo_net.Movement`` has one); path k is ``paths[k]``."""
+    few numpy calls per path and option). Row k of the atlas is ``paths[k]``; for a
+    junction's movement tuple that is the movement with ``index`` k."""
 
     def __init__(self, paths: Sequence[PathGeometry]) -> None:
         polys = [p.polyline for p in paths]
@@ -123,7 +108,7 @@ class PathAtlas:
             self.base[k] = base
             cum.append(pl.cum + base)
             pts.append(pl.points)
-            seg = pl._seg_dir
+            seg = pl.directions
             dirs.append(np.vstack([seg, seg[-1:]]))
             lo.append(start)
             hi.append(start + len(seg) - 1)
@@ -161,8 +146,9 @@ def build_rollouts(
 ) -> Rollouts:
     """All rollouts of ``agents`` projected on the axis at ``angle`` (rad).
 
-    With an ``atlas`` of the junction's paths (indexed by ``path.index``) all
-    option points come from one lookup; without, each path is asked itself.
+    ``atlas``: the junction's paths (row k = the path with ``index`` k), built
+    once per junction by the caller; without one, an atlas of the agents' own
+    paths is built for this call.
     """
     if after_end not in ("extend", "stay"):
         raise ValueError(f"after_end must be 'extend' or 'stay', got {after_end!r}")
@@ -181,15 +167,15 @@ def build_rollouts(
     ]
     if atlas is not None:
         pidx = np.array([p.index for p in path_obj])
-        both = atlas.points_at(
-            np.concatenate((pidx, pidx)), np.concatenate((arc, arc - half)), after_end
-        )
-        front, centre = both[: len(arc)], both[len(arc) :]
     else:
-        front = np.empty((len(arc), T, 2))
-        centre = np.empty((len(arc), T, 2))
-        for q, p in enumerate(path_obj):
-            front[q], centre[q] = _along(p, np.stack((arc[q], arc[q] - half)), after_end)
+        distinct = list({id(p): p for p in path_obj}.values())
+        atlas = PathAtlas(distinct)
+        row = {id(p): k for k, p in enumerate(distinct)}
+        pidx = np.array([row[id(p)] for p in path_obj])
+    both = atlas.points_at(
+        np.concatenate((pidx, pidx)), np.concatenate((arc, arc - half)), after_end
+    )
+    front, centre = both[: len(arc)], both[len(arc) :]
     X = c * front[..., 0] + s * front[..., 1]  # (sum K_j, T)
     Y = -s * front[..., 0] + c * front[..., 1]
     C = centre[..., 0] + 1j * centre[..., 1]

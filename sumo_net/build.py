@@ -42,7 +42,7 @@ _NETCONVERT_OPTIONS = (
     "true",
     "--junctions.corner-detail",
     "0",
-    # without this, right turns get a 4.14 m/s limit (DESIGN.md section 6)
+    # without this, right turns get a 4.14 m/s limit (docs/design.md, "SUMO facts")
     "--junctions.limit-turn-speed",
     "-1",
     "--precision",
@@ -196,7 +196,7 @@ def _cache_key(kind: str, params: dict) -> str:
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 
-def _build_cached(kind: str, params: dict, out_dir: Path | None, make) -> Path:
+def build_cached(kind: str, params: dict, out_dir: Path | None, make) -> Path:
     """Return ``<root>/<kind>-<key>/<kind>.net.xml``, building it with ``make(tmp)``
     in a temporary folder renamed into place only when complete."""
     root = Path(out_dir) if out_dir is not None else default_cache_dir() / "nets"
@@ -262,7 +262,7 @@ def build_junction(
             raise NetworkError(f"could not place the arms to get approach lengths {params}")
         return out
 
-    return _build_cached("junction", params, Path(out_dir) if out_dir else None, make)
+    return build_cached("junction", params, Path(out_dir) if out_dir else None, make)
 
 
 def build_four_way(

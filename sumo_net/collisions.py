@@ -8,6 +8,10 @@ axis theorem); touching without interior overlap is not a collision.
 
 from __future__ import annotations
 
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
 import numpy as np
 
 
@@ -25,6 +29,8 @@ def footprints(
     )
 
 
+# Process-local, keyed by the vehicle count: the pair indices of n vehicles never
+# change, and callers only read them.
 _PAIRS: dict[int, tuple[np.ndarray, np.ndarray]] = {}
 
 
@@ -64,3 +70,55 @@ def overlapping_pairs(
     gap = np.maximum(pi.min(-1) - pj.max(-1), pj.min(-1) - pi.max(-1))  # > 0: separated
     hit = np.all(gap < -eps, axis=1)
     return i[hit], j[hit]
+
+
+@dataclass(frozen=True)
+class Collision:
+    """A pair of vehicles whose footprints first overlapped at ``time`` (s) around
+    ``x``, ``y`` (m, midpoint of their front bumpers)."""
+
+    a: str
+    b: str
+    time: float
+    x: float
+    y: float
+
+
+class CollisionLog:
+    """Collisions of one run, each pair counted once at its onset: ours (the
+    footprint test) and SUMO's own report beside it as a cross-check."""
+
+    def __init__(self) -> None:
+        self.ours: list[Collision] = []
+        self.sumo: list[Collision] = []
+        self._ours_seen: set[frozenset[str]] = set()
+        self._sumo_seen: set[frozenset[str]] = set()
+
+    def add_overlaps(
+        self, ii: np.ndarray, jj: np.ndarray, ids: Sequence[str], pos: np.ndarray, t: float
+    ) -> None:
+        """Overlapping pairs (index arrays into ``ids``) at run time ``t`` (s)."""
+        for i, j in zip(ii.tolist(), jj.tolist(), strict=True):
+            key = frozenset((ids[i], ids[j]))
+            if key not in self._ours_seen:
+                self._ours_seen.add(key)
+                mid = 0.5 * (pos[i] + pos[j])
+                a, b = sorted(key)
+                self.ours.append(Collision(a, b, t, float(mid[0]), float(mid[1])))
+
+    def add_sumo(
+        self, records: Sequence[tuple[str, str]], ids: Sequence[str], pos: np.ndarray, t: float
+    ) -> None:
+        """SUMO's (collider, victim) records: it repeats one every step an overlap
+        lasts, so the first per pair is kept."""
+        for collider, victim in records:
+            key = frozenset((collider, victim))
+            if key not in self._sumo_seen:
+                self._sumo_seen.add(key)
+                a, b = sorted(key)
+                if a in ids and b in ids:
+                    mid = 0.5 * (pos[ids.index(a)] + pos[ids.index(b)])
+                    x, y = float(mid[0]), float(mid[1])
+                else:
+                    x = y = math.nan
+                self.sumo.append(Collision(a, b, t, x, y))

@@ -18,6 +18,7 @@ from __future__ import annotations
 import gzip
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -26,8 +27,9 @@ import sumolib
 from shapely.geometry import LineString, Polygon
 from shapely.ops import substring
 
+from braid_controller.geometry import Polyline, lateral_axis, movements_from, projection_angle
+
 from .errors import NetworkError
-from .geometry import Polyline
 
 #: |heading change| below this (deg) is "straight"; above, left (CCW) or right.
 STRAIGHT_LIMIT_DEG = 45.0
@@ -85,7 +87,7 @@ class Movement:
     @property
     def projection_angle(self) -> float:
         """Angle (rad) of ``lateral_axis``: the ``angle`` for braid projection."""
-        return math.atan2(self.lateral_axis[1], self.lateral_axis[0])
+        return projection_angle(self.lateral_axis)
 
     def point_at(self, s: np.ndarray | float) -> np.ndarray:
         """Points (m) at arc lengths ``s`` (numpy array, vectorised)."""
@@ -95,13 +97,30 @@ class Movement:
         """Headings (rad, CCW from east) at arc lengths ``s``."""
         return self.polyline.heading_at(s)
 
-    def arc_length(self, lane_id: str, lane_pos: float) -> float:
-        """Arc length (m) of SUMO lane position ``lane_pos`` (m) on ``lane_id``."""
-        for span in self.lanes:
-            if span.lane_id == lane_id:
-                scale = span.geom_length / span.sumo_length if span.sumo_length > 0 else 1.0
-                pos = min(max(lane_pos, 0.0), span.sumo_length)
-                return span.start_s + pos * scale
+    @cached_property
+    def lane_scale(self) -> dict[str, tuple[float, float, float]]:
+        """Per SUMO lane of the path: (start_s, path metres per SUMO metre, SUMO
+        length), the map from SUMO lane positions to arc length."""
+        return {
+            sp.lane_id: (
+                sp.start_s,
+                sp.geom_length / sp.sumo_length if sp.sumo_length > 0 else 1.0,
+                sp.sumo_length,
+            )
+            for sp in self.lanes
+        }
+
+    def arc_length(self, lane_id: str, lane_pos: float, xy: np.ndarray | None = None) -> float:
+        """Arc length (m) of SUMO lane position ``lane_pos`` (m) on ``lane_id``.
+
+        A lane that is not on the path (a vehicle pushed off it) is answered with
+        the nearest point of the path to ``xy`` (m) when given, else refused."""
+        span = self.lane_scale.get(lane_id)
+        if span is not None:
+            start, scale, sumo_length = span
+            return start + min(max(lane_pos, 0.0), sumo_length) * scale
+        if xy is not None:
+            return float(self.polyline.project(xy))
         raise NetworkError(f"lane {lane_id!r} is not on movement {self.id}")
 
 
@@ -153,7 +172,7 @@ class Junction:
 
     def movements_from(self, from_lane: str) -> list[Movement]:
         """Movements that start on the approach lane ``from_lane``."""
-        return [m for m in self.movements if m.from_lane == from_lane]
+        return [self.movements[k] for k in movements_from(self.movements, from_lane)]
 
     @property
     def approach_edges(self) -> list[str]:
@@ -304,7 +323,7 @@ def _build_movement(index: int, net, conn) -> Movement:
         entry_s=entry_s,
         exit_s=exit_s,
         heading=h_in,
-        lateral_axis=np.array([math.sin(h_in), -math.cos(h_in)]),
+        lateral_axis=lateral_axis(h_in),
         max_gap=max_gap,
     )
 

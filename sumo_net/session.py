@@ -1,9 +1,12 @@
 """One SUMO run: headless ``libsumo`` by default, ``sumo-gui`` through ``traci``.
 
-Both expose the same API, so the co-simulation loop runs one code path either way.
-libsumo holds one simulation per process (a second ``start`` silently replaces the
-first), so a session refuses to start while another is open; parallel experiments
-need one process each.
+This module is the only place that calls libsumo / traci: the co-simulation loop
+asks a :class:`SumoSession` for everything (types, routes, vehicles, states,
+collisions, speed commands), so how SUMO is driven (options, insertion, GUI)
+changes here alone. Both APIs are the same, so the loop runs one code path
+either way. libsumo holds one simulation per process (a second ``start``
+silently replaces the first), so a session refuses to start while another is
+open; parallel experiments need one process each.
 """
 
 from __future__ import annotations
@@ -19,15 +22,27 @@ import traci.constants as tc  # plain data, shared by libsumo and traci
 
 from .errors import NetworkError
 from .sumo_home import sumo_binary
+from .vehicles import VehicleType
 
 SUBSCRIBED = (tc.VAR_POSITION, tc.VAR_ANGLE, tc.VAR_SPEED, tc.VAR_LANE_ID, tc.VAR_LANEPOSITION)
 _POS, _ANGLE, _SPEED = tc.VAR_POSITION, tc.VAR_ANGLE, tc.VAR_SPEED
+# The open session of this process (at most one: libsumo's own limit).
 _ACTIVE: list[SumoSession] = []
+
+#: Speed modes (bit field, SUMO's vehicle.setSpeedMode): 32 = only bit 5
+#: (disregard right of way inside junctions): every other check off, so a set
+#: speed is realised exactly; 31 = SUMO's default driver (safe speed, limits,
+#: right of way).
+EXACT_SPEED_MODE = 32
+SUMO_SPEED_MODE = 31
 
 
 @dataclass
 class SessionOptions:
-    """SUMO options of a run (see DESIGN.md section 6 for why each is set)."""
+    """SUMO options of a run (docs/design.md, "SUMO facts", says why each is set):
+    insertion exactly where asked (no insertion checks), collisions warned and
+    checked inside junctions with no minimum gap, no speed deviation, a fixed
+    seed, quiet logs."""
 
     step_length: float = 0.1
     seed: int = 0
@@ -90,7 +105,7 @@ class SumoSession:
         if not self.net_path.is_file():
             raise NetworkError(f"network file {self.net_path} does not exist")
         self.options = options or SessionOptions()
-        self.api: Any = None
+        self._api: Any = None
         self._subscribed: set[str] = set()
 
     def __enter__(self) -> SumoSession:
@@ -111,45 +126,153 @@ class SumoSession:
             import traci
 
             traci.start([str(sumo_binary("sumo-gui")), *args, "--start", "true"])
-            self.api = traci
+            self._api = traci
         else:
             import libsumo
 
             libsumo.start([str(sumo_binary("sumo")), *args])
-            self.api = libsumo
+            self._api = libsumo
         _ACTIVE.append(self)
 
     def close(self) -> None:
-        if self.api is not None:
+        if self._api is not None:
             try:
-                self.api.close()
+                self._api.close()
             except Exception:  # already closed by SUMO itself
                 pass
-            self.api = None
+            self._api = None
         if self in _ACTIVE:
             _ACTIVE.remove(self)
         self._subscribed.clear()
 
     @property
+    def is_open(self) -> bool:
+        return self._api is not None
+
+    @property
     def time(self) -> float:
-        return float(self.api.simulation.getTime())
+        """SUMO's simulation time (s)."""
+        return float(self._api.simulation.getTime())
 
     def step(self) -> None:
-        self.api.simulationStep()
+        self._api.simulationStep()
+
+    # -- the network and the demand ---------------------------------------------
+
+    def lane_max_speed(self, lane_id: str) -> float:
+        """Speed limit (m/s) of a lane."""
+        return float(self._api.lane.getMaxSpeed(lane_id))
+
+    def add_vehicle_type(self, vtype: VehicleType) -> None:
+        """Create ``vtype`` (a copy of SUMO's default type with its sizes and
+        dynamics, speed factor 1)."""
+        vt, tid = self._api.vehicletype, vtype.id
+        vt.copy("DEFAULT_VEHTYPE", tid)
+        vt.setLength(tid, vtype.length)
+        vt.setWidth(tid, vtype.width)
+        vt.setMaxSpeed(tid, vtype.max_speed)
+        vt.setAccel(tid, vtype.accel)
+        vt.setDecel(tid, vtype.decel)
+        vt.setEmergencyDecel(tid, vtype.emergency_decel)
+        vt.setMinGap(tid, vtype.min_gap)
+        vt.setSpeedFactor(tid, 1.0)
+
+    def type_size(self, type_id: str) -> tuple[float, float]:
+        """(length, width) in m of a vehicle type SUMO knows."""
+        vt = self._api.vehicletype
+        return float(vt.getLength(type_id)), float(vt.getWidth(type_id))
+
+    def add_route(self, route_id: str, edges: list[str]) -> None:
+        self._api.route.add(route_id, edges)
+
+    def add_vehicle(
+        self,
+        vid: str,
+        route_id: str,
+        type_id: str,
+        *,
+        depart: float,
+        depart_lane: int,
+        depart_pos: float,
+        depart_speed: float,
+        arrival_lane: int,
+    ) -> None:
+        """Insert a vehicle at an exact time (s), lane index, position (m, front
+        bumper on the lane) and speed (m/s)."""
+        self._api.vehicle.add(
+            vid,
+            route_id,
+            typeID=type_id,
+            depart=repr(float(depart)),
+            departLane=str(int(depart_lane)),
+            departPos=repr(float(depart_pos)),
+            departSpeed=repr(float(depart_speed)),
+            arrivalLane=str(int(arrival_lane)),
+        )
+
+    # -- what happened in the last step -----------------------------------------
+
+    def departed(self) -> tuple[str, ...]:
+        """Ids of the vehicles inserted in the last step."""
+        return self._api.simulation.getDepartedIDList()
+
+    def arrived(self) -> tuple[str, ...]:
+        """Ids of the vehicles that left the network in the last step."""
+        return self._api.simulation.getArrivedIDList()
+
+    def expected(self) -> int:
+        """Vehicles in the network plus those still waiting to be inserted."""
+        return int(self._api.simulation.getMinExpectedNumber())
+
+    def collisions(self) -> list[tuple[str, str]]:
+        """SUMO's collision records of the last step as (collider, victim) ids
+        (SUMO repeats a record every step an overlap lasts)."""
+        return [(c.collider, c.victim) for c in self._api.simulation.getCollisions()]
+
+    # -- one vehicle --------------------------------------------------------------
+
+    def vehicle_type(self, vid: str) -> str:
+        return self._api.vehicle.getTypeID(vid)
+
+    def route(self, vid: str) -> tuple[str, ...]:
+        return tuple(self._api.vehicle.getRoute(vid))
+
+    def speed(self, vid: str) -> float:
+        return float(self._api.vehicle.getSpeed(vid))
+
+    def drive_exactly(self, vid: str, speed: float) -> None:
+        """Take the vehicle over: its speed is what :meth:`set_speed` says (speed
+        mode 32: no car-following, limits or right of way) and it keeps its lane."""
+        v = self._api.vehicle
+        v.setSpeedMode(vid, EXACT_SPEED_MODE)
+        v.setLaneChangeMode(vid, 0)
+        v.setSpeed(vid, speed)
+
+    def drive_natively(self, vid: str, max_speed: float) -> None:
+        """Leave the vehicle to SUMO's own driver model, capped at ``max_speed``."""
+        v = self._api.vehicle
+        v.setMaxSpeed(vid, max_speed)
+        v.setSpeedMode(vid, SUMO_SPEED_MODE)
+
+    def set_speed(self, vid: str, speed: float) -> None:
+        """Command a speed (m/s); SUMO keeps it until it is changed."""
+        self._api.vehicle.setSpeed(vid, speed)
 
     def subscribe(self, vid: str) -> None:
         if vid not in self._subscribed:
-            self.api.vehicle.subscribe(vid, SUBSCRIBED)
+            self._api.vehicle.subscribe(vid, SUBSCRIBED)
             self._subscribed.add(vid)
 
     def forget(self, vid: str) -> None:
         self._subscribed.discard(vid)
 
-    def read_states(self, ids: list[str]) -> tuple[np.ndarray, ...]:
+    def read_states(
+        self, ids: list[str]
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[str], list[float]]:
         """States of ``ids`` from the subscriptions, as arrays: position (n, 2) m
         (front bumper), heading (n,) rad CCW from east, speed (n,) m/s, lane ids
-        (list), lane positions (n,) m."""
-        res = self.api.vehicle.getAllSubscriptionResults()
+        (list), lane positions (list, m)."""
+        res = self._api.vehicle.getAllSubscriptionResults()
         rows = [res[v] for v in ids]
         # one conversion for all numbers: numpy calls dominate at a few vehicles
         flat = np.fromiter(

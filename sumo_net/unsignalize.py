@@ -1,7 +1,7 @@
 """Rebuild a copy of a network with one junction made unsignalized.
 
 With ``-s net.net.xml`` input, ``--tls.unset`` was ignored by netconvert 1.28
-(DESIGN.md section 6); a node patch that sets the junction's type works and
+(docs/design.md, "SUMO facts"); a node patch that sets the junction's type works and
 drops its traffic light. The patch also restates every junction's original
 shape, because rebuilding an old network with today's defaults (junction radius)
 can move its lanes.
@@ -14,7 +14,7 @@ import os
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
-from .build import _build_cached, check_junction_type, run_netconvert
+from .build import build_cached, check_junction_type, run_netconvert
 from .errors import NetworkError
 
 
@@ -62,6 +62,6 @@ def unsignalize_net(
         )
         return out
 
-    return _build_cached(
+    return build_cached(
         f"unsignalized-{src.name.split('.')[0]}", params, Path(out_dir) if out_dir else None, make
     )

@@ -11,6 +11,7 @@ import pytest
 from braid_controller.belief import beliefs, braid_classes, collision_probability, entropy
 from braid_controller.braids import crossing_words, crossing_words_projected
 from braid_controller.config import BraidConfig, draw_p_high
+from braid_controller.geometry import Polyline
 from braid_controller.observation import EXECUTION, NEGOTIATION, Observation
 from braid_controller.policy import BraidController, make_controller
 from braid_controller.rollouts import AgentOptions, build_rollouts, min_distance
@@ -90,25 +91,28 @@ def test_hand_computed_two_vehicle_belief():
 
 class Line:
     """A straight path for tests: from ``start`` along ``direction``, ``length`` m,
-    entering the junction at ``entry`` m."""
+    entering the junction at ``entry`` m (a PathGeometry)."""
 
     def __init__(self, index, start, direction, length=100.0, entry=45.0, lane="L"):
         self.index = index
-        self.start = np.asarray(start, float)
-        self.dir = np.asarray(direction, float) / np.linalg.norm(direction)
-        self._length = length
+        start = np.asarray(start, float)
+        d = np.asarray(direction, float) / np.linalg.norm(direction)
+        self.polyline = Polyline(np.array([start, start + length * d]))
         self.entry_s = entry
         self.exit_s = entry + 10.0
         self.from_lane = lane
-        self.lateral_axis = np.array([self.dir[1], -self.dir[0]])
+        self.lateral_axis = np.array([d[1], -d[0]])
 
     @property
     def length(self):
-        return self._length
+        return self.polyline.length
+
+    @property
+    def projection_angle(self):
+        return math.atan2(self.lateral_axis[1], self.lateral_axis[0])
 
     def point_at(self, s):
-        s = np.clip(np.asarray(s, float), 0, self._length)
-        return self.start + s[..., None] * self.dir
+        return self.polyline.point_at(s)
 
 
 def test_rollout_enumeration_weights_and_dmin():
@@ -159,9 +163,9 @@ def test_paths_revealed_collapse_hypotheses():
     ]
     ctl = BraidController(8.0, 0.7)
     negotiating = obs_for(0, [10, 10], [8, 8], [NEGOTIATION, NEGOTIATION], mv, ["S", "E"], [0, -1])
-    assert len(ctl.agents(negotiating)[1].paths) == 3
+    assert len(ctl.agents(negotiating)[0][1].paths) == 3
     executing = obs_for(0, [10, 60], [8, 8], [NEGOTIATION, EXECUTION], mv, ["S", "E"], [0, 2])
-    ag = ctl.agents(executing)[1]
+    ag = ctl.agents(executing)[0][1]
     assert len(ag.paths) == 1 and ag.paths[0][0].index == 2
     assert len(ag.speeds) == 1  # it holds its speed in the junction
     # C3 sees the truth from the start
@@ -176,8 +180,8 @@ def test_paths_revealed_collapse_hypotheses():
         [0, -1],
         true=np.array([0, 3]),
     )
-    assert [p[0].index for p in c3.agents(truth)[1].paths] == [3]
-    assert ctl.agents(truth)[1].paths != c3.agents(truth)[1].paths  # C2 ignores it
+    assert [p[0].index for p in c3.agents(truth)[0][1].paths] == [3]
+    assert ctl.agents(truth)[0][1].paths != c3.agents(truth)[0][1].paths  # C2 ignores it
 
 
 def test_conditions_and_config():
@@ -201,7 +205,7 @@ def test_execution_zone_holds_entry_speed():
     ctl.command = 4.0  # it slowed down before the junction
     o = obs_for(0, [50.5, 10], [4, 8], [EXECUTION, NEGOTIATION], mv, ["S", "E"], [0, -1])
     assert ctl.decide(o) == 4.0
-    assert ctl.stats.decisions == 0
+    assert ctl.stats()["decisions"] == 0
 
 
 def test_farther_vehicle_yields_in_a_synthetic_conflict():
@@ -238,7 +242,7 @@ def test_co_simulation_c2_farther_vehicle_yields_c1_collides(paper_junction):
     _, ctl_b, sp = specs("C2")
     r = run(paper_junction, sp)
     assert r.collisions == [] and r.sumo_collisions == []
-    assert ctl_b.stats.chose_low >= 1
+    assert ctl_b.stats()["chose_low"] >= 1
     # C1 with equal arrival times at the conflict collides
     _, _, sp1 = specs("C1")
     sp1[0].depart_pos = 0.0
@@ -304,6 +308,16 @@ def test_atlas_matches_per_path_lookup(paper_junction, after_end):
         AgentOptions(tuple((mv[k], 1 / 3) for k in (0, 1, 2)), ((3.0, 0.4), (9.0, 0.6)), 40.0),
         AgentOptions(((mv[4], 1.0),), ((7.0, 1.0),), 90.0),
     ]
+    # the atlas answers what each path's own polyline says (and drives on past
+    # the end along the last direction, or stays there)
+    s = np.linspace(-5.0, 130.0, 271)
+    for m in mv:
+        got = atlas.points_at(np.array([m.index]), s[None, :], after_end)[0]
+        want = m.point_at(s)
+        if after_end == "extend":
+            want = want + np.maximum(s - m.length, 0.0)[:, None] * m.end_direction
+        assert np.allclose(got, want, atol=1e-9)
+    # the junction's atlas and one built from the agents' own paths agree
     a = build_rollouts(agents, 0, 0.3, 10.0, 0.2, after_end=after_end, atlas=atlas)
     b = build_rollouts(agents, 0, 0.3, 10.0, 0.2, after_end=after_end)
     for ta, tb in zip(a.xp_tab + a.yp_tab, b.xp_tab + b.yp_tab, strict=True):
@@ -322,7 +336,7 @@ def test_decision_period_holds_between_decisions():
     )
     for _ in range(7):
         ctl.decide(o)
-    assert ctl.stats.decisions == 3  # calls 1, 4, 7
+    assert ctl.stats()["decisions"] == 3  # calls 1, 4, 7
     with pytest.raises(ValueError, match="decision_period"):
         BraidConfig(decision_period=0)
 
@@ -334,7 +348,7 @@ def test_vehicles_off_the_junction_are_left_out():
     o = obs_for(
         1, [math.nan, 10, 10], [5, 8, 8], [NEGOTIATION] * 3, mv, ["", "S", "E"], [-1, 0, -1]
     )
-    agents, ego_at = ctl._agents(o)
+    agents, ego_at = ctl.agents(o)
     assert len(agents) == 2 and ego_at == 0 and agents[0].speeds[1][0] == 8.0
     assert ctl.decide(o) in (ctl.v_low, ctl.v_high)
     assert ctl.last.rollouts == 4

@@ -10,9 +10,11 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from sumo_net import cli
-from sumo_net.scenario import ScenarioError, load_scenario
-from sumo_net.sweep import load_rows, run_tasks
+from sumo_net.study import cli
+from sumo_net.study.networks import check_network
+from sumo_net.study.scenario import ScenarioError, load_scenario
+from sumo_net.study.store import load_rows
+from sumo_net.study.sweep import run_tasks
 
 ROOT = Path(__file__).resolve().parents[1]
 SMOKE = ROOT / "scenarios" / "smoke.toml"
@@ -79,7 +81,7 @@ to = "C2N"
 def test_validation_messages_name_file_and_key(tmp_path, capsys, text, fragment):
     p = _write(tmp_path, text)
     with pytest.raises(ScenarioError, match=re.escape(fragment)):
-        load_scenario(p)
+        check_network(load_scenario(p))
     out = tmp_path / "out"
     assert cli.main(["run", str(p), "--out", str(out)]) == 2
     err = capsys.readouterr().err
@@ -134,7 +136,7 @@ def test_sweep_resume_jobs_and_report(tmp_path, capsys):
 
 
 def test_failed_experiment_is_recorded_and_sweep_goes_on(tmp_path, monkeypatch):
-    import sumo_net.experiment as ex
+    import sumo_net.study.experiment as ex
 
     real = ex.run
 

@@ -79,6 +79,9 @@ def test_same_seed_same_result(paper_junction):
 
 
 class Boom:
+    name = "boom"
+    sees_true_paths = False
+
     def decide(self, obs):
         if obs.time > 1.0:
             raise RuntimeError("controller failure")
@@ -94,6 +97,9 @@ def test_raising_controller_leaves_no_sumo(paper_junction):
 
 
 class Bad:
+    name = "bad"
+    sees_true_paths = False
+
     def __init__(self, value):
         self.value = value
 
@@ -142,6 +148,9 @@ def test_observation_reveals_paths_only_in_execution(paper_junction):
     seen = []
 
     class Spy:
+        name = "spy"
+        sees_true_paths = False
+
         def decide(self, obs):
             seen.append(
                 (

@@ -40,10 +40,10 @@ def bench_normal_forms(repeats: int) -> float:
     words = random_words(rng, 10_000, 4, 10)
     times = []
     for _ in range(repeats):
-        garside._NF_CACHE.clear()
+        garside.clear_normal_form_cache()
         t0 = time.perf_counter()
         for w in words:
-            Braid._trusted(w, 4).normal_form()
+            Braid.unchecked(w, 4).normal_form()
         times.append(time.perf_counter() - t0)
     return statistics.median(times)
 

@@ -41,6 +41,7 @@ class Recorder:
     def __init__(self, inner: BraidController) -> None:
         self.inner = inner
         self.seen = []
+        self.name = inner.name
         self.sees_true_paths = inner.sees_true_paths
 
     def decide(self, obs):
@@ -75,12 +76,12 @@ def time_decisions(rec: Recorder, n: int, count: int) -> tuple[np.ndarray, int]:
     out = []
     for i in idx:
         t0 = time.perf_counter()
-        ctl._choose(states[i])
+        ctl.choose(states[i])
         out.append(time.perf_counter() - t0)
     while len(out) < count:  # fewer distinct states than wanted: time them again
         i = idx[len(out) % len(idx)]
         t0 = time.perf_counter()
-        ctl._choose(states[i])
+        ctl.choose(states[i])
         out.append(time.perf_counter() - t0)
     return np.array(out), ctl.last.rollouts
 
@@ -106,7 +107,7 @@ def main() -> None:
             prof = cProfile.Profile()
             prof.enable()
             for o in states:
-                rec.inner._choose(o)
+                rec.inner.choose(o)
             prof.disable()
             pstats.Stats(prof).sort_stats("tottime").print_stats(14)
 

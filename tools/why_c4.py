@@ -9,9 +9,9 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from sumo_net.experiment import _junction, build_vehicles
 from sumo_net.runtime import RunConfig, run
-from sumo_net.scenario import load_scenario
+from sumo_net.study.experiment import build_vehicles, experiment_junction
+from sumo_net.study.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -30,18 +30,19 @@ def main() -> None:
     for cond in ("C2", "C4"):
         riskier = total = collided = runs = 0
         for idx in range(0, sc.size, args.every):
-            specs, ctrls = build_vehicles(sc.experiment(idx), cond)
+            exp = sc.experiment(idx)
+            specs, ctrls = build_vehicles(exp, cond)
             log = []
             for c in ctrls:
 
-                def wrapped(obs, c=c, orig=c._choose, log=log):
+                def wrapped(obs, c=c, orig=c.choose, log=log):
                     u = orig(obs)
                     bel = c.last.belief  # rows: low, high; sum = non-collision mass
                     log.append((bel[0].sum(), bel[1].sum(), u == c.v_low))
                     return u
 
-                c._choose = wrapped
-            r = run(_junction(sc, cond), specs, RunConfig(time_limit=sc.time_limit))
+                c.choose = wrapped
+            r = run(experiment_junction(exp, cond), specs, RunConfig(time_limit=sc.time_limit))
             runs += 1
             collided += bool(r.collisions)
             for safe_low, safe_high, chose_low in log:

@@ -1,9 +1,10 @@
 """Garside left normal form of braid words in B_n.
 
-Written here rather than taken from a package: DESIGN.md section 5 found no Python
-braid package that is both correct (hash consistent with equality, empty word, every
-n) and fast enough for the per-step decision; libbraiding computes the same normal
-forms but is GPL with an internal API, so it serves only as an outside oracle.
+Written here rather than taken from a package (docs/design.md, "Braid
+conventions"): we found no Python braid package that is both correct (hash
+consistent with equality, the empty word, every n) and fast enough for the
+per-step decision; libbraiding computes the same normal forms but is GPL with an
+internal API, so it could serve only as an outside oracle.
 
 Conventions
 -----------
@@ -49,6 +50,9 @@ class NormalForm(NamedTuple):
         return tuple(out)
 
 
+# Process-local memo tables, keyed by the strand count n (and generator or
+# permutation): every entry is a pure function of its key and never mutated, so
+# they are safe to share; _NF_CACHE is bounded by _NF_CACHE_MAX.
 _IDENTITY: dict[int, Perm] = {}
 _DELTA: dict[int, Perm] = {}
 _GEN: dict[tuple[int, int], Perm] = {}
@@ -160,6 +164,7 @@ class _Tables:
         return res
 
 
+# Process-local, keyed by n: a _Tables only grows by memoising pure results.
 _TABLES: dict[int, _Tables] = {}
 
 
@@ -201,6 +206,11 @@ def _left_weight(a: Perm, b: Perm) -> tuple[Perm, Perm]:
         if not moved:
             break
     return tuple(a_l), tuple(b_l)
+
+
+def clear_normal_form_cache() -> None:
+    """Forget memoised normal forms (for benchmarks that time the computation)."""
+    _NF_CACHE.clear()
 
 
 def normal_form(word: tuple[int, ...], n: int) -> NormalForm:

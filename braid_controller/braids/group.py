@@ -38,7 +38,7 @@ class Braid:
     ``word`` is a sequence of nonzero ints: ``+i`` is sigma_i and ``-i`` is
     sigma_i^-1 (1 <= |i| < n), read left to right in time ("a then b"). sigma_i
     exchanges the strands at positions i and i+1 (1-based), the left one passing
-    over in braidlab's sense (larger y' at the crossing, DESIGN.md section 5).
+    over in braidlab's sense (larger y' at the crossing; docs/design.md).
 
     Equality and hashing are those of the group (Garside left normal form), so a
     ``dict`` keyed by braids groups equal braids written with different words.
@@ -57,8 +57,9 @@ class Braid:
         self._hash: int | None = None
 
     @classmethod
-    def _trusted(cls, word: tuple[int, ...], n: int) -> Braid:
-        """Construct without validation (internal hot path: word already valid)."""
+    def unchecked(cls, word: tuple[int, ...], n: int) -> Braid:
+        """A braid from a word already known to be valid (letters nonzero with
+        |letter| < n), without checking it: for hot paths that produce words."""
         b = object.__new__(cls)
         b._word = word
         b._n = n
@@ -76,7 +77,7 @@ class Braid:
         """Garside's Delta: the positive half twist of all n strands."""
         n = _check_n(n)
         word = [i for k in range(n - 1) for i in range(1, n - k)]
-        return cls._trusted(tuple(word), n)
+        return cls.unchecked(tuple(word), n)
 
     @property
     def word(self) -> tuple[int, ...]:
@@ -99,11 +100,11 @@ class Braid:
         if not isinstance(other, Braid):
             return NotImplemented
         self._check_same(other)
-        return Braid._trusted(self._word + other._word, self._n)
+        return Braid.unchecked(self._word + other._word, self._n)
 
     def inverse(self) -> Braid:
         """The inverse braid (reversed word, every letter negated)."""
-        return Braid._trusted(tuple(-g for g in reversed(self._word)), self._n)
+        return Braid.unchecked(tuple(-g for g in reversed(self._word)), self._n)
 
     def __invert__(self) -> Braid:
         return self.inverse()
@@ -113,7 +114,7 @@ class Braid:
             return NotImplemented
         k = int(k)
         base = self if k >= 0 else self.inverse()
-        return Braid._trusted(base._word * abs(k), self._n)
+        return Braid.unchecked(base._word * abs(k), self._n)
 
     def permutation(self) -> tuple[int, ...]:
         """Where each starting position ends: ``p[k]`` is the 0-based end position

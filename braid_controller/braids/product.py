@@ -17,7 +17,13 @@ from typing import NamedTuple
 import numpy as np
 
 from .errors import BraidError
-from .trajectories import CrossingWords, _no_crossings, apply_crossings, first_error
+from .trajectories import (
+    CrossingWords,
+    apply_crossings,
+    first_error,
+    interpolate_crossings,
+    no_crossings,
+)
 
 
 class Layout(NamedTuple):
@@ -40,6 +46,8 @@ class Layout(NamedTuple):
         return self.offset + option[:, self.pa] * self.kb + option[:, self.pb]
 
 
+# Process-local cache keyed by the strands' option counts: a Layout is a pure
+# function of them and never mutated, so sharing it between decisions is safe.
 _LAYOUT: dict[tuple[int, ...], Layout] = {}
 
 
@@ -90,10 +98,7 @@ class _Events:
         ra, rb = ga[combo], gb[combo]
         X1k, X1k1, X2k, X2k1 = X[ra, k], X[ra, k + 1], X[rb, k], X[rb, k + 1]
         Y1k, Y1k1, Y2k, Y2k1 = Y[ra, k], Y[ra, k + 1], Y[rb, k], Y[rb, k + 1]
-        # braidlab's interpolation (interpcross), with samples at times 1..T
-        dtc = -(X2k - X1k) / ((X2k1 - X2k) - (X1k1 - X1k))
-        tc = (k + 1.0) + dtc
-        dY = np.sign((Y1k + dtc * (Y1k1 - Y1k)) - (Y2k + dtc * (Y2k1 - Y2k)))
+        tc, dY = interpolate_crossings(k, X1k, X1k1, X2k, X2k1, Y1k, Y1k1, Y2k, Y2k1)
         a_left = X1k < X2k
         self.ambiguous = np.zeros(combos, dtype=bool)
         self.amb_sample = np.full(combos, -1)
@@ -128,7 +133,7 @@ def product_crossing_words(
     projected coordinates x', y' sampled at times 1..T)."""
     sizes = tuple(len(t) for t in xp_tab)
     if len(sizes) < 2:
-        return _no_crossings(len(option), len(sizes))
+        return no_crossings(len(option), len(sizes))
     return stacked_crossing_words(
         np.concatenate(xp_tab), np.concatenate(yp_tab), sizes, option, tol
     )
@@ -142,7 +147,7 @@ def stacked_crossing_words(
     n = len(sizes)
     R = len(option)
     if n < 2 or R == 0:
-        return _no_crossings(R, n)
+        return no_crossings(R, n)
     lay = layout(sizes)
     rows = option + lay.voff  # (R, n): stacked row of each strand's option
     order = np.lexsort((Y[rows, 0], X[rows, 0]), axis=-1)  # label -> index

@@ -1,5 +1,5 @@
 """Braids from sampled planar trajectories, with braidlab's ``braid(XY, proj)``
-semantics (DESIGN.md section 5), vectorised over a batch of rollouts.
+semantics (docs/design.md, "Braid conventions"), vectorised over a batch of rollouts.
 
 Conventions (identical to braidlab):
 
@@ -129,6 +129,8 @@ class _Workspace:
         self.change = np.empty((P, R, max(T - 1, 0)), dtype=bool)
 
 
+# Scratch arrays reused between calls of the same shape, one set per thread
+# (threading.local): no two calls ever share a workspace at the same time.
 _WS = threading.local()
 
 
@@ -142,7 +144,7 @@ def _workspace(R: int, T: int, n: int) -> _Workspace:
 def _crossing_words(xy: np.ndarray, angle: float, tol: float) -> CrossingWords:
     R, T, n, _ = xy.shape
     if n < 2 or R == 0:
-        return _no_crossings(R, n)
+        return no_crossings(R, n)
     c, s = np.cos(angle), np.sin(angle)
     ws = _workspace(R, T, n)
     # x' strand-major (n, R, T): every pair difference below is a contiguous block.
@@ -158,7 +160,30 @@ def _crossing_words(xy: np.ndarray, angle: float, tol: float) -> CrossingWords:
     return _words(xp, ws, xy[:, 0] @ yrot, y_at, lambda: (xy @ yrot).transpose(2, 0, 1), tol)
 
 
-def _no_crossings(R: int, n: int) -> CrossingWords:
+def interpolate_crossings(
+    k: np.ndarray,
+    X1k: np.ndarray,
+    X1k1: np.ndarray,
+    X2k: np.ndarray,
+    X2k1: np.ndarray,
+    Y1k: np.ndarray,
+    Y1k1: np.ndarray,
+    Y2k: np.ndarray,
+    Y2k1: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """braidlab's crossing interpolation (its ``interpcross``), vectorised over
+    crossings: strands 1 and 2 swap their order in x' between samples ``k`` and
+    ``k + 1`` (0-based); ``X1k`` is x' of strand 1 at sample k, ``X1k1`` at k + 1,
+    and so on. Returns the crossing time in braidlab's sample units (samples at
+    times 1..T, so ``k + 1 + fraction``) and the sign of y'_1 - y'_2 at that time
+    (0: the crossing's sign cannot be resolved)."""
+    dtc = -(X2k - X1k) / ((X2k1 - X2k) - (X1k1 - X1k))
+    tc = (k + 1.0) + dtc
+    dY = np.sign((Y1k + dtc * (Y1k1 - Y1k)) - (Y2k + dtc * (Y2k1 - Y2k)))
+    return tc, dY
+
+
+def no_crossings(R: int, n: int) -> CrossingWords:
     return CrossingWords(np.zeros((R, 0), np.int64), np.zeros(R, np.int64), [None] * R, n)
 
 
@@ -172,7 +197,7 @@ def crossing_words_projected(xp: np.ndarray, yp: np.ndarray, tol: float = 1e-10)
         raise ValueError(f"xp and yp must both have shape (n, R, T), got {xp.shape}, {yp.shape}")
     n, R, T = xp.shape
     if n < 2 or R == 0:
-        return _no_crossings(R, n)
+        return no_crossings(R, n)
     ws = _workspace(R, T, n)
     np.copyto(ws.xp, xp)
 
@@ -214,16 +239,13 @@ def _words(xp, ws, y_first, y_at, y_all, tol) -> CrossingWords:
     r_i, k_i = np.divmod(rk, T - 1)
     A = pa[p_i]
     B = pb[p_i]
-    # braidlab's interpolation (interpcross), with samples at times 1..T.
     C = len(r_i)
     rr = np.tile(r_i, 4)
     kk = np.concatenate((k_i, k_i + 1, k_i, k_i + 1))
     ss = np.concatenate((A, A, B, B))
     X1k, X1k1, X2k, X2k1 = xp.reshape(-1).take((ss * R + rr) * T + kk).reshape(4, C)
     Y1k, Y1k1, Y2k, Y2k1 = y_at(ss, rr, kk).reshape(4, C)
-    dtc = -(X2k - X1k) / ((X2k1 - X2k) - (X1k1 - X1k))
-    tc = (k_i + 1.0) + dtc
-    dY = np.sign((Y1k + dtc * (Y1k1 - Y1k)) - (Y2k + dtc * (Y2k1 - Y2k)))
+    tc, dY = interpolate_crossings(k_i, X1k, X1k1, X2k, X2k1, Y1k, Y1k1, Y2k, Y2k1)
     a_left = X1k < X2k
     direction = np.where(a_left, dY, -dY).astype(np.int64)
     la, lb = rank[r_i, A], rank[r_i, B]
@@ -437,7 +459,7 @@ def braid_from_trajectories(xy: np.ndarray, angle: float = 0.0, tol: float = 1e-
     if err is not None:
         err.rollout = None
         raise err
-    return Braid._trusted(res.word(0), res.n)
+    return Braid.unchecked(res.word(0), res.n)
 
 
 def braids_from_trajectories(
@@ -460,7 +482,7 @@ def braids_from_trajectories(
     # Braids are immutable: rollouts with the same word share one object, so its
     # normal form and hash are computed once per distinct word.
     first, group = res.distinct()
-    braids = [Braid._trusted(tuple(gens[r, : lengths[r]].tolist()), n) for r in first.tolist()]
+    braids = [Braid.unchecked(tuple(gens[r, : lengths[r]].tolist()), n) for r in first.tolist()]
     out: list[Braid | None] = [braids[g] for g in group.tolist()]
     for r, err in enumerate(res.errors):
         if err is not None:

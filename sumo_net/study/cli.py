@@ -1,4 +1,4 @@
-"""The command line: ``braid-junctions run | sweep | report | paper``.
+"""The command line: ``braid-junctions run | sweep | report | paper | conditions``.
 
 Exit codes: 0 success; 1 an experiment failed (SUMO or controller error, recorded);
 2 invalid input (scenario, network, options), with one message and no traceback.
@@ -10,16 +10,19 @@ import argparse
 import logging
 import os
 import sys
+from importlib import resources
 from pathlib import Path
 
 import numpy as np
 
-from braid_controller.config import CONDITIONS
+from ..errors import NetworkError
+from . import conditions
+from .networks import check_network
+from .scenario import Scenario, ScenarioError, load_scenario
 
-from .errors import NetworkError
-from .scenario import ALL_CONDITIONS, NATIVE, ScenarioError, load_scenario
-
-REPO_SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
+#: The paper's scenario files ship inside the package (package data), so that
+#: ``paper`` works from an installed wheel; scenarios/ in a checkout links to them.
+PAPER_SCENARIOS = Path(str(resources.files(__package__) / "scenarios"))
 PAPER = ("s1", "s2", "s3", "s1_inattentive", "s2_inattentive", "s3_inattentive")
 
 
@@ -29,20 +32,28 @@ class UsageError(Exception):
 
 def _conditions(text: str) -> list[str]:
     conds = [c.strip() for c in text.split(",") if c.strip()]
-    bad = [c for c in conds if c not in ALL_CONDITIONS]
+    bad = [c for c in conds if c not in conditions.REGISTRY]
     if bad or not conds:
         raise UsageError(
             f"--conditions: {bad[0] if bad else text!r} is not a condition; "
-            f"allowed: {', '.join(ALL_CONDITIONS)}"
+            f"allowed: {', '.join(conditions.names())} (braid-junctions conditions lists them)"
         )
     return conds
+
+
+def _load(path: str | Path) -> Scenario:
+    """Validate a scenario file and check it against its network (which this
+    builds or loads): every input problem is found before anything runs."""
+    sc = load_scenario(path)
+    check_network(sc)
+    return sc
 
 
 def cmd_run(args) -> int:
     from .experiment import run_experiment
     from .report import spacetime_figure
 
-    sc = load_scenario(args.scenario)
+    sc = _load(args.scenario)
     cond = args.condition or sc.condition
     _conditions(cond)
     if not 0 <= args.index < sc.size:
@@ -52,14 +63,15 @@ def cmd_run(args) -> int:
     exp = sc.experiment(args.index)
     out = Path(args.out or f"out/run-{sc.name}-{cond}-{args.index}")
     out.mkdir(parents=True, exist_ok=True)
-    row = run_experiment(exp, cond, out_dir=out, keep_result=True, gui=args.gui)
-    if row.get("error"):
+    outcome = run_experiment(exp, cond, out_dir=out, keep_result=True, gui=args.gui)
+    row = outcome.row
+    if outcome.failed:
         print(
             f"{sc.name} experiment {args.index} under {cond} failed: {row['error']}",
             file=sys.stderr,
         )
         return 1
-    res, j = row.pop("_result"), row.pop("_junction")
+    res, j = outcome.result, outcome.junction
     res.trajectories.to_csv(out / "trajectories.csv", index=False)
     fig = spacetime_figure(res, j, exp.vehicles[0].id, out / "spacetime.png")
     speeds = ", ".join(f"{v.id} {v.speed:g}" for v in exp.vehicles)
@@ -114,7 +126,7 @@ def _run_sweep(tasks, out: Path, args):
 
 
 def cmd_sweep(args) -> int:
-    sc = load_scenario(args.scenario)
+    sc = _load(args.scenario)
     conds = _conditions(args.conditions) if args.conditions else [sc.condition]
     out = Path(args.out or f"out/{sc.name}")
     tasks = _tasks(sc, conds, _indices(sc, False, args.limit))
@@ -148,19 +160,29 @@ def cmd_paper(args) -> int:
 
     folder = Path(args.scenarios)
     out = Path(args.out or ("out/paper-quick" if args.quick else "out/paper"))
+    reg = conditions.REGISTRY.values()
+    braid = [c.name for c in reg if c.paper and c.junction_type is None]
+    native = [c.name for c in reg if c.paper and c.junction_type is not None]
     tasks = []
     for stem in PAPER:
-        sc = load_scenario(folder / f"{stem}.toml")
-        conds = list(CONDITIONS)
+        sc = _load(folder / f"{stem}.toml")
+        conds = list(braid)
         if not args.no_baselines and "inattentive" not in stem:
-            conds += list(NATIVE)
-        tasks += _tasks(sc, conds, _indices(sc, args.quick, None))
+            conds += native  # SUMO's models: on the homogeneous scenarios only
+        tasks += _tasks(sc, conds, _indices(sc, args.quick, args.limit))
     s = _run_sweep(tasks, out, args)
     rep = write_report(out)
     print(rep["markdown"])
     print(claims_markdown(rep["claims"]))
     print(f"{s.done} run, {s.skipped} already done, {s.failed} failed, {s.total} in all -> {out}")
     return 1 if s.failed else 0
+
+
+def cmd_conditions(args) -> int:
+    width = max(len(n) for n in conditions.names())
+    for c in conditions.REGISTRY.values():
+        print(f"{c.name:{width}s}  {c.description}")
+    return 0
 
 
 def parser() -> argparse.ArgumentParser:
@@ -174,7 +196,9 @@ def parser() -> argparse.ArgumentParser:
     r = sub.add_parser("run", help="run one experiment and print a summary")
     r.add_argument("scenario", help="scenario file (.toml)")
     r.add_argument(
-        "--condition", help=f"one of {', '.join(ALL_CONDITIONS)} (default: the scenario's)"
+        "--condition",
+        help=f"one of {', '.join(conditions.names())} (default: the scenario's; "
+        "braid-junctions conditions describes them)",
     )
     r.add_argument("--index", type=int, default=0, help="experiment of the sweep (default 0)")
     r.add_argument("--gui", action="store_true", help="watch it in sumo-gui (needs a display)")
@@ -208,10 +232,14 @@ def parser() -> argparse.ArgumentParser:
     pp = sub.add_parser("paper", help="the paper's whole protocol, then the report")
     pp.add_argument("--quick", action="store_true", help="6 experiments per scenario")
     pp.add_argument("--out", help="results folder (default out/paper or out/paper-quick)")
-    pp.add_argument("--scenarios", default=str(REPO_SCENARIOS), help="folder of s1..s3 files")
+    pp.add_argument("--scenarios", default=str(PAPER_SCENARIOS), help="folder of the s1..s3 files")
+    pp.add_argument("--limit", type=int, help="only the first N experiments per scenario")
     pp.add_argument("--no-baselines", action="store_true", help="skip the SUMO-native rows")
     sweep_opts(pp)
     pp.set_defaults(func=cmd_paper)
+
+    cp = sub.add_parser("conditions", help="list every condition with its description")
+    cp.set_defaults(func=cmd_conditions)
     return p
 
 

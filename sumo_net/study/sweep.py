@@ -1,27 +1,23 @@
 """Sweeps that lose nothing: every finished experiment is stored at once,
-atomically, and a rerun with ``resume`` does only what is missing.
-
-Store layout (``out``): ``rows/<scenario>/<condition>/<index>.json``, one file
-per experiment and condition, written to a temporary name and renamed, so a
-sweep killed at any point leaves only complete rows (with ``outputs.trajectories``
-also ``trajectories/<scenario>/<condition>/<index>.csv.gz``); ``results.csv`` is the
-consolidation of all rows (sorted, rebuilt after every sweep). Only the process
-that runs the sweep writes the store: workers (local processes, one libsumo
-each, or Dask workers with one thread) return rows.
+atomically (:mod:`sumo_net.study.store`), and a rerun with ``resume`` does only
+what is missing. ``results.csv`` is the consolidation of all rows (sorted,
+rebuilt after every sweep). Only the process that runs the sweep writes the
+store: workers (local processes, one libsumo each, or Dask workers with one
+thread) return :class:`~sumo_net.study.experiment.Outcome` objects.
 """
 
 from __future__ import annotations
 
-import json
 import logging
 import os
-import tempfile
 from collections.abc import Iterable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
 
-import pandas as pd
+from .experiment import Outcome, run_experiment
+from .scenario import Scenario, load_scenario
+from .store import consolidate, row_path, store_outcome
 
 log = logging.getLogger(__name__)
 
@@ -36,49 +32,13 @@ class SweepSummary:
     total: int
 
 
-def row_path(out: Path, scenario: str, condition: str, index: int) -> Path:
-    return out / "rows" / scenario / condition / f"{index:06d}.json"
+# Process-local cache keyed by scenario file path: a worker validates each file
+# once; a Scenario is frozen, and a sweep's files do not change while it runs.
+_SCENARIOS: dict[str, Scenario] = {}
 
 
-def _write_atomic(path: Path, text: str) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=".tmp-", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
-def store_row(out: Path, row: dict) -> None:
-    """Store one finished experiment: its trajectories first (when the scenario
-    asks for them, ``trajectories/<scenario>/<condition>/<index>.csv.gz``), then
-    the row, so a stored row always has its trajectories."""
-    traj = row.get("_trajectories")
-    if traj is not None:
-        name = f"{row['index']:06d}.csv.gz"
-        path = out / "trajectories" / row["scenario"] / row["condition"] / name
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(f".tmp-{name}")
-        traj.to_csv(tmp, index=False, compression="gzip")
-        os.replace(tmp, path)
-    clean = {k: v for k, v in row.items() if not k.startswith("_")}
-    _write_atomic(
-        row_path(out, row["scenario"], row["condition"], row["index"]),
-        json.dumps(clean, sort_keys=True, default=str),
-    )
-
-
-_SCENARIOS: dict = {}
-
-
-def _work(task: Task) -> dict:
-    """Run one task in a worker process (scenarios cached per process)."""
-    from .experiment import run_experiment
-    from .scenario import load_scenario
-
+def _work(task: Task) -> Outcome:
+    """Run one task in a worker process."""
     path, condition, index = task
     sc = _SCENARIOS.get(path)
     if sc is None:
@@ -131,9 +91,10 @@ def run_tasks(
     failed = 0
     bar = _progress(len(todo), out.name) if progress and todo else None
     try:
-        for row in _execute([t for _, t in todo], jobs, executor, scheduler):
-            store_row(out, row)
-            failed += bool(row.get("error"))
+        for outcome in _execute([t for _, t in todo], jobs, executor, scheduler):
+            store_outcome(out, outcome)
+            row = outcome.row
+            failed += outcome.failed
             if row.get("error"):
                 log.warning(
                     "%s %s #%d failed: %s",
@@ -160,7 +121,9 @@ def run_tasks(
     return SweepSummary(len(todo), existing, failed, len(tasks))
 
 
-def _execute(tasks: list[Task], jobs: int, executor: str, scheduler: str | None) -> Iterable[dict]:
+def _execute(
+    tasks: list[Task], jobs: int, executor: str, scheduler: str | None
+) -> Iterable[Outcome]:
     if not tasks:
         return
     if executor == "dask":
@@ -186,7 +149,7 @@ def _execute(tasks: list[Task], jobs: int, executor: str, scheduler: str | None)
             raise
 
 
-def _execute_dask(tasks: list[Task], scheduler: str | None) -> Iterable[dict]:
+def _execute_dask(tasks: list[Task], scheduler: str | None) -> Iterable[Outcome]:
     try:
         from dask.distributed import Client, LocalCluster
         from dask.distributed import as_completed as dask_completed
@@ -214,23 +177,3 @@ def _execute_dask(tasks: list[Task], scheduler: str | None) -> Iterable[dict]:
         client.close()
         if cluster is not None:
             cluster.close()
-
-
-def load_rows(out: Path) -> pd.DataFrame:
-    """All stored rows of ``out`` as one table (sorted)."""
-    files = sorted((Path(out) / "rows").glob("*/*/*.json"))
-    rows = [json.loads(f.read_text()) for f in files]
-    if not rows:
-        return pd.DataFrame()
-    df = pd.DataFrame(rows)
-    return df.sort_values(["scenario", "condition", "index"], kind="stable").reset_index(drop=True)
-
-
-def consolidate(out: Path) -> Path | None:
-    """Rebuild ``results.csv`` from the rows, atomically."""
-    df = load_rows(out)
-    if df.empty:
-        return None
-    path = Path(out) / "results.csv"
-    _write_atomic(path, df.to_csv(index=False))
-    return path

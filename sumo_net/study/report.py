@@ -8,18 +8,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .sweep import _write_atomic, load_rows
-
-CONDITION_ORDER = [
-    "C1",
-    "C2",
-    "C3",
-    "C4",
-    "C5",
-    "SUMO-priority",
-    "SUMO-right_before_left",
-    "SUMO-allway_stop",
-]
+from . import conditions
+from .store import load_rows, write_atomic
 
 
 def summarize(df: pd.DataFrame) -> pd.DataFrame:
@@ -55,8 +45,9 @@ def summarize(df: pd.DataFrame) -> pd.DataFrame:
             }
         )
     s = pd.DataFrame(out)
-    s["_c"] = s["condition"].map({c: k for k, c in enumerate(CONDITION_ORDER)}).fillna(99)
-    return s.sort_values(["scenario", "_c"]).drop(columns="_c").reset_index(drop=True)
+    order = {c: k for k, c in enumerate(conditions.names())}
+    s["order"] = s["condition"].map(order).fillna(len(order))
+    return s.sort_values(["scenario", "order"]).drop(columns="order").reset_index(drop=True)
 
 
 def markdown(summary: pd.DataFrame) -> str:
@@ -72,6 +63,10 @@ def markdown(summary: pd.DataFrame) -> str:
             f"{r.ttd_median:.1f} [{r.ttd_p25:.1f}, {r.ttd_p75:.1f}] | {r.timeouts} | "
             f"{r.sumo_disagree} |"
         )
+    lines += ["", "Conditions:", ""]
+    for name in dict.fromkeys(summary.condition):
+        c = conditions.REGISTRY.get(name)
+        lines.append(f"- {name}: {c.description if c else 'not a registered condition'}")
     return "\n".join(lines) + "\n"
 
 
@@ -86,8 +81,9 @@ def _ttd(summary: pd.DataFrame, scenario: str, condition: str) -> float:
 
 
 def claims(summary: pd.DataFrame) -> list[dict]:
-    """The paper's claims (DESIGN.md section 2), each with the measured numbers and
-    whether it held. Inattentive scenarios are named <S>i (e.g. S2i)."""
+    """The paper's claims (docs/design.md, "The paper's claims"), each with the
+    measured numbers and whether it held. Inattentive scenarios are named <S>i
+    (e.g. S2i)."""
     out = []
     for s in ("S1", "S2", "S3"):
         f = {c: _freq(summary, s, c) for c in ("C1", "C2", "C3", "C4", "C5")}
@@ -237,11 +233,11 @@ def write_report(out: Path) -> dict:
     if df.empty:
         raise FileNotFoundError(f"{out} holds no results (expected rows/<scenario>/...)")
     summary = summarize(df)
-    _write_atomic(out / "summary.csv", summary.to_csv(index=False))
+    write_atomic(out / "summary.csv", summary.to_csv(index=False))
     md = markdown(summary)
     cl = claims(summary)
-    _write_atomic(out / "summary.md", md)
-    _write_atomic(out / "claims.md", claims_markdown(cl))
+    write_atomic(out / "summary.md", md)
+    write_atomic(out / "claims.md", claims_markdown(cl))
     figs = figures(summary, out)
     return {
         "summary": summary,

@@ -20,12 +20,10 @@ from typing import Any
 
 import numpy as np
 
-from braid_controller.config import CONDITIONS, BraidConfig
+from braid_controller.config import BraidConfig
 
-from .build import JUNCTION_TYPES
-
-NATIVE = tuple(f"SUMO-{t}" for t in ("priority", "right_before_left", "allway_stop"))
-ALL_CONDITIONS = CONDITIONS + NATIVE
+from ..build import JUNCTION_TYPES
+from . import conditions
 
 
 class ScenarioError(ValueError):
@@ -156,7 +154,7 @@ _OUTPUTS = {"trajectories", "fcd", "tripinfo"}
 _PARAMS = {f.name for f in fields(BraidConfig)} - {"clustering", "true_paths"}
 
 
-class _V:
+class Validator:
     """Validation helpers that name the file and the key."""
 
     def __init__(self, path: Path) -> None:
@@ -223,7 +221,9 @@ class _V:
 
 
 def load_scenario(path: str | Path) -> Scenario:
-    """Read and validate a scenario file (the network is checked too)."""
+    """Read and validate a scenario file: cheap and pure, it builds nothing (the
+    network file must exist). :func:`sumo_net.study.networks.check_network`
+    then builds or loads the network and checks the vehicles against it."""
     path = Path(path)
     if not path.is_file():
         raise ScenarioError(f"{path}: scenario file not found")
@@ -231,7 +231,7 @@ def load_scenario(path: str | Path) -> Scenario:
         data = tomllib.loads(path.read_text())
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise ScenarioError(f"{path}: not valid TOML: {exc}") from exc
-    v = _V(path)
+    v = Validator(path)
     v.table(data, "", _TOP)
     name = v.string(data, "name", "name", path.stem)
     description = v.string(data, "description", "description", "")
@@ -307,7 +307,7 @@ def load_scenario(path: str | Path) -> Scenario:
         raise v.fail("vehicles", f"vehicle ids must be unique, got {ids}")
 
     ctl = v.table(data.get("controller", {}), "controller", _CONTROLLER)
-    condition = v.string(ctl, "condition", "controller.condition", "C2", ALL_CONDITIONS)
+    condition = v.string(ctl, "condition", "controller.condition", "C2", conditions.names())
     params = dict(v.table(ctl.get("params", {}), "controller.params", _PARAMS))
     try:
         BraidConfig(**_coerce_params(params))
@@ -375,7 +375,6 @@ def load_scenario(path: str | Path) -> Scenario:
         fcd=v.boolean(out, "fcd", "outputs.fcd", False),
         tripinfo=v.boolean(out, "tripinfo", "outputs.tripinfo", False),
     )
-    _check_against_network(v, sc)
     return sc
 
 
@@ -386,7 +385,7 @@ def _coerce_params(params: dict) -> dict:
     return out
 
 
-def _sweep_values(v: _V, full: str, spec: Any) -> tuple:
+def _sweep_values(v: Validator, full: str, spec: Any) -> tuple:
     if isinstance(spec, list):
         if not spec:
             raise v.fail(full, "the list of values is empty")
@@ -401,52 +400,3 @@ def _sweep_values(v: _V, full: str, spec: Any) -> tuple:
         count = v.integer(spec, "count", f"{full}.count", 0, lo=1)
         return tuple(float(x) for x in np.linspace(start, stop, count))
     raise v.fail(full, "must be a list of values or {start, stop, count}")
-
-
-def junction_of(sc: Scenario, junction_type: str | None = None):
-    """Build or load the scenario's network; ``junction_type`` overrides the type
-    (the SUMO-native baselines switch it)."""
-    from .build import build_four_way, build_junction
-    from .junction import load_junction
-
-    net = sc.network
-    jt = junction_type or net.junction_type
-    if net.kind == "four_way":
-        return load_junction(
-            build_four_way(
-                approach_length=net.approach_length, lane_width=net.lane_width, junction_type=jt
-            )
-        )
-    if net.kind == "junction":
-        return load_junction(
-            build_junction(list(net.arms), lane_width=net.lane_width, junction_type=jt)
-        )
-    unsig: bool | str = net.unsignalize
-    if junction_type is not None:
-        unsig = junction_type
-    return load_junction(net.path, net.junction or None, unsignalize=unsig)
-
-
-def _check_against_network(v: _V, sc: Scenario) -> None:
-    from .errors import NetworkError
-
-    try:
-        j = junction_of(sc)
-    except NetworkError as exc:
-        raise v.fail("network", str(exc)) from exc
-    have = {(m.from_edge, m.to_edge) for m in j.movements}
-    for k, x in enumerate(sc.vehicles):
-        if (x.origin, x.destination) not in have:
-            raise v.fail(
-                f"vehicles[{k}]",
-                f"junction {j.id} has no movement "
-                f"{x.origin}->{x.destination}; it has: "
-                f"{', '.join(sorted(f'{a}->{b}' for a, b in have))}",
-            )
-        m = j.movement(x.origin, x.destination)
-        if x.start > m.lanes[0].sumo_length:
-            raise v.fail(
-                f"vehicles[{k}].start",
-                f"{x.start} m is beyond the approach lane "
-                f"(allowed: 0 to {m.lanes[0].sumo_length:g} m)",
-            )

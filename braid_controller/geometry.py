@@ -1,0 +1,132 @@
+"""Path geometry the controllers work on: polylines with vectorised arc-length
+queries (the rollouts' hot path), the braid projection angle of a path, and the
+movements that start on an approach lane.
+
+Pure numpy, so that the controller needs nothing from the simulator side;
+``sumo_net.junction.Movement`` builds its paths from these.
+
+Units and conventions: m for positions and arc lengths, rad for angles, headings
+counter-clockwise from +x (east).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Protocol
+
+import numpy as np
+
+
+class Polyline:
+    """A 2-D polyline (m) parametrised by arc length ``s`` in [0, length].
+
+    ``point_at`` / ``heading_at`` take numpy arrays of any shape and clamp ``s``
+    to the ends. Public arrays (read-only by convention): ``points`` (M, 2),
+    ``cum`` (M,) arc length at each point, ``directions`` (M - 1, 2) unit direction
+    of each segment, ``segment_length`` (M - 1,), ``segment_heading`` (M - 1,) rad.
+    """
+
+    __slots__ = (
+        "points",
+        "cum",
+        "length",
+        "end_direction",
+        "directions",
+        "segment_heading",
+        "segment_length",
+        "last_segment",
+    )
+
+    def __init__(self, points: np.ndarray) -> None:
+        pts = np.asarray(points, dtype=float)
+        if pts.ndim != 2 or pts.shape[1] != 2 or len(pts) < 2:
+            raise ValueError(f"a polyline needs at least 2 points of shape (M, 2), got {pts.shape}")
+        # drop repeated points: zero-length segments have no heading
+        keep = np.r_[True, np.any(np.abs(np.diff(pts, axis=0)) > 1e-9, axis=1)]
+        pts = pts[keep]
+        if len(pts) < 2:
+            raise ValueError("a polyline needs two distinct points")
+        seg = np.diff(pts, axis=0)
+        seg_len = np.hypot(seg[:, 0], seg[:, 1])
+        self.points = pts
+        self.segment_length = seg_len
+        self.cum = np.r_[0.0, np.cumsum(seg_len)]
+        self.length = float(self.cum[-1])
+        self.directions = seg / seg_len[:, None]
+        self.segment_heading = np.arctan2(seg[:, 1], seg[:, 0])
+        self.last_segment = len(seg_len) - 1
+        #: unit direction (2,) of the last segment: where the path leads on
+        self.end_direction = self.directions[-1].copy()
+
+    def _segment(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        # np.minimum/maximum rather than np.clip: clip's wrapper costs more than
+        # the work on the few hundred points of a rollout table
+        s = np.minimum(np.maximum(np.asarray(s, dtype=float), 0.0), self.length)
+        idx = np.minimum(np.searchsorted(self.cum, s, side="right") - 1, self.last_segment)
+        return s, idx
+
+    def point_at(self, s: np.ndarray | float) -> np.ndarray:
+        """Points (m) at arc lengths ``s``: shape ``s.shape + (2,)``."""
+        s, idx = self._segment(s)
+        return self.points[idx] + (s - self.cum[idx])[..., None] * self.directions[idx]
+
+    def heading_at(self, s: np.ndarray | float) -> np.ndarray:
+        """Heading (rad, CCW from +x) of the segment at arc lengths ``s``."""
+        _, idx = self._segment(s)
+        return self.segment_heading[idx]
+
+    def project(self, xy: np.ndarray) -> np.ndarray:
+        """Arc length of the closest point of the polyline to each point ``xy``
+        (shape (..., 2)), vectorised over points and segments."""
+        p = np.asarray(xy, dtype=float)[..., None, :]  # (..., 1, 2)
+        a = self.points[:-1]
+        rel = p - a
+        t = np.clip(np.sum(rel * self.directions, axis=-1), 0.0, self.segment_length)
+        foot = a + t[..., None] * self.directions
+        d2 = np.sum((p - foot) ** 2, axis=-1)
+        k = np.argmin(d2, axis=-1)
+        return self.cum[k] + np.take_along_axis(t, k[..., None], axis=-1)[..., 0]
+
+
+def lateral_axis(heading: float) -> np.ndarray:
+    """Unit vector (2,) to the driver's right of a vehicle driving at ``heading``
+    (rad): +x for a northbound car, as in the paper."""
+    return np.array([math.sin(heading), -math.cos(heading)])
+
+
+def projection_angle(axis: np.ndarray) -> float:
+    """Angle (rad, CCW from +x) of a lateral axis: the ``angle`` of braidlab's
+    projection ``x' = cos(angle) x + sin(angle) y`` for a vehicle on that path."""
+    return math.atan2(axis[1], axis[0])
+
+
+class PathGeometry(Protocol):
+    """A movement's path as the controllers use it (``sumo_net.Movement`` is one).
+
+    ``index`` is the path's position in the junction's movement tuple (the tuple
+    an :class:`~braid_controller.observation.Observation` carries);
+    ``from_lane`` the approach lane id; ``entry_s`` / ``exit_s`` (m) where the path
+    enters and leaves the junction; ``lateral_axis`` (2,) the unit vector to the
+    driver's right on the approach; ``polyline`` the path itself.
+    """
+
+    index: int
+    from_lane: str
+    entry_s: float
+    exit_s: float
+    lateral_axis: np.ndarray
+    polyline: Polyline
+
+    @property
+    def length(self) -> float: ...
+
+    @property
+    def projection_angle(self) -> float: ...
+
+    def point_at(self, s: np.ndarray) -> np.ndarray: ...
+
+
+def movements_from(movements: Sequence[PathGeometry], approach_lane: str) -> list[int]:
+    """Indices (``index``) of the movements that start on ``approach_lane``."""
+    return [m.index for m in movements if m.from_lane == approach_lane]

@@ -1,0 +1,120 @@
+"""The outcome of one co-simulation run (:class:`RunResult`)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+
+from .collisions import Collision
+
+
+@dataclass(eq=False)
+class RunResult:
+    """Everything a run produced; equal inputs give equal results (``wall_time``
+    and ``timing`` aside: ``==`` compares everything else, bit for bit)."""
+
+    trajectories: pd.DataFrame
+    depart_time: dict[str, float]
+    arrival_time: dict[str, float]
+    collisions: list[Collision]
+    sumo_collisions: list[Collision]
+    timeout: bool
+    faults: list[dict]
+    inputs: dict
+    end_time: float
+    wall_time: float = field(default=0.0, compare=False)
+    #: per-step wall times (s): "sumo_step" (simulationStep alone) and "loop"
+    #: (the runtime's own work in that step, controller decisions excluded)
+    timing: dict = field(default_factory=dict, compare=False, repr=False)
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, RunResult):
+            return NotImplemented
+        same = (
+            "depart_time",
+            "arrival_time",
+            "collisions",
+            "sumo_collisions",
+            "timeout",
+            "faults",
+            "inputs",
+            "end_time",
+        )
+        return all(getattr(self, k) == getattr(other, k) for k in same) and (
+            self.trajectories.equals(other.trajectories)
+        )
+
+    __hash__ = None  # type: ignore[assignment]
+
+    @property
+    def collided(self) -> bool:
+        return bool(self.collisions)
+
+    @property
+    def collision_pairs(self) -> set[frozenset[str]]:
+        return {frozenset((c.a, c.b)) for c in self.collisions}
+
+    @property
+    def sumo_collision_pairs(self) -> set[frozenset[str]]:
+        return {frozenset((c.a, c.b)) for c in self.sumo_collisions}
+
+    @property
+    def sumo_agrees(self) -> bool:
+        """Whether SUMO's own collision report names the same pairs."""
+        return self.collision_pairs == self.sumo_collision_pairs
+
+    @property
+    def time_to_destination(self) -> dict[str, float]:
+        return {v: self.arrival_time.get(v, math.nan) - t for v, t in self.depart_time.items()}
+
+    @property
+    def max_time_to_destination(self) -> float:
+        """The last vehicle's time to destination (s); NaN if one never arrived."""
+        ttd = list(self.time_to_destination.values())
+        return float(max(ttd)) if ttd and not any(math.isnan(t) for t in ttd) else math.nan
+
+    def joint_xy(self) -> tuple[np.ndarray, list[str], np.ndarray]:
+        """The joint trajectory as arrays: ``times`` (T,) s, vehicle ``ids``, and
+        front-bumper positions ``xy`` (T, n, 2) m. Before its first sample a vehicle
+        is held at it; after its last (it arrived) it drives on along its last
+        heading at its last speed, as it would off the network (the same rule the
+        rollouts use), so that braids of the executed run are defined throughout."""
+        t = self.trajectories
+        groups = list(t.groupby("vehicle", sort=False))  # in order of departure
+        ids = [vid for vid, _ in groups]
+        times = np.unique(t.time.to_numpy())
+        xy = np.empty((len(times), len(ids), 2))
+        for k, (_, d) in enumerate(groups):
+            idx = np.searchsorted(times, d.time.to_numpy())
+            xy[idx, k, 0], xy[idx, k, 1] = d.x.to_numpy(), d.y.to_numpy()
+            first, last = idx[0], idx[-1]
+            xy[:first, k] = xy[first, k]
+            if last + 1 < len(times):
+                run = (times[last + 1 :] - times[last]) * d.speed.iloc[-1]
+                h = d.heading.iloc[-1]
+                xy[last + 1 :, k] = xy[last, k] + run[:, None] * [math.cos(h), math.sin(h)]
+        return times, ids, xy
+
+    def movement_id(self, vid: str) -> str:
+        """The id of vehicle ``vid``'s movement (for vehicles of the inputs)."""
+        return next(v["movement"] for v in self.inputs["vehicles"] if v["id"] == vid)
+
+    def collisions_frame(self) -> pd.DataFrame:
+        return pd.DataFrame(
+            [c.__dict__ for c in self.collisions], columns=["a", "b", "time", "x", "y"]
+        )
+
+    def summary(self) -> dict:
+        return {
+            "arrived": sum(1 for v in self.depart_time if v in self.arrival_time),
+            "vehicles": len(self.depart_time),
+            "collisions": len(self.collisions),
+            "sumo_collisions": len(self.sumo_collisions),
+            "sumo_agrees": self.sumo_agrees,
+            "max_time_to_destination": self.max_time_to_destination,
+            "timeout": self.timeout,
+            "faults": len(self.faults),
+        }

@@ -1,0 +1,99 @@
+"""The registry of experimental conditions: name -> what drives the vehicles.
+
+One entry per condition, and nothing else to touch when one is added: the
+scenario validator, the command line (``--condition``, ``braid-junctions
+conditions``), the experiment runner and the report all read this registry.
+Braid conditions come from :data:`braid_controller.config.BRAID_CONDITIONS`
+(one entry there); SUMO's own right-of-way models are registered here, each
+rebuilding the scenario's junction with its type.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from functools import partial
+
+from braid_controller.config import BRAID_CONDITIONS, BraidConfig, draw_p_high
+from braid_controller.observation import Controller
+from braid_controller.policy import make_controller
+
+from ..vehicles import SumoNative
+
+
+@dataclass(frozen=True)
+class VehicleContext:
+    """What a condition needs to build one vehicle's controller: its desired
+    speed ``v_high`` (m/s), whether it is inattentive, its index among the
+    scenario's vehicles, the experiment's seed and the controller parameters."""
+
+    v_high: float
+    inattentive: bool
+    index: int
+    seed: int
+    config: BraidConfig
+
+
+@dataclass(frozen=True)
+class Condition:
+    """One condition: ``make`` builds a vehicle's driver; ``junction_type``, when
+    set, is the SUMO junction type the network is rebuilt with (SUMO's own
+    right-of-way models); ``paper``: part of the paper's protocol."""
+
+    name: str
+    description: str
+    make: Callable[[VehicleContext], Controller | SumoNative]
+    junction_type: str | None = None
+    paper: bool = False
+
+
+REGISTRY: dict[str, Condition] = {}
+
+
+def register(condition: Condition) -> Condition:
+    """Add a condition (names are unique)."""
+    if condition.name in REGISTRY:
+        raise ValueError(f"condition {condition.name!r} is already registered")
+    REGISTRY[condition.name] = condition
+    return condition
+
+
+def condition(name: str) -> Condition:
+    """The registered condition ``name`` (ValueError listing the names if none)."""
+    c = REGISTRY.get(name)
+    if c is None:
+        raise ValueError(f"unknown condition {name!r}; allowed: {', '.join(REGISTRY)}")
+    return c
+
+
+def names() -> tuple[str, ...]:
+    """Every registered condition, in registration order (the report's order)."""
+    return tuple(REGISTRY)
+
+
+def _braid(name: str, ctx: VehicleContext) -> Controller:
+    p = draw_p_high(ctx.seed, ctx.index, ctx.config.p_high_range)
+    return make_controller(name, ctx.v_high, p, ctx.config, inattentive=ctx.inattentive)
+
+
+def _sumo(ctx: VehicleContext) -> SumoNative:
+    return SumoNative(ctx.v_high)
+
+
+for _name, _bc in BRAID_CONDITIONS.items():
+    register(Condition(_name, _bc.description, partial(_braid, _name), paper=_bc.paper))
+
+for _jt, _what in (
+    ("priority", "major road first, minor road yields"),
+    ("right_before_left", "yield to the vehicle from the right"),
+    ("allway_stop", "every vehicle stops, then first come first served"),
+):
+    register(
+        Condition(
+            f"SUMO-{_jt}",
+            f"SUMO's own driver model on a {_jt} junction ({_what})",
+            _sumo,
+            junction_type=_jt,
+            paper=True,
+        )
+    )

@@ -1,0 +1,73 @@
+"""The results store of sweeps: one JSON row per experiment and condition,
+written atomically, and their consolidation into ``results.csv``.
+
+Layout (``out``): ``rows/<scenario>/<condition>/<index>.json``, with
+``outputs.trajectories`` also ``trajectories/<scenario>/<condition>/<index>.csv.gz``.
+A file is written to a temporary name and renamed, so a sweep killed at any point
+leaves only complete files.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from pathlib import Path
+
+import pandas as pd
+
+from .experiment import Outcome
+
+
+def row_path(out: Path, scenario: str, condition: str, index: int) -> Path:
+    return out / "rows" / scenario / condition / f"{index:06d}.json"
+
+
+def write_atomic(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file and a rename."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=".tmp-", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def store_outcome(out: Path, outcome: Outcome) -> None:
+    """Store one finished experiment: its trajectories first (when it has them),
+    then the row, so that a stored row always has its trajectories."""
+    row = outcome.row
+    if outcome.trajectories is not None:
+        name = f"{row['index']:06d}.csv.gz"
+        path = out / "trajectories" / row["scenario"] / row["condition"] / name
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_name(f".tmp-{name}")
+        outcome.trajectories.to_csv(tmp, index=False, compression="gzip")
+        os.replace(tmp, path)
+    write_atomic(
+        row_path(out, row["scenario"], row["condition"], row["index"]),
+        json.dumps(row, sort_keys=True, default=str),
+    )
+
+
+def load_rows(out: Path) -> pd.DataFrame:
+    """All stored rows of ``out`` as one table (sorted)."""
+    files = sorted((Path(out) / "rows").glob("*/*/*.json"))
+    rows = [json.loads(f.read_text()) for f in files]
+    if not rows:
+        return pd.DataFrame()
+    df = pd.DataFrame(rows)
+    return df.sort_values(["scenario", "condition", "index"], kind="stable").reset_index(drop=True)
+
+
+def consolidate(out: Path) -> Path | None:
+    """Rebuild ``results.csv`` from the rows, atomically."""
+    df = load_rows(out)
+    if df.empty:
+        return None
+    path = Path(out) / "results.csv"
+    write_atomic(path, df.to_csv(index=False))
+    return path

@@ -1,0 +1,318 @@
+"""The vehicles of a run: what a user specifies (:class:`VehicleSpec`,
+:class:`VehicleType`, :class:`SumoNative`), and the roster of the vehicles in the
+simulation with their controllers (:class:`Fleet`), attached when SUMO inserts a
+vehicle and detached when it arrives.
+
+Units: m, m/s, m/s^2, s.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from braid_controller.observation import Controller
+
+from .collisions import overlapping_pairs
+from .junction import Junction, Movement
+
+if TYPE_CHECKING:
+    from .session import SumoSession
+
+#: Commands above this (m/s) are refused as absurd, whatever the vehicle type.
+MAX_COMMAND = 70.0
+
+
+@dataclass(frozen=True)
+class VehicleType:
+    """A SUMO vehicle type (m, m/s, m/s^2). Defaults: the paper's 4.7 x 1.7 car;
+    accelerations are SUMO's defaults (used only by SUMO-driven vehicles)."""
+
+    id: str = "car"
+    length: float = 4.7
+    width: float = 1.7
+    max_speed: float = 50.0
+    accel: float = 2.6
+    decel: float = 4.5
+    emergency_decel: float = 9.0
+    min_gap: float = 2.5
+
+
+class SumoNative:
+    """Leave the vehicle to SUMO's own driver model (speed mode 31), capped at
+    ``desired_speed`` (m/s): a baseline on priority / right_before_left /
+    allway_stop junctions."""
+
+    name = "sumo"
+    sees_true_paths = False
+
+    def __init__(self, desired_speed: float) -> None:
+        if not math.isfinite(desired_speed) or desired_speed <= 0:
+            raise ValueError(f"SumoNative: desired_speed must be > 0 m/s, got {desired_speed!r}")
+        self.desired_speed = float(desired_speed)
+
+
+#: What drives a vehicle: a controller, SUMO's own model, or (None) SUMO as is.
+Driver = Controller | SumoNative | None
+#: Controllers for vehicles SUMO inserts on its own: (vehicle id, type id) -> driver.
+ControllerFactory = Callable[[str, str], Controller | SumoNative | None]
+
+
+@dataclass
+class VehicleSpec:
+    """One vehicle of an experiment.
+
+    ``movement``: a :class:`Movement` of the junction or ``(from_edge, to_edge)``;
+    ``depart_pos``: front-bumper position (m) along the approach lane at
+    insertion; ``depart_speed`` (m/s); ``depart`` (s); ``controller``: a
+    :class:`~braid_controller.observation.Controller` or :class:`SumoNative`.
+    """
+
+    id: str
+    movement: Movement | tuple[str, str]
+    controller: Controller | SumoNative
+    depart_speed: float
+    depart_pos: float = 0.0
+    depart: float = 0.0
+    vtype: VehicleType | None = None
+
+
+def resolve_movement(junction: Junction, m: Movement | tuple[str, str], vid: str) -> Movement:
+    """The junction's movement a spec names (a Movement or (from_edge, to_edge))."""
+    if isinstance(m, Movement):
+        if m not in junction.movements:
+            raise ValueError(
+                f"vehicle {vid}: movement {m.id} is not a movement of junction {junction.id}"
+            )
+        return m
+    try:
+        from_edge, to_edge = m
+    except (TypeError, ValueError) as exc:
+        raise ValueError(
+            f"vehicle {vid}: movement must be a Movement or (from_edge, to_edge), got {m!r}"
+        ) from exc
+    try:
+        return junction.movement(from_edge, to_edge)
+    except ValueError as exc:
+        raise ValueError(f"vehicle {vid}: {exc}") from exc
+
+
+def is_controller(c: object) -> bool:
+    return callable(getattr(c, "decide", None))
+
+
+def validate_specs(junction: Junction, specs: Sequence[VehicleSpec]) -> list[Movement]:
+    """Check every spec against the junction; returns their movements."""
+    seen = set()
+    resolved = []
+    for v in specs:
+        if v.id in seen:
+            raise ValueError(f"vehicle id {v.id!r} is used twice")
+        seen.add(v.id)
+        m = resolve_movement(junction, v.movement, v.id)
+        approach = m.lanes[0]
+        if not (0.0 <= v.depart_pos <= approach.sumo_length):
+            raise ValueError(
+                f"vehicle {v.id}: depart_pos {v.depart_pos} m is not on its approach lane "
+                f"{approach.lane_id} (allowed: 0 to {approach.sumo_length:g} m)"
+            )
+        if not (math.isfinite(v.depart_speed) and v.depart_speed >= 0):
+            raise ValueError(f"vehicle {v.id}: depart_speed must be >= 0 m/s, got {v.depart_speed}")
+        if not (math.isfinite(v.depart) and v.depart >= 0):
+            raise ValueError(f"vehicle {v.id}: depart must be >= 0 s, got {v.depart}")
+        if not isinstance(v.controller, SumoNative | Controller):
+            raise ValueError(
+                f"vehicle {v.id}: controller must be SumoNative or a Controller "
+                "(decide(obs) -> m/s, name, sees_true_paths), got "
+                f"{type(v.controller).__name__}"
+            )
+        resolved.append(m)
+    return resolved
+
+
+@dataclass
+class LiveVehicle:
+    """One vehicle in the simulation: its movement through the junction (None
+    when its route does not cross it), what drives it and its last command (m/s)."""
+
+    id: str
+    movement: Movement | None
+    controller: Driver
+    vtype: VehicleType
+    command: float
+
+    @property
+    def entry_s(self) -> float:
+        """Arc length (m) where it enters the junction (inf: it never does)."""
+        return self.movement.entry_s if self.movement else math.inf
+
+    def arc_length(self, lane: str, lane_pos: float, pos: np.ndarray) -> float:
+        """Arc length (m) along its movement (NaN without one)."""
+        if self.movement is None:
+            return math.nan
+        return self.movement.arc_length(lane, lane_pos, pos)
+
+
+@dataclass(frozen=True)
+class Driven:
+    """A vehicle whose speed its controller decides: roster index ``k``, the
+    command limit (m/s) and whether it sees the others' true paths."""
+
+    k: int
+    vehicle: LiveVehicle
+    controller: Controller
+    limit: float
+    sees_true_paths: bool
+
+
+class Roster:
+    """The vehicles in the simulation, in order of departure, and what is
+    constant while none departs or arrives (rebuilt only then, so that the
+    per-step work stays a few numpy calls)."""
+
+    def __init__(self, vehicles: list[LiveVehicle]) -> None:
+        self.vehicles = vehicles
+        self.ids = tuple(x.id for x in vehicles)
+        self.n = len(vehicles)
+        self.entry = np.array([x.entry_s for x in vehicles])
+        self.length = np.array([x.vtype.length for x in vehicles])
+        self.width = np.array([x.vtype.width for x in vehicles])
+        self.i, self.j = np.triu_indices(self.n, 1)
+        # Front bumpers closer than this can have overlapping footprints
+        # (circumscribed circles around the centres, plus the half lengths).
+        radius = 0.5 * np.hypot(self.length, self.width) + 0.5 * self.length
+        self.reach = radius[:, None] + radius[None, :]
+        np.fill_diagonal(self.reach, -1.0)
+        self.true_movement = np.array([x.movement.index if x.movement else -1 for x in vehicles])
+        self.approach = tuple(x.movement.from_lane if x.movement else "" for x in vehicles)
+        self.driven = [
+            Driven(
+                k,
+                x,
+                x.controller,
+                min(MAX_COMMAND, x.vtype.max_speed),
+                bool(x.controller.sees_true_paths),
+            )
+            for k, x in enumerate(vehicles)
+            if x.controller is not None and not isinstance(x.controller, SumoNative)
+        ]
+        self.native = [
+            (k, x)
+            for k, x in enumerate(vehicles)
+            if x.controller is None or isinstance(x.controller, SumoNative)
+        ]
+
+    def overlaps(self, pos: np.ndarray, heading: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Overlapping footprint pairs; far pairs are rejected on the circles
+        around the footprint centres before the exact test."""
+        if len(self.i) == 0:
+            return self.i, self.j
+        front = pos.view(np.complex128)[:, 0]  # (n,) x + iy, no copy
+        if not (np.abs(np.subtract.outer(front, front)) < self.reach).any():
+            return self.i[:0], self.j[:0]
+        return overlapping_pairs(pos, heading, self.length, self.width)
+
+
+class Fleet:
+    """Every vehicle of a run: the specs to insert, the vehicles in the
+    simulation (attached on departure, detached on arrival) and their depart and
+    arrival times (s of run time)."""
+
+    def __init__(
+        self,
+        junction: Junction,
+        specs: Sequence[VehicleSpec],
+        factory: ControllerFactory | None = None,
+        default_type: VehicleType | None = None,
+    ) -> None:
+        self.junction = junction
+        self.movements = validate_specs(junction, specs)
+        self.specs = {v.id: (v, m) for v, m in zip(specs, self.movements, strict=True)}
+        self.factory = factory
+        self.default_type = default_type or VehicleType()
+        self.pending = set(self.specs)
+        self.live: dict[str, LiveVehicle] = {}  # in order of departure
+        self.depart_time: dict[str, float] = {}
+        self.arrival_time: dict[str, float] = {}
+        self._roster: Roster | None = None
+
+    def insert(self, session: SumoSession) -> None:
+        """Create the types and routes of the specs and add their vehicles."""
+        specs = [v for v, _ in self.specs.values()]
+        for vt in {v.vtype or self.default_type for v in specs} | {self.default_type}:
+            session.add_vehicle_type(vt)
+        for m in set(self.movements):
+            session.add_route(f"route_{m.index}", [m.from_edge, m.to_edge])
+        for v, m in self.specs.values():
+            lane_limit = session.lane_max_speed(m.from_lane)
+            if v.depart_speed > lane_limit + 1e-9:
+                raise ValueError(
+                    f"vehicle {v.id}: depart_speed {v.depart_speed} m/s is above "
+                    f"the speed limit {lane_limit:g} m/s of lane {m.from_lane}"
+                )
+            session.add_vehicle(
+                v.id,
+                f"route_{m.index}",
+                (v.vtype or self.default_type).id,
+                depart=v.depart,
+                depart_lane=int(m.from_lane.rsplit("_", 1)[1]),
+                depart_pos=v.depart_pos,
+                depart_speed=v.depart_speed,
+                arrival_lane=int(m.to_lane.rsplit("_", 1)[1]),
+            )
+
+    @property
+    def done(self) -> bool:
+        """No vehicle is in the simulation or still to be inserted."""
+        return not self.live and not self.pending
+
+    def update(self, session: SumoSession, t: float) -> Roster:
+        """Attach the vehicles SUMO inserted and detach those that arrived in the
+        last step (run time ``t``, s); the roster of the vehicles now in."""
+        changed = self._roster is None
+        for vid in session.departed():
+            self._attach(session, vid)
+            self.depart_time[vid] = t
+            self.pending.discard(vid)
+            changed = True
+        for vid in session.arrived():
+            if vid in self.live:
+                self.arrival_time[vid] = t
+                del self.live[vid]
+                session.forget(vid)
+                changed = True
+        if changed:
+            self._roster = Roster(list(self.live.values()))
+        return self._roster
+
+    def _attach(self, session: SumoSession, vid: str) -> None:
+        session.subscribe(vid)
+        if vid in self.specs:
+            spec, m = self.specs[vid]
+            controller, vtype = spec.controller, spec.vtype or self.default_type
+            command = spec.depart_speed
+        else:
+            type_id = session.vehicle_type(vid)
+            controller = self.factory(vid, type_id) if self.factory else None
+            if controller is not None and not isinstance(controller, SumoNative | Controller):
+                raise ValueError(
+                    f"controller_factory gave vehicle {vid} a {type(controller).__name__}; "
+                    "expected None, SumoNative or a Controller (decide, name, sees_true_paths)"
+                )
+            m = self._movement_on(session.route(vid))
+            vtype = VehicleType(type_id, *session.type_size(type_id))
+            command = session.speed(vid)
+        if isinstance(controller, SumoNative):
+            session.drive_natively(vid, controller.desired_speed)
+        elif controller is not None:
+            session.drive_exactly(vid, command)
+        self.live[vid] = LiveVehicle(vid, m, controller, vtype, command)
+
+    def _movement_on(self, route: tuple[str, ...]) -> Movement | None:
+        """The junction movement a route drives through (None: it does not)."""
+        pairs = set(zip(route, route[1:], strict=False))
+        return next((x for x in self.junction.movements if (x.from_edge, x.to_edge) in pairs), None)
