@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import gzip
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
@@ -115,13 +116,34 @@ class Movement:
 
         A lane that is not on the path (a vehicle pushed off it) is answered with
         the nearest point of the path to ``xy`` (m) when given, else refused."""
-        span = self.lane_scale.get(lane_id)
+        s = arc_lengths((self,), (lane_id,), (lane_pos,), None if xy is None else xy[None])[0]
+        if math.isnan(s):
+            raise NetworkError(f"lane {lane_id!r} is not on movement {self.id}")
+        return s
+
+
+def arc_lengths(
+    movements: Sequence[Movement | None],
+    lanes: Sequence[str],
+    lane_pos: Sequence[float],
+    xy: np.ndarray | None = None,
+) -> list[float]:
+    """Arc lengths (m) of many vehicles at once (the co-simulation loop's
+    per-step call): vehicle k is at SUMO lane position ``lane_pos[k]`` (m) on
+    ``lanes[k]`` and follows ``movements[k]``. NaN for a vehicle without a
+    movement, and for one whose lane is not on its path unless its position
+    ``xy[k]`` (m) is given (then: the nearest point of the path)."""
+    out = []
+    for k, (m, lane, lp) in enumerate(zip(movements, lanes, lane_pos, strict=True)):
+        span = m.lane_scale.get(lane) if m is not None else None
         if span is not None:
             start, scale, sumo_length = span
-            return start + min(max(lane_pos, 0.0), sumo_length) * scale
-        if xy is not None:
-            return float(self.polyline.project(xy))
-        raise NetworkError(f"lane {lane_id!r} is not on movement {self.id}")
+            out.append(start + min(max(lp, 0.0), sumo_length) * scale)
+        elif m is not None and xy is not None:
+            out.append(float(m.polyline.project(xy[k])))  # off its path: nearest point
+        else:
+            out.append(math.nan)
+    return out
 
 
 @dataclass(eq=False)

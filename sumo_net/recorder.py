@@ -1,6 +1,10 @@
-"""What a run records: the trajectory table and the per-step timings, in
-preallocated arrays (grown by doubling) rather than lists of per-step arrays, so
-that recording costs a few slice assignments per step."""
+"""What a run records: the trajectory table and the per-step timings.
+
+Each step appends one tuple of references to the arrays the loop already made
+(no copies, one list append), and the table is assembled once at the end: at a
+few vehicles per step this costs far less than writing into preallocated
+columns (seven slice assignments, ~5 us per step on the benchmark machine).
+"""
 
 from __future__ import annotations
 
@@ -15,29 +19,17 @@ COLUMNS = ("time", "vehicle", "x", "y", "heading", "speed", "s", "zone", "comman
 class Recorder:
     """Trajectory rows (one per vehicle and step) and step timings of one run.
 
-    ``steps`` is the expected number of steps (the arrays grow past it);
-    ``trajectories=False`` keeps the timings only.
+    ``trajectories=False`` keeps the timings only. The arrays given to
+    :meth:`record` must not be changed afterwards (the loop makes new ones each
+    step).
     """
 
-    def __init__(self, steps: int, trajectories: bool = True, vehicles: int = 4) -> None:
+    def __init__(self, trajectories: bool = True) -> None:
         self.enabled = trajectories
-        self._rows = 0
-        cap = max(steps, 1) * max(vehicles, 1) if trajectories else 0
-        self._num = np.empty((cap, 7))  # time, x, y, heading, speed, s, command
-        self._zone = np.empty(cap, dtype=np.int8)
-        self._vehicle = np.empty(cap, dtype=np.int32)  # index into _names
+        self._steps: list[tuple] = []
+        self._timing: list[tuple[float, float]] = []
         self._names: list[str] = []
         self._code: dict[str, int] = {}
-        self._steps = 0
-        self._timing = np.empty((max(steps, 1), 2))  # sumo_step, loop
-
-    def _grow(self, need: int) -> None:
-        cap = max(need, 2 * len(self._num))
-        for name in ("_num", "_zone", "_vehicle"):
-            old = getattr(self, name)
-            new = np.empty((cap, *old.shape[1:]), dtype=old.dtype)
-            new[: self._rows] = old[: self._rows]
-            setattr(self, name, new)
 
     def codes(self, ids: tuple[str, ...]) -> np.ndarray:
         """Integer codes of vehicle ids (call when the roster changes)."""
@@ -45,7 +37,7 @@ class Recorder:
             if v not in self._code:
                 self._code[v] = len(self._names)
                 self._names.append(v)
-        return np.array([self._code[v] for v in ids], dtype=np.int32)
+        return np.array([self._code[v] for v in ids], dtype=np.intp)
 
     def record(
         self,
@@ -58,52 +50,39 @@ class Recorder:
         zone: np.ndarray,
         command: list[float],
     ) -> None:
-        """One step's rows: run time ``t`` (s) and the vehicles' states."""
-        if not self.enabled:
-            return
-        n = len(codes)
-        a = self._rows
-        b = a + n
-        if b > len(self._num):
-            self._grow(b)
-        num = self._num[a:b]
-        num[:, 0] = t
-        num[:, 1:3] = pos
-        num[:, 3] = heading
-        num[:, 4] = speed
-        num[:, 5] = s
-        num[:, 6] = command
-        self._zone[a:b] = zone
-        self._vehicle[a:b] = codes
-        self._rows = b
+        """One step's rows: run time ``t`` (s) and the vehicles' states (arrays in
+        roster order: codes from :meth:`codes`, m, rad, m/s, m, zone, m/s)."""
+        if self.enabled:
+            self._steps.append((t, codes, pos, heading, speed, s, zone, command))
 
     def time_step(self, sumo_step: float, loop: float) -> None:
         """Wall times (s) of one step: SUMO's simulationStep and the loop's own work."""
-        if self._steps == len(self._timing):
-            self._timing = np.concatenate((self._timing, np.empty_like(self._timing)))
-        self._timing[self._steps] = sumo_step, loop
-        self._steps += 1
+        self._timing.append((sumo_step, loop))
 
     def timing(self) -> dict[str, np.ndarray]:
-        t = self._timing[: self._steps]
+        t = np.array(self._timing, dtype=float).reshape(-1, 2)
         return {"sumo_step": t[:, 0].copy(), "loop": t[:, 1].copy()}
 
     def table(self) -> pd.DataFrame:
         """The trajectory table (columns :data:`COLUMNS`), rows in step order and,
         within a step, in order of departure."""
-        r = self._rows
-        num = self._num[:r]
+        if not self._steps:
+            return pd.DataFrame({c: np.array([], dtype=float) for c in COLUMNS}).astype(
+                {"vehicle": object, "zone": np.int8}
+            )
+        t, codes, pos, heading, speed, s, zone, command = zip(*self._steps, strict=True)
+        pos_all = np.concatenate(pos)
         names = np.array(self._names, dtype=object)
         return pd.DataFrame(
             {
-                "time": num[:, 0].copy(),
-                "vehicle": names[self._vehicle[:r]] if r else np.array([], dtype=object),
-                "x": num[:, 1].copy(),
-                "y": num[:, 2].copy(),
-                "heading": num[:, 3].copy(),
-                "speed": num[:, 4].copy(),
-                "s": num[:, 5].copy(),
-                "zone": self._zone[:r].copy(),
-                "command": num[:, 6].copy(),
+                "time": np.repeat(t, [len(c) for c in codes]),
+                "vehicle": names[np.concatenate(codes)],
+                "x": pos_all[:, 0],
+                "y": pos_all[:, 1],
+                "heading": np.concatenate(heading),
+                "speed": np.concatenate(speed),
+                "s": np.concatenate(s),
+                "zone": np.concatenate(zone).astype(np.int8),
+                "command": np.concatenate(command).astype(float),
             }
         )

@@ -25,16 +25,17 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from braid_controller.observation import EXECUTION, Observation
+from braid_controller.observation import Observation
 
 from .collisions import Collision, CollisionLog
-from .junction import Junction
+from .junction import Junction, arc_lengths
 from .recorder import Recorder
 from .result import RunResult
 from .session import SessionOptions, SumoSession
 from .vehicles import (
     ControllerFactory,
     Fleet,
+    LiveVehicle,
     Roster,
     SumoNative,
     VehicleSpec,
@@ -72,8 +73,7 @@ def run(
     fleet = Fleet(junction, vehicles, controller_factory)
     dt = float(cfg.options.step_length)
     wall0 = time.perf_counter()
-    steps = int(math.ceil(cfg.time_limit / dt)) + 2
-    loop = _Loop(junction, dt, Recorder(steps, cfg.record_trajectories, len(vehicles)))
+    loop = _Loop(junction, dt, Recorder(cfg.record_trajectories))
     with SumoSession(junction.net_path, cfg.options) as ses:
         fleet.insert(ses)
         t, timeout = loop.run(ses, fleet, cfg.time_limit)
@@ -151,74 +151,80 @@ class _Loop:
     def _step(self, ses: SumoSession, roster: Roster, codes: np.ndarray, t: float) -> float:
         """States, collisions, decisions and recording of one step; returns the
         time spent inside controllers' ``decide``."""
-        ids, lv = roster.ids, roster.vehicles
+        ids = roster.ids
         pos, heading, speed, lanes, lane_pos = ses.read_states(ids)
-        s = np.array([x.arc_length(lanes[k], lane_pos[k], pos[k]) for k, x in enumerate(lv)])
-        zone = (s >= roster.entry).astype(np.int8)
+        s = np.array(arc_lengths(roster.movements, lanes, lane_pos, pos))
+        executing = s >= roster.entry  # NaN (no movement) never is
+        zone = executing.view(np.int8)  # NEGOTIATION 0, EXECUTION 1
         ii, jj = roster.overlaps(pos, heading)
         if len(ii):
             self.collisions.add_overlaps(ii, jj, ids, pos, t)
         sumo_now = ses.collisions()
         if sumo_now:
             self.collisions.add_sumo(sumo_now, ids, pos, t)
-        spent = self._decide(ses, roster, t, pos, heading, speed, s, zone)
-        self.recorder.record(t, codes, pos, heading, speed, s, zone, [x.command for x in lv])
-        return spent
-
-    def _decide(self, ses, roster, t, pos, heading, speed, s, zone) -> float:
-        """Ask every controller for its speed; returns the time spent in ``decide``."""
+        spent = 0.0
+        if roster.driven:
+            revealed = roster.revealed(executing)  # paths are known in the box
+            spent = self._decide(ses, roster, t, pos, heading, speed, s, zone, revealed)
         for k, x in roster.native:
             x.command = float(speed[k])
-        if not roster.driven:
-            return 0.0
+        self.recorder.record(
+            t, codes, pos, heading, speed, s, zone, [x.command for x in roster.vehicles]
+        )
+        return spent
+
+    def _decide(self, ses, roster, t, pos, heading, speed, s, zone, revealed) -> float:
+        """Ask every controller for its speed; returns the time spent in ``decide``."""
         true_mv = roster.true_movement
-        revealed = np.where(zone >= EXECUTION, true_mv, -1)
+        ids, approach, movements, dt = roster.ids, roster.approach, self.movements, self.dt
         spent = 0.0
         clock = time.perf_counter
-        for d in roster.driven:
+        for k, x, controller, limit, sees_true_paths, movement_index in roster.driven:
             obs = Observation(
                 time=t,
-                ego=d.k,
-                ids=roster.ids,
+                ego=k,
+                ids=ids,
                 position=pos,
                 heading=heading,
                 speed=speed,
                 s=s,
                 zone=zone,
-                approach=roster.approach,
-                own_movement=int(true_mv[d.k]),
+                approach=approach,
+                own_movement=movement_index,
                 known_movement=revealed,
-                movements=self.movements,
-                true_movement=true_mv if d.sees_true_paths else None,
-                step_length=self.dt,
+                movements=movements,
+                true_movement=true_mv if sees_true_paths else None,
+                step_length=dt,
             )
             c0 = clock()
-            u = d.controller.decide(obs)
+            u = controller.decide(obs)
             spent += clock() - c0
-            self._apply(ses, d.vehicle, u, d.limit, t)
+            if type(u) is not float or not (0.0 <= u <= limit):
+                u = self._checked(x, u, limit, t)
+            if u != x.command:  # SUMO keeps a set speed until it is changed
+                x.command = u
+                ses.set_speed(x.id, u)
         return spent
 
-    def _apply(self, ses: SumoSession, x, u: object, limit: float, t: float) -> None:
-        """Command ``u`` (m/s) if it is a valid speed, else record a fault and hold."""
-        if type(u) is not float:
-            try:
-                u = float(u)  # type: ignore[arg-type]
-            except (TypeError, ValueError):
-                u = math.nan
-        if not (0.0 <= u <= limit):  # also catches NaN
-            self.faults.append(
-                {
-                    "time": t,
-                    "vehicle": x.id,
-                    "value": repr(u),
-                    "reason": f"command must be finite and in [0, {limit:g}] m/s; "
-                    f"held {x.command:g} m/s",
-                }
-            )
-            u = x.command
-        if u != x.command:  # SUMO keeps a set speed until it is changed
-            x.command = u
-            ses.set_speed(x.id, u)
+    def _checked(self, x: LiveVehicle, u: object, limit: float, t: float) -> float:
+        """``u`` as a speed command (m/s) if it is a valid one, else a recorded
+        fault and the vehicle's last command (held)."""
+        try:
+            v = float(u)  # type: ignore[arg-type]
+        except (TypeError, ValueError):
+            v = math.nan
+        if 0.0 <= v <= limit:  # also refuses NaN
+            return v
+        self.faults.append(
+            {
+                "time": t,
+                "vehicle": x.id,
+                "value": repr(v),
+                "reason": f"command must be finite and in [0, {limit:g}] m/s; "
+                f"held {x.command:g} m/s",
+            }
+        )
+        return x.command
 
 
 __all__ = [

@@ -11,9 +11,9 @@ open; parallel experiments need one process each.
 
 from __future__ import annotations
 
+import math
 import os
 from dataclasses import dataclass, field
-from itertools import chain
 from pathlib import Path
 from typing import Any
 
@@ -26,6 +26,8 @@ from .vehicles import VehicleType
 
 SUBSCRIBED = (tc.VAR_POSITION, tc.VAR_ANGLE, tc.VAR_SPEED, tc.VAR_LANE_ID, tc.VAR_LANEPOSITION)
 _POS, _ANGLE, _SPEED = tc.VAR_POSITION, tc.VAR_ANGLE, tc.VAR_SPEED
+_LANE, _LANEPOS = tc.VAR_LANE_ID, tc.VAR_LANEPOSITION
+_RAD = math.pi / 180.0
 # The open session of this process (at most one: libsumo's own limit).
 _ACTIVE: list[SumoSession] = []
 
@@ -273,16 +275,20 @@ class SumoSession:
         (front bumper), heading (n,) rad CCW from east, speed (n,) m/s, lane ids
         (list), lane positions (list, m)."""
         res = self._api.vehicle.getAllSubscriptionResults()
-        rows = [res[v] for v in ids]
-        # one conversion for all numbers: numpy calls dominate at a few vehicles
-        flat = np.fromiter(
-            chain.from_iterable((*r[_POS], r[_ANGLE], r[_SPEED]) for r in rows),
-            dtype=float,
-            count=4 * len(rows),
-        ).reshape(-1, 4)
-        pos = flat[:, :2].copy()  # contiguous: viewable as complex
-        heading = (90.0 - flat[:, 2]) * (np.pi / 180.0)
-        speed = flat[:, 3]
-        lane_pos = [r[tc.VAR_LANEPOSITION] for r in rows]
-        lanes = [r[tc.VAR_LANE_ID] for r in rows]
-        return pos, heading, speed, lanes, lane_pos
+        # plain Python lists, then one array each: at a few vehicles the cost is
+        # the number of numpy calls, not the arithmetic (the heading conversion
+        # is the same IEEE arithmetic either way)
+        xy: list = []
+        heading: list[float] = []
+        speed: list[float] = []
+        lanes: list[str] = []
+        lane_pos: list[float] = []
+        for v in ids:
+            r = res[v]
+            xy.append(r[_POS])
+            heading.append((90.0 - r[_ANGLE]) * _RAD)
+            speed.append(r[_SPEED])
+            lanes.append(r[_LANE])
+            lane_pos.append(r[_LANEPOS])
+        pos = np.array(xy, dtype=float) if xy else np.empty((0, 2))  # (n, 2) contiguous
+        return pos, np.array(heading), np.array(speed), lanes, lane_pos

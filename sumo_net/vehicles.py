@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
@@ -25,6 +25,8 @@ if TYPE_CHECKING:
 
 #: Commands above this (m/s) are refused as absurd, whatever the vehicle type.
 MAX_COMMAND = 70.0
+#: Up to this many vehicles the per-step bumper pre-check runs in plain Python.
+_PYTHON_PAIRS_MAX = 8
 
 
 @dataclass(frozen=True)
@@ -150,23 +152,18 @@ class LiveVehicle:
         """Arc length (m) where it enters the junction (inf: it never does)."""
         return self.movement.entry_s if self.movement else math.inf
 
-    def arc_length(self, lane: str, lane_pos: float, pos: np.ndarray) -> float:
-        """Arc length (m) along its movement (NaN without one)."""
-        if self.movement is None:
-            return math.nan
-        return self.movement.arc_length(lane, lane_pos, pos)
 
-
-@dataclass(frozen=True)
-class Driven:
+class Driven(NamedTuple):
     """A vehicle whose speed its controller decides: roster index ``k``, the
-    command limit (m/s) and whether it sees the others' true paths."""
+    command limit (m/s), whether it sees the others' true paths and its
+    movement's index (-1: none). A tuple, unpacked once per decision."""
 
     k: int
     vehicle: LiveVehicle
     controller: Controller
     limit: float
     sees_true_paths: bool
+    movement_index: int
 
 
 class Roster:
@@ -179,6 +176,7 @@ class Roster:
         self.ids = tuple(x.id for x in vehicles)
         self.n = len(vehicles)
         self.entry = np.array([x.entry_s for x in vehicles])
+        self.movements = [x.movement for x in vehicles]
         self.length = np.array([x.vtype.length for x in vehicles])
         self.width = np.array([x.vtype.width for x in vehicles])
         self.i, self.j = np.triu_indices(self.n, 1)
@@ -187,7 +185,12 @@ class Roster:
         radius = 0.5 * np.hypot(self.length, self.width) + 0.5 * self.length
         self.reach = radius[:, None] + radius[None, :]
         np.fill_diagonal(self.reach, -1.0)
+        self.reach2_pairs = [
+            (i, j, float(self.reach[i, j]) ** 2)
+            for i, j in zip(self.i.tolist(), self.j.tolist(), strict=True)
+        ]
         self.true_movement = np.array([x.movement.index if x.movement else -1 for x in vehicles])
+        self._revealed: tuple[bytes, np.ndarray] | None = None
         self.approach = tuple(x.movement.from_lane if x.movement else "" for x in vehicles)
         self.driven = [
             Driven(
@@ -196,6 +199,7 @@ class Roster:
                 x.controller,
                 min(MAX_COMMAND, x.vtype.max_speed),
                 bool(x.controller.sees_true_paths),
+                x.movement.index if x.movement else -1,
             )
             for k, x in enumerate(vehicles)
             if x.controller is not None and not isinstance(x.controller, SumoNative)
@@ -206,15 +210,37 @@ class Roster:
             if x.controller is None or isinstance(x.controller, SumoNative)
         ]
 
+    def revealed(self, executing: np.ndarray) -> np.ndarray:
+        """Movement index of every vehicle in the execution zone, -1 elsewhere
+        (what every observer may know). It changes only when a vehicle enters
+        the junction, so the last array is reused while ``executing`` is the same
+        (observations treat it as read-only)."""
+        key = executing.tobytes()
+        if self._revealed is None or self._revealed[0] != key:
+            self._revealed = (key, np.where(executing, self.true_movement, -1))
+        return self._revealed[1]
+
     def overlaps(self, pos: np.ndarray, heading: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Overlapping footprint pairs; far pairs are rejected on the circles
-        around the footprint centres before the exact test."""
-        if len(self.i) == 0:
-            return self.i, self.j
-        front = pos.view(np.complex128)[:, 0]  # (n,) x + iy, no copy
-        if not (np.abs(np.subtract.outer(front, front)) < self.reach).any():
+        """Overlapping footprint pairs; far pairs are rejected on the front
+        bumpers' distance before the exact test."""
+        if self.n < 2 or not self._any_close(pos):
             return self.i[:0], self.j[:0]
         return overlapping_pairs(pos, heading, self.length, self.width)
+
+    def _any_close(self, pos: np.ndarray) -> bool:
+        """Whether any two front bumpers are within reach of an overlap. In plain
+        Python up to a few vehicles (a handful of float operations per pair
+        beats four numpy calls), vectorised above."""
+        if self.n > _PYTHON_PAIRS_MAX:
+            front = pos.view(np.complex128)[:, 0]  # (n,) x + iy, no copy
+            return bool((np.abs(np.subtract.outer(front, front)) < self.reach).any())
+        xy = pos.tolist()
+        for i, j, r2 in self.reach2_pairs:
+            dx = xy[i][0] - xy[j][0]
+            dy = xy[i][1] - xy[j][1]
+            if dx * dx + dy * dy < r2:
+                return True
+        return False
 
 
 class Fleet:

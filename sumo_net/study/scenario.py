@@ -232,10 +232,43 @@ def load_scenario(path: str | Path) -> Scenario:
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise ScenarioError(f"{path}: not valid TOML: {exc}") from exc
     v = Validator(path)
-    v.table(data, "", _TOP)
+    v.table(data, "", _TOP)  # sections are checked in the order of the file format
     name = v.string(data, "name", "name", path.stem)
     description = v.string(data, "description", "description", "")
+    network = _network(v, data, path)
+    vt = v.table(data.get("vehicle_type", {}), "vehicle_type", _VTYPE)
+    length = v.number(vt, "length", "vehicle_type.length", 4.7, 0, 30, lo_open=True)
+    width = v.number(vt, "width", "vehicle_type.width", 1.7, 0, 5, lo_open=True)
+    vehicles = _vehicles(v, data)
+    condition, params = _controller(v, data)
+    sweep = _sweep(v, data, [x.id for x in vehicles])
+    run = v.table(data.get("run", {}), "run", _RUN)
+    seed = v.integer(run, "seed", "run.seed", 0)
+    time_limit = v.number(run, "time_limit", "run.time_limit", 60.0, 0, 3600, lo_open=True)
+    step = v.number(run, "step_length", "run.step_length", 0.1, 0.001, 1.0)
+    out = v.table(data.get("outputs", {}), "outputs", _OUTPUTS)
+    return Scenario(
+        name=name,
+        source=path,
+        description=description,
+        network=network,
+        vehicle_length=length,
+        vehicle_width=width,
+        vehicles=vehicles,
+        condition=condition,
+        params=params,
+        sweep=sweep,
+        seed=seed,
+        time_limit=time_limit,
+        step_length=step,
+        trajectories=v.boolean(out, "trajectories", "outputs.trajectories", False),
+        fcd=v.boolean(out, "fcd", "outputs.fcd", False),
+        tripinfo=v.boolean(out, "tripinfo", "outputs.tripinfo", False),
+    )
 
+
+def _network(v: Validator, data: dict, path: Path) -> NetworkSpec:
+    """The [network] table."""
     net = v.table(data.get("network", {}), "network", _NETWORK)
     kind = v.string(net, "kind", "network.kind", "four_way", ("four_way", "junction", "file"))
     arms: tuple = ()
@@ -265,7 +298,7 @@ def load_scenario(path: str | Path) -> Scenario:
         if not p.is_file():
             raise v.fail("network.path", f"network file {p} not found")
         net_path = str(p)
-    network = NetworkSpec(
+    return NetworkSpec(
         kind=kind,
         approach_length=v.number(
             net, "approach_length", "network.approach_length", 50.0, 0, 10_000, lo_open=True
@@ -280,10 +313,9 @@ def load_scenario(path: str | Path) -> Scenario:
         unsignalize=v.boolean(net, "unsignalize", "network.unsignalize", False),
     )
 
-    vt = v.table(data.get("vehicle_type", {}), "vehicle_type", _VTYPE)
-    length = v.number(vt, "length", "vehicle_type.length", 4.7, 0, 30, lo_open=True)
-    width = v.number(vt, "width", "vehicle_type.width", 1.7, 0, 5, lo_open=True)
 
+def _vehicles(v: Validator, data: dict) -> tuple[VehicleEntry, ...]:
+    """The [[vehicles]] tables."""
     raw_vehicles = data.get("vehicles")
     if not isinstance(raw_vehicles, list) or not raw_vehicles:
         raise v.fail("vehicles", "must be a non-empty array of tables ([[vehicles]])")
@@ -305,7 +337,11 @@ def load_scenario(path: str | Path) -> Scenario:
     ids = [x.id for x in vehicles]
     if len(set(ids)) != len(ids):
         raise v.fail("vehicles", f"vehicle ids must be unique, got {ids}")
+    return tuple(vehicles)
 
+
+def _controller(v: Validator, data: dict) -> tuple[str, dict]:
+    """The [controller] table: condition and BraidConfig parameters."""
     ctl = v.table(data.get("controller", {}), "controller", _CONTROLLER)
     condition = v.string(ctl, "condition", "controller.condition", "C2", conditions.names())
     params = dict(v.table(ctl.get("params", {}), "controller.params", _PARAMS))
@@ -314,7 +350,11 @@ def load_scenario(path: str | Path) -> Scenario:
     except (TypeError, ValueError) as exc:
         raise v.fail("controller.params", str(exc)) from exc
     params = _coerce_params(params)
+    return condition, params
 
+
+def _sweep(v: Validator, data: dict, ids: list[str]) -> tuple:
+    """The [sweep] table: (field, values) pairs in file order."""
     sweep = []
     raw_sweep = data.get("sweep", {})
     if not isinstance(raw_sweep, dict):
@@ -350,32 +390,7 @@ def load_scenario(path: str | Path) -> Scenario:
             if bad:
                 raise v.fail(full, f"values must be positive numbers, got {bad[0]!r}")
         sweep.append((key, values))
-
-    run = v.table(data.get("run", {}), "run", _RUN)
-    seed = v.integer(run, "seed", "run.seed", 0)
-    time_limit = v.number(run, "time_limit", "run.time_limit", 60.0, 0, 3600, lo_open=True)
-    step = v.number(run, "step_length", "run.step_length", 0.1, 0.001, 1.0)
-
-    out = v.table(data.get("outputs", {}), "outputs", _OUTPUTS)
-    sc = Scenario(
-        name=name,
-        source=path,
-        description=description,
-        network=network,
-        vehicle_length=length,
-        vehicle_width=width,
-        vehicles=tuple(vehicles),
-        condition=condition,
-        params=params,
-        sweep=tuple(sweep),
-        seed=seed,
-        time_limit=time_limit,
-        step_length=step,
-        trajectories=v.boolean(out, "trajectories", "outputs.trajectories", False),
-        fcd=v.boolean(out, "fcd", "outputs.fcd", False),
-        tripinfo=v.boolean(out, "tripinfo", "outputs.tripinfo", False),
-    )
-    return sc
+    return tuple(sweep)
 
 
 def _coerce_params(params: dict) -> dict:
