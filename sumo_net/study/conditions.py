@@ -91,7 +91,7 @@ for _jt, _what in (
     register(
         Condition(
             f"SUMO-{_jt}",
-            f"SUMO's own driver model on a {_jt} junction ({_what})",
+            f"SUMO's own driver model, junction type {_jt}: {_what}",
             _sumo,
             junction_type=_jt,
             paper=True,
