@@ -1,8 +1,9 @@
 """What a controller sees and what it returns: plain data, no simulator handle.
 
-The co-simulation runtime (``sumo_net.runtime``) builds one :class:`Observation`
-per controlled vehicle and decision, and calls its controller's ``decide``; the
-controller returns a speed (m/s). Because nothing here refers to SUMO, the same
+The co-simulation runtime (``sumo_net.runtime``) builds one :class:`Scene` per
+step and one :class:`Observation` (the scene from one vehicle's seat) per
+controlled vehicle, and calls its controller's ``decide``; the controller returns
+a speed (m/s). Because nothing here refers to SUMO, the same
 controllers can be tested on synthetic observations or driven by another
 simulator.
 
@@ -26,53 +27,107 @@ NEGOTIATION, EXECUTION, DONE = 0, 1, 2
 ZONE_NAMES = ("negotiation", "execution", "done")
 
 
+# not frozen: a frozen dataclass pays object.__setattr__ per field, once per step
 @dataclass(slots=True, kw_only=True)
-class Observation:
-    """The world as vehicle ``ego`` sees it at one decision.
+class Scene:
+    """The vehicles in the simulation at one step, as every observer sees them
+    (one Scene per step, shared by all the step's observations).
 
-    Arrays are indexed by vehicle, in the order of ``ids`` (the vehicles currently
-    in the simulation). ``own_movement`` is the index (into ``movements``) of the
-    ego's own movement. ``known_movement[j]`` is j's movement index once j is in the
-    execution zone (the paper: paths are revealed on entering the junction), else
-    -1; use :meth:`known` for the ego's view including its own movement.
-    ``true_movement`` holds everybody's true movement and
-    is given only to controllers that declare ``sees_true_paths`` (conditions C3,
-    C5); otherwise it is ``None``. Treat it as read-only: the arrays are shared
-    by all vehicles' observations of one step.
+    Arrays are indexed by vehicle, in the order of ``ids``. ``known_movement[j]``
+    is j's movement index once j is in the execution zone (the paper: paths are
+    revealed on entering the junction), else -1. Treat the arrays as read-only.
     """
 
-    time: float
-    ego: int
+    time: float  # s since the run started
     ids: tuple[str, ...]
-    position: np.ndarray  # (n, 2) m
+    position: np.ndarray  # (n, 2) m, front bumpers
     heading: np.ndarray  # (n,) rad
     speed: np.ndarray  # (n,) m/s
-    s: np.ndarray  # (n,) m along own path
+    s: np.ndarray  # (n,) m along each vehicle's own path (NaN: no path through the junction)
     zone: np.ndarray  # (n,) int: NEGOTIATION, EXECUTION, DONE
     approach: tuple[str, ...]  # (n,) approach lane id of each vehicle (observable)
-    own_movement: int
     known_movement: np.ndarray  # (n,) int, -1 where unknown
-    movements: tuple[PathGeometry, ...]
+    movements: tuple[PathGeometry, ...]  # the junction's paths, movements[k].index == k
+    step_length: float = 0.1  # s
+
+
+@dataclass(slots=True, kw_only=True)
+class Observation:
+    """The world as vehicle ``ego`` (an index into the scene's vehicles) sees it
+    at one decision: the step's :class:`Scene`, the index (into ``movements``)
+    of the ego's own movement and, only for controllers that declare
+    ``sees_true_paths`` (conditions C3, C5), everybody's true movement
+    (otherwise None). The scene's fields read as the observation's own
+    (``obs.position``, ``obs.speed``, ...); use :meth:`known` for the ego's view
+    of the movements including its own.
+    """
+
+    scene: Scene
+    ego: int
+    own_movement: int
     true_movement: np.ndarray | None = None
-    step_length: float = 0.1
+
+    @property
+    def time(self) -> float:
+        return self.scene.time
+
+    @property
+    def ids(self) -> tuple[str, ...]:
+        return self.scene.ids
+
+    @property
+    def position(self) -> np.ndarray:
+        return self.scene.position
+
+    @property
+    def heading(self) -> np.ndarray:
+        return self.scene.heading
+
+    @property
+    def speed(self) -> np.ndarray:
+        return self.scene.speed
+
+    @property
+    def s(self) -> np.ndarray:
+        return self.scene.s
+
+    @property
+    def zone(self) -> np.ndarray:
+        return self.scene.zone
+
+    @property
+    def approach(self) -> tuple[str, ...]:
+        return self.scene.approach
+
+    @property
+    def known_movement(self) -> np.ndarray:
+        return self.scene.known_movement
+
+    @property
+    def movements(self) -> tuple[PathGeometry, ...]:
+        return self.scene.movements
+
+    @property
+    def step_length(self) -> float:
+        return self.scene.step_length
 
     @property
     def ego_id(self) -> str:
-        return self.ids[self.ego]
+        return self.scene.ids[self.ego]
 
     @property
     def n(self) -> int:
-        return len(self.ids)
+        return len(self.scene.ids)
 
     def known(self) -> np.ndarray:
         """Movement index per vehicle as the ego may know it (-1: unknown)."""
-        k = self.known_movement.copy()
+        k = self.scene.known_movement.copy()
         k[self.ego] = self.own_movement
         return k
 
     def movements_from(self, approach_lane: str) -> list[int]:
         """Indices of the movements that start on ``approach_lane``."""
-        return movements_from(self.movements, approach_lane)
+        return movements_from(self.scene.movements, approach_lane)
 
 
 @runtime_checkable

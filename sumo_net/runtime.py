@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from braid_controller.observation import Observation
+from braid_controller.observation import Observation, Scene
 
 from .collisions import Collision, CollisionLog
 from .junction import Junction, arc_lengths
@@ -176,25 +176,27 @@ class _Loop:
     def _decide(self, ses, roster, t, pos, heading, speed, s, zone, revealed) -> float:
         """Ask every controller for its speed; returns the time spent in ``decide``."""
         true_mv = roster.true_movement
-        ids, approach, movements, dt = roster.ids, roster.approach, self.movements, self.dt
+        scene = Scene(
+            time=t,
+            ids=roster.ids,
+            position=pos,
+            heading=heading,
+            speed=speed,
+            s=s,
+            zone=zone,
+            approach=roster.approach,
+            known_movement=revealed,
+            movements=self.movements,
+            step_length=self.dt,
+        )
         spent = 0.0
         clock = time.perf_counter
         for k, x, controller, limit, sees_true_paths, movement_index in roster.driven:
             obs = Observation(
-                time=t,
+                scene=scene,
                 ego=k,
-                ids=ids,
-                position=pos,
-                heading=heading,
-                speed=speed,
-                s=s,
-                zone=zone,
-                approach=approach,
                 own_movement=movement_index,
-                known_movement=revealed,
-                movements=movements,
                 true_movement=true_mv if sees_true_paths else None,
-                step_length=dt,
             )
             c0 = clock()
             u = controller.decide(obs)

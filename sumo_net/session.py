@@ -229,7 +229,8 @@ class SumoSession:
     def collisions(self) -> list[tuple[str, str]]:
         """SUMO's collision records of the last step as (collider, victim) ids
         (SUMO repeats a record every step an overlap lasts)."""
-        return [(c.collider, c.victim) for c in self._api.simulation.getCollisions()]
+        records = self._api.simulation.getCollisions()
+        return [(c.collider, c.victim) for c in records] if records else []
 
     # -- one vehicle --------------------------------------------------------------
 

@@ -12,7 +12,7 @@ from braid_controller.belief import beliefs, braid_classes, collision_probabilit
 from braid_controller.braids import crossing_words, crossing_words_projected
 from braid_controller.config import BraidConfig, draw_p_high
 from braid_controller.geometry import Polyline
-from braid_controller.observation import EXECUTION, NEGOTIATION, Observation
+from braid_controller.observation import EXECUTION, NEGOTIATION, Observation, Scene
 from braid_controller.policy import BraidController, make_controller
 from braid_controller.rollouts import AgentOptions, build_rollouts, min_distance
 
@@ -137,9 +137,8 @@ def test_rollout_enumeration_weights_and_dmin():
 
 def obs_for(ego, s, speed, zone, movements, approach, known, true=None, ids=None):
     n = len(s)
-    return Observation(
+    scene = Scene(
         time=0.0,
-        ego=ego,
         ids=tuple(ids or [f"v{k}" for k in range(n)]),
         position=np.zeros((n, 2)),
         heading=np.zeros(n),
@@ -147,11 +146,11 @@ def obs_for(ego, s, speed, zone, movements, approach, known, true=None, ids=None
         s=np.asarray(s, float),
         zone=np.asarray(zone),
         approach=tuple(approach),
-        own_movement=known[ego] if known[ego] >= 0 else 0,
         known_movement=np.asarray([k if j != ego else -1 for j, k in enumerate(known)]),
         movements=tuple(movements),
-        true_movement=true,
     )
+    own = known[ego] if known[ego] >= 0 else 0
+    return Observation(scene=scene, ego=ego, own_movement=own, true_movement=true)
 
 
 def test_paths_revealed_collapse_hypotheses():
