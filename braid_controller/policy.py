@@ -18,6 +18,7 @@ Modelling choices where the paper is silent (see also BraidConfig):
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
@@ -86,6 +87,8 @@ class BraidController:
         self.sees_true_paths = self.config.true_paths
         self.command = self.v_high
         self.counts = DecisionStats()
+        #: wall time (ms) of every decision made (for the decision-time measures)
+        self.decision_times_ms: list[float] = []
         self.last: Decision | None = None
         self._v_seen: dict[str, float] = {}
         self._atlas: tuple[object, PathAtlas] | None = None
@@ -94,7 +97,11 @@ class BraidController:
     def stats(self) -> dict[str, float | int]:
         """Plain-data statistics of this controller's run: the decision counts of
         :class:`DecisionStats` and its ``p_high``."""
-        return {**asdict(self.counts), "p_high": self.p_high}
+        return {
+            **asdict(self.counts),
+            "p_high": self.p_high,
+            "decision_time_ms": list(self.decision_times_ms),
+        }
 
     def decide(self, obs: Observation) -> float:
         k = obs.ego
@@ -152,6 +159,12 @@ class BraidController:
         """Make one decision now (whatever the zone and decision period): build
         the rollouts, the beliefs and entropies of both options, and return the
         chosen speed (m/s); :attr:`last` keeps the details."""
+        t0 = time.perf_counter()
+        choice = self._decision(obs)
+        self.decision_times_ms.append((time.perf_counter() - t0) * 1e3)
+        return choice
+
+    def _decision(self, obs: Observation) -> float:
         cfg = self.config
         agents, k = self.agents(obs)
         angle = obs.movements[obs.own_movement].projection_angle + cfg.tilt

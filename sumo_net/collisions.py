@@ -9,7 +9,7 @@ axis theorem); touching without interior overlap is not a collision.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -72,16 +72,23 @@ def overlapping_pairs(
     return i[hit], j[hit]
 
 
+#: Kinds of collision: in the junction (or between different approach lanes),
+#: one behind the other on an approach lane or exit, or at a vehicle's insertion.
+KINDS = ("junction", "rear_end", "insertion")
+
+
 @dataclass(frozen=True)
 class Collision:
     """A pair of vehicles whose footprints first overlapped at ``time`` (s) around
-    ``x``, ``y`` (m, midpoint of their front bumpers)."""
+    ``x``, ``y`` (m, midpoint of their front bumpers); ``kind`` one of
+    :data:`KINDS`."""
 
     a: str
     b: str
     time: float
     x: float
     y: float
+    kind: str = "junction"
 
 
 class CollisionLog:
@@ -95,19 +102,31 @@ class CollisionLog:
         self._sumo_seen: set[frozenset[str]] = set()
 
     def add_overlaps(
-        self, ii: np.ndarray, jj: np.ndarray, ids: Sequence[str], pos: np.ndarray, t: float
+        self,
+        ii: np.ndarray,
+        jj: np.ndarray,
+        ids: Sequence[str],
+        pos: np.ndarray,
+        t: float,
+        kind: Callable[[int, int], str],
     ) -> None:
-        """Overlapping pairs (index arrays into ``ids``) at run time ``t`` (s)."""
+        """Overlapping pairs (index arrays into ``ids``) at run time ``t`` (s);
+        ``kind(i, j)`` classifies a pair."""
         for i, j in zip(ii.tolist(), jj.tolist(), strict=True):
             key = frozenset((ids[i], ids[j]))
             if key not in self._ours_seen:
                 self._ours_seen.add(key)
                 mid = 0.5 * (pos[i] + pos[j])
                 a, b = sorted(key)
-                self.ours.append(Collision(a, b, t, float(mid[0]), float(mid[1])))
+                self.ours.append(Collision(a, b, t, float(mid[0]), float(mid[1]), kind(i, j)))
 
     def add_sumo(
-        self, records: Sequence[tuple[str, str]], ids: Sequence[str], pos: np.ndarray, t: float
+        self,
+        records: Sequence[tuple[str, str]],
+        ids: Sequence[str],
+        pos: np.ndarray,
+        t: float,
+        kind: Callable[[int, int], str],
     ) -> None:
         """SUMO's (collider, victim) records: it repeats one every step an overlap
         lasts, so the first per pair is kept."""
@@ -117,8 +136,10 @@ class CollisionLog:
                 self._sumo_seen.add(key)
                 a, b = sorted(key)
                 if a in ids and b in ids:
-                    mid = 0.5 * (pos[ids.index(a)] + pos[ids.index(b)])
-                    x, y = float(mid[0]), float(mid[1])
+                    i, j = ids.index(a), ids.index(b)
+                    mid = 0.5 * (pos[i] + pos[j])
+                    x, y, k = float(mid[0]), float(mid[1]), kind(i, j)
                 else:
                     x = y = math.nan
-                self.sumo.append(Collision(a, b, t, x, y))
+                    k = "junction"
+                self.sumo.append(Collision(a, b, t, x, y, k))

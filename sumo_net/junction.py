@@ -36,6 +36,8 @@ from .errors import NetworkError
 STRAIGHT_LIMIT_DEG = 45.0
 #: Paths closer than this (m, a car width) conflict.
 CAR_WIDTH = 1.7
+#: SUMO's vehicle class of a passenger car (what movements are for by default).
+DEFAULT_VCLASS = "passenger"
 
 
 @dataclass(frozen=True)
@@ -70,6 +72,8 @@ class Movement:
     heading: float
     lateral_axis: np.ndarray = field(repr=False)
     max_gap: float = 0.0
+    #: speed limit (m/s) of the approach lane
+    speed_limit: float = math.inf
 
     @property
     def id(self) -> str:
@@ -156,7 +160,14 @@ class Junction:
     type: str
     shape: Polygon
     movements: list[Movement]
+    vclass: str = DEFAULT_VCLASS
     _conflicts: pd.DataFrame | None = field(default=None, repr=False)
+
+    @property
+    def signalized(self) -> bool:
+        """Whether a traffic light controls the junction (braid-controlled cars
+        ignore signals: such a junction must be unsignalized first)."""
+        return is_signalized(self.type)
 
     @property
     def movement_tuple(self) -> tuple[Movement, ...]:
@@ -253,17 +264,29 @@ def read_net(path: Path) -> sumolib.net.Net:
         raise NetworkError(f"{path} could not be read as a SUMO network: {exc}") from exc
 
 
-def _real_incoming(node) -> list:
-    return [e for e in node.getIncoming() if e.getFunction() != "internal"]
+def _road_incoming(node, vclass: str) -> list:
+    """Incoming roads of a node that ``vclass`` may drive on: normal edges (not
+    internal lanes, pedestrian crossings or walking areas) with a lane that
+    allows the class (so sidewalks, bike-only and rail edges are left out)."""
+    return [
+        e
+        for e in node.getIncoming()
+        if e.getFunction() == "" and any(lane.allows(vclass) for lane in e.getLanes())
+    ]
 
 
-def junction_candidates(net: sumolib.net.Net) -> list[str]:
-    """Ids of the junctions with at least two incoming (non-internal) edges."""
+def junction_candidates(net: sumolib.net.Net, vclass: str = DEFAULT_VCLASS) -> list[str]:
+    """Ids of the junctions with at least two incoming roads for ``vclass``."""
     return sorted(
         n.getID()
         for n in net.getNodes()
-        if n.getType() != "internal" and len(_real_incoming(n)) >= 2
+        if n.getType() != "internal" and len(_road_incoming(n, vclass)) >= 2
     )
+
+
+def is_signalized(junction_type: str) -> bool:
+    """Whether a SUMO junction type is controlled by a traffic light."""
+    return junction_type.startswith("traffic_light")
 
 
 def _wrap(a: float) -> float:
@@ -347,6 +370,7 @@ def _build_movement(index: int, net, conn) -> Movement:
         heading=h_in,
         lateral_axis=lateral_axis(h_in),
         max_gap=max_gap,
+        speed_limit=float(from_lane.getSpeed()),
     )
 
 
@@ -355,11 +379,15 @@ def load_junction(
     junction_id: str | None = None,
     *,
     unsignalize: bool | str = False,
+    vclass: str = DEFAULT_VCLASS,
 ) -> Junction:
     """Load a junction of a ``.net.xml`` / ``.net.xml.gz`` with its movements.
 
-    With no ``junction_id``, take the only junction with at least two incoming
-    edges (else fail listing the candidates). ``unsignalize=True`` (or a junction
+    Movements are the connections a vehicle of SUMO class ``vclass`` may drive:
+    from a lane that allows it to a lane that allows it, on normal roads (never
+    crossings, walking areas, sidewalks or lanes closed to the class). With no
+    ``junction_id``, take the only junction with at least two incoming roads for
+    the class (else fail listing the candidates). ``unsignalize=True`` (or a junction
     type such as ``"right_before_left"``) first rebuilds a copy of the network with
     that junction's traffic light removed and its type set (see
     :func:`sumo_net.unsignalize.unsignalize_net`); the user's file is not touched and
@@ -370,7 +398,7 @@ def load_junction(
 
     source = Path(net_path)
     net = read_net(source)
-    candidates = junction_candidates(net)
+    candidates = junction_candidates(net, vclass)
     if junction_id is None:
         if len(candidates) != 1:
             raise NetworkError(
@@ -390,17 +418,24 @@ def load_junction(
         net = read_net(path)
     node = net.getNode(junction_id)
     movements: list[Movement] = []
-    for edge in sorted(_real_incoming(node), key=lambda e: e.getID()):
+    for edge in sorted(_road_incoming(node, vclass), key=lambda e: e.getID()):
         for lane in edge.getLanes():
+            if not lane.allows(vclass):
+                continue
             for conn in lane.getOutgoing():
-                if conn.getDirection() == "t" or conn.getTo().getFunction() == "internal":
+                if (
+                    conn.getDirection() == "t"
+                    or conn.getTo().getFunction() != ""
+                    or not conn.getToLane().allows(vclass)
+                ):
                     continue
                 movements.append(_build_movement(len(movements), net, conn))
     if len({m.from_edge for m in movements}) < 2:
         raise NetworkError(
-            f"{source}: junction {junction_id!r} has no crossing movements "
-            f"(movements from {len({m.from_edge for m in movements})} approach edge(s); need 2)"
+            f"{source}: junction {junction_id!r} has no crossing movements for vehicle "
+            f"class {vclass!r} (movements from {len({m.from_edge for m in movements})} "
+            "approach edge(s); need 2)"
         )
     shape_pts = node.getShape()
     shape = Polygon(shape_pts) if len(shape_pts) >= 3 else Polygon()
-    return Junction(junction_id, path, source, node.getType(), shape, movements)
+    return Junction(junction_id, path, source, node.getType(), shape, movements, vclass=vclass)

@@ -29,6 +29,8 @@ class RunResult:
     #: per-step wall times (s): "sumo_step" (simulationStep alone) and "loop"
     #: (the runtime's own work in that step, controller decisions excluded)
     timing: dict = field(default_factory=dict, compare=False, repr=False)
+    #: every vehicle seen: its movement id ("" when its route does not cross the junction)
+    movement_of: dict = field(default_factory=dict)
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, RunResult):
@@ -42,6 +44,7 @@ class RunResult:
             "faults",
             "inputs",
             "end_time",
+            "movement_of",
         )
         return all(getattr(self, k) == getattr(other, k) for k in same) and (
             self.trajectories.equals(other.trajectories)
@@ -99,12 +102,12 @@ class RunResult:
         return times, ids, xy
 
     def movement_id(self, vid: str) -> str:
-        """The id of vehicle ``vid``'s movement (for vehicles of the inputs)."""
-        return next(v["movement"] for v in self.inputs["vehicles"] if v["id"] == vid)
+        """The id of vehicle ``vid``'s movement ("" when it has none)."""
+        return self.movement_of[vid]
 
     def collisions_frame(self) -> pd.DataFrame:
         return pd.DataFrame(
-            [c.__dict__ for c in self.collisions], columns=["a", "b", "time", "x", "y"]
+            [c.__dict__ for c in self.collisions], columns=["a", "b", "time", "x", "y", "kind"]
         )
 
     def summary(self) -> dict:

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -42,15 +42,24 @@ from .vehicles import (
     VehicleType,
 )
 
+#: progress(run time s, vehicles in the network, vehicles arrived)
+Progress = Callable[[float, int, int], None]
+
 
 @dataclass
 class RunConfig:
-    """Loop settings: ``time_limit`` (s of run time), ``record_trajectories`` and
-    the SUMO ``options``."""
+    """Loop settings: ``time_limit`` (s of run time: a run with vehicles left
+    then is a timeout), ``end_time`` (s: a scheduled end, e.g. the end of a
+    measurement window; vehicles still in then are no timeout), whether to record
+    trajectories, the SUMO ``options``, and ``progress``, called about every
+    ``progress_every`` s of wall time."""
 
     time_limit: float = 60.0
     record_trajectories: bool = True
     options: SessionOptions = field(default_factory=SessionOptions)
+    end_time: float | None = None
+    progress: Progress | None = None
+    progress_every: float = 2.0
 
 
 def run(
@@ -76,7 +85,7 @@ def run(
     loop = _Loop(junction, dt, Recorder(cfg.record_trajectories))
     with SumoSession(junction.net_path, cfg.options) as ses:
         fleet.insert(ses)
-        t, timeout = loop.run(ses, fleet, cfg.time_limit)
+        t, timeout = loop.run(ses, fleet, cfg)
     return RunResult(
         loop.recorder.table(),
         fleet.depart_time,
@@ -89,6 +98,7 @@ def run(
         t,
         time.perf_counter() - wall0,
         loop.recorder.timing(),
+        fleet.movement_of,
     )
 
 
@@ -125,13 +135,17 @@ class _Loop:
         self.collisions = CollisionLog()
         self.faults: list[dict] = []
 
-    def run(self, ses: SumoSession, fleet: Fleet, time_limit: float) -> tuple[float, bool]:
-        """Step until every vehicle has arrived or ``time_limit`` (s); returns the
-        last run time (s) and whether it timed out."""
+    def run(self, ses: SumoSession, fleet: Fleet, cfg: RunConfig) -> tuple[float, bool]:
+        """Step until every vehicle has arrived, ``cfg.end_time`` or
+        ``cfg.time_limit`` (s); returns the last run time (s) and whether it
+        timed out."""
         clock = time.perf_counter
         roster: Roster | None = None
         codes = np.zeros(0, dtype=np.int32)
         step, t = 0, 0.0
+        self.fleet = fleet
+        end = min(cfg.time_limit, cfg.end_time) if cfg.end_time is not None else cfg.time_limit
+        next_report = clock() + cfg.progress_every
         while True:
             c0 = clock()
             ses.step()
@@ -142,11 +156,16 @@ class _Loop:
             if new is not roster:
                 roster, codes = new, self.recorder.codes(new.ids)
             decide_time = self._step(ses, roster, codes, t) if roster.n else 0.0
-            self.recorder.time_step(c1 - c0, clock() - c1 - decide_time)
+            c2 = clock()
+            self.recorder.time_step(c1 - c0, c2 - c1 - decide_time)
+            if cfg.progress is not None and c2 >= next_report:
+                cfg.progress(t, roster.n, len(fleet.arrival_time))
+                next_report = c2 + cfg.progress_every
             if fleet.done and ses.expected() == 0:
                 return t, False
-            if t >= time_limit - 1e-9:
-                return t, not fleet.done
+            if t >= end - 1e-9:
+                scheduled = cfg.end_time is not None and cfg.end_time <= cfg.time_limit
+                return t, not scheduled and not fleet.done
 
     def _step(self, ses: SumoSession, roster: Roster, codes: np.ndarray, t: float) -> float:
         """States, collisions, decisions and recording of one step; returns the
@@ -158,10 +177,10 @@ class _Loop:
         zone = executing.view(np.int8)  # NEGOTIATION 0, EXECUTION 1
         ii, jj = roster.overlaps(pos, heading)
         if len(ii):
-            self.collisions.add_overlaps(ii, jj, ids, pos, t)
+            self.collisions.add_overlaps(ii, jj, ids, pos, t, self._kind(roster, s, t))
         sumo_now = ses.collisions()
         if sumo_now:
-            self.collisions.add_sumo(sumo_now, ids, pos, t)
+            self.collisions.add_sumo(sumo_now, ids, pos, t, self._kind(roster, s, t))
         spent = 0.0
         if roster.driven:
             revealed = roster.revealed(executing)  # paths are known in the box
@@ -172,6 +191,27 @@ class _Loop:
             t, codes, pos, heading, speed, s, zone, [x.command for x in roster.vehicles]
         )
         return spent
+
+    def _kind(self, roster: Roster, s: np.ndarray, t: float) -> Callable[[int, int], str]:
+        """Classifier of a colliding pair (roster indices) by where it happened:
+        at insertion (one of them entered the network this step), rear-end (one
+        behind the other on an approach lane, or both past the junction on one
+        exit), else in the junction."""
+        depart = self.fleet.depart_time
+
+        def kind(i: int, j: int) -> str:
+            a, b = roster.vehicles[i], roster.vehicles[j]
+            if depart.get(a.id) == t or depart.get(b.id) == t:
+                return "insertion"
+            ma, mb = a.movement, b.movement
+            if ma is not None and mb is not None:
+                if s[i] < ma.entry_s and s[j] < mb.entry_s and ma.from_lane == mb.from_lane:
+                    return "rear_end"
+                if s[i] >= ma.exit_s and s[j] >= mb.exit_s and ma.to_edge == mb.to_edge:
+                    return "rear_end"
+            return "junction"
+
+        return kind
 
     def _decide(self, ses, roster, t, pos, heading, speed, s, zone, revealed) -> float:
         """Ask every controller for its speed; returns the time spent in ``decide``."""

@@ -39,12 +39,81 @@ EXACT_SPEED_MODE = 32
 SUMO_SPEED_MODE = 31
 
 
+#: Short option names SUMO accepts for the long ones we set.
+_ALIASES = {
+    "-n": "--net-file",
+    "-r": "--route-files",
+    "-a": "--additional-files",
+    "-c": "--configuration-file",
+}
+#: Options whose values are comma-separated lists: a user's and ours are joined.
+_LISTS = ("--route-files", "--additional-files")
+#: SSM device thresholds: conflicts with TTC < 1.5 s or PET < 2 s (issue measures).
+SSM_THRESHOLDS = {"TTC": 1.5, "PET": 2.0}
+
+
+def _option_pairs(args: list[str]) -> list[tuple[str, str | None]]:
+    """A SUMO command line as (long option, value) pairs (value None for a flag
+    given last or followed by another option)."""
+
+    def is_option(a: str) -> bool:
+        return a.startswith("-") and len(a) > 1 and (a[1].isalpha() or a[1] == "-")
+
+    out: list[tuple[str, str | None]] = []
+    k = 0
+    while k < len(args):
+        a = args[k]
+        if is_option(a):
+            name, _, inline = a.partition("=")
+            name = _ALIASES.get(name, name)
+            if inline:
+                out.append((name, inline))
+            elif k + 1 < len(args) and not is_option(args[k + 1]):
+                out.append((name, args[k + 1]))
+                k += 1
+            else:
+                out.append((name, None))
+        else:
+            out.append(("", a))
+        k += 1
+    return out
+
+
+def merge_options(ours: list[str], theirs: list[str]) -> list[str]:
+    """Our SUMO options with a user's: an option the user gives replaces ours
+    (route and additional files are joined instead); the user's order is kept."""
+    mine = _option_pairs(ours)
+    user = _option_pairs(theirs)
+    given = {n for n, _ in user if n}
+    args: list[str] = []
+    for name, value in mine:
+        if name in given and name not in _LISTS:
+            continue
+        if name in _LISTS and name in given:
+            extra = [v for n, v in user if n == name and v]
+            value = ",".join([value or "", *extra]).strip(",")
+        args += [name] + ([value] if value is not None else [])
+    for name, value in user:
+        if name in _LISTS and any(n == name for n, _ in mine):
+            continue  # joined above
+        args += ([name] if name else []) + ([value] if value is not None else [])
+    return args
+
+
+def display_available() -> bool:
+    """Whether a GUI can open (an X11 or Wayland display is set)."""
+    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+
+
 @dataclass
 class SessionOptions:
     """SUMO options of a run (docs/design.md, "SUMO facts", says why each is set):
-    insertion exactly where asked (no insertion checks), collisions warned and
-    checked inside junctions with no minimum gap, no speed deviation, a fixed
-    seed, quiet logs."""
+    collisions warned and checked inside junctions with no minimum gap, no speed
+    deviation, a fixed seed, quiet logs; insertion exactly where asked
+    (``insertion_checks=False``, for one-shot experiments) or with SUMO's own
+    checks (demand from route files: SUMO never inserts into occupied space).
+    ``route_files`` and ``configuration`` (a user's .sumocfg) are passed on;
+    ``extra_args`` replace any option of ours they repeat."""
 
     step_length: float = 0.1
     seed: int = 0
@@ -53,20 +122,23 @@ class SessionOptions:
     fcd_output: bool = False
     tripinfo_output: bool = False
     collision_output: bool = False
+    ssm_output: bool = False
+    insertion_checks: bool = False
+    route_files: list[Path] = field(default_factory=list)
+    configuration: Path | None = None
     extra_args: list[str] = field(default_factory=list)
 
     def command(self, net_path: Path) -> list[str]:
         if not (0.001 <= self.step_length <= 1.0):
             raise ValueError(f"step_length must be in [0.001, 1] s, got {self.step_length!r}")
-        args = [
+        args = ["-c", str(self.configuration)] if self.configuration else []
+        args += [
             "-n",
             str(net_path),
             "--step-length",
             repr(float(self.step_length)),
             "--begin",
             "0",
-            "--insertion-checks",
-            "none",
             "--collision.action",
             "warn",
             "--collision.check-junctions",
@@ -84,10 +156,15 @@ class SessionOptions:
             "--duration-log.disable",
             "true",
         ]
+        if not self.insertion_checks:
+            args += ["--insertion-checks", "none"]
+        if self.route_files:
+            args += ["-r", ",".join(str(p) for p in self.route_files)]
         outputs = {
             "fcd_output": ("--fcd-output", "fcd.xml"),
             "tripinfo_output": ("--tripinfo-output", "tripinfo.xml"),
             "collision_output": ("--collision-output", "collisions.xml"),
+            "ssm_output": ("--device.ssm.file", "ssm.xml"),
         }
         for attr, (flag, name) in outputs.items():
             if getattr(self, attr):
@@ -95,7 +172,16 @@ class SessionOptions:
                     raise ValueError(f"{attr} needs out_dir")
                 Path(self.out_dir).mkdir(parents=True, exist_ok=True)
                 args += [flag, str(Path(self.out_dir) / name)]
-        return args + list(self.extra_args)
+        if self.ssm_output:
+            args += [
+                "--device.ssm.probability",
+                "1",
+                "--device.ssm.measures",
+                " ".join(SSM_THRESHOLDS),
+                "--device.ssm.thresholds",
+                " ".join(f"{v:g}" for v in SSM_THRESHOLDS.values()),
+            ]
+        return merge_options(args, list(self.extra_args))
 
 
 class SumoSession:
@@ -125,6 +211,11 @@ class SumoSession:
             )
         args = self.options.command(self.net_path)
         if self.options.gui:
+            if not display_available():
+                raise RuntimeError(
+                    "--gui needs a display (DISPLAY or WAYLAND_DISPLAY is not set); "
+                    "run headless without --gui"
+                )
             import traci
 
             traci.start([str(sumo_binary("sumo-gui")), *args, "--start", "true"])
@@ -178,6 +269,8 @@ class SumoSession:
         vt.setEmergencyDecel(tid, vtype.emergency_decel)
         vt.setMinGap(tid, vtype.min_gap)
         vt.setSpeedFactor(tid, 1.0)
+        if vtype.vclass != "passenger":  # DEFAULT_VEHTYPE's own class
+            vt.setVehicleClass(tid, vtype.vclass)
 
     def type_size(self, type_id: str) -> tuple[float, float]:
         """(length, width) in m of a vehicle type SUMO knows."""
@@ -242,6 +335,12 @@ class SumoSession:
 
     def speed(self, vid: str) -> float:
         return float(self._api.vehicle.getSpeed(vid))
+
+    def desired_speed(self, vid: str) -> float:
+        """The speed (m/s) SUMO's driver would keep on the vehicle's lane: the
+        lane's limit times its speed factor, at most its type's maximum."""
+        v = self._api.vehicle
+        return float(min(v.getAllowedSpeed(vid), v.getMaxSpeed(vid)))
 
     def drive_exactly(self, vid: str, speed: float) -> None:
         """Take the vehicle over: its speed is what :meth:`set_speed` says (speed

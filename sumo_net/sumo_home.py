@@ -40,3 +40,32 @@ def sumo_binary(name: str) -> Path:
         f"SUMO executable '{name}' not found; looked for: {', '.join(tried)}. "
         "Install the 'eclipse-sumo' package or set SUMO_HOME to a SUMO installation."
     )
+
+
+#: Prefix of a path relative to the installed SUMO's root (scenario files).
+SUMO_PREFIX = "sumo:"
+
+
+def sumo_root() -> Path:
+    """The installed SUMO's root folder: ``$SUMO_HOME`` when set, else the
+    ``eclipse-sumo`` package directory (where its ``tools/`` and ``data/`` are)."""
+    home = os.environ.get("SUMO_HOME")
+    if home:
+        return Path(home)
+    try:
+        import sumo  # the eclipse-sumo wheel
+    except ImportError as exc:
+        raise NetworkError(
+            "no SUMO installation: set SUMO_HOME or install the 'eclipse-sumo' package"
+        ) from exc
+    return Path(sumo.__file__).parent
+
+
+def resolve_sumo_path(text: str, base: Path) -> Path:
+    """A path from a scenario file: ``sumo:<relative path>`` is relative to
+    :func:`sumo_root` (SUMO's own examples need no copy), anything else relative
+    to ``base`` unless absolute."""
+    if text.startswith(SUMO_PREFIX):
+        return sumo_root() / text[len(SUMO_PREFIX) :].lstrip("/")
+    p = Path(text)
+    return p if p.is_absolute() else base / p

@@ -32,9 +32,10 @@ _PYTHON_PAIRS_MAX = 8
 @dataclass(frozen=True)
 class VehicleType:
     """A SUMO vehicle type (m, m/s, m/s^2). Defaults: the paper's 4.7 x 1.7 car;
-    accelerations are SUMO's defaults (used only by SUMO-driven vehicles)."""
+    accelerations are SUMO's defaults (used only by SUMO-driven vehicles). Our
+    type ids start with ``bj.`` so that they never meet a user's."""
 
-    id: str = "car"
+    id: str = "bj.car"
     length: float = 4.7
     width: float = 1.7
     max_speed: float = 50.0
@@ -42,6 +43,7 @@ class VehicleType:
     decel: float = 4.5
     emergency_decel: float = 9.0
     min_gap: float = 2.5
+    vclass: str = "passenger"
 
 
 class SumoNative:
@@ -60,8 +62,9 @@ class SumoNative:
 
 #: What drives a vehicle: a controller, SUMO's own model, or (None) SUMO as is.
 Driver = Controller | SumoNative | None
-#: Controllers for vehicles SUMO inserts on its own: (vehicle id, type id) -> driver.
-ControllerFactory = Callable[[str, str], Controller | SumoNative | None]
+#: Drivers for vehicles SUMO inserts on its own (route files):
+#: (vehicle id, type id, desired speed m/s) -> driver.
+ControllerFactory = Callable[[str, str, float], Controller | SumoNative | None]
 
 
 @dataclass
@@ -264,7 +267,12 @@ class Fleet:
         self.live: dict[str, LiveVehicle] = {}  # in order of departure
         self.depart_time: dict[str, float] = {}
         self.arrival_time: dict[str, float] = {}
+        #: every vehicle seen: its movement id ("" when it does not cross the junction)
+        self.movement_of: dict[str, str] = {}
         self._roster: Roster | None = None
+        if junction.signalized:
+            for v, _ in self.specs.values():
+                self._refuse_signal(v.id, v.controller)
 
     def insert(self, session: SumoSession) -> None:
         """Create the types and routes of the specs and add their vehicles."""
@@ -272,7 +280,7 @@ class Fleet:
         for vt in {v.vtype or self.default_type for v in specs} | {self.default_type}:
             session.add_vehicle_type(vt)
         for m in set(self.movements):
-            session.add_route(f"route_{m.index}", [m.from_edge, m.to_edge])
+            session.add_route(f"bj.spec_route_{m.index}", [m.from_edge, m.to_edge])
         for v, m in self.specs.values():
             lane_limit = session.lane_max_speed(m.from_lane)
             if v.depart_speed > lane_limit + 1e-9:
@@ -282,7 +290,7 @@ class Fleet:
                 )
             session.add_vehicle(
                 v.id,
-                f"route_{m.index}",
+                f"bj.spec_route_{m.index}",
                 (v.vtype or self.default_type).id,
                 depart=v.depart,
                 depart_lane=int(m.from_lane.rsplit("_", 1)[1]),
@@ -323,7 +331,9 @@ class Fleet:
             command = spec.depart_speed
         else:
             type_id = session.vehicle_type(vid)
-            controller = self.factory(vid, type_id) if self.factory else None
+            controller = (
+                self.factory(vid, type_id, session.desired_speed(vid)) if self.factory else None
+            )
             if controller is not None and not isinstance(controller, SumoNative | Controller):
                 raise ValueError(
                     f"controller_factory gave vehicle {vid} a {type(controller).__name__}; "
@@ -332,11 +342,24 @@ class Fleet:
             m = self._movement_on(session.route(vid))
             vtype = VehicleType(type_id, *session.type_size(type_id))
             command = session.speed(vid)
+        if self.junction.signalized:
+            self._refuse_signal(vid, controller)
         if isinstance(controller, SumoNative):
             session.drive_natively(vid, controller.desired_speed)
         elif controller is not None:
             session.drive_exactly(vid, command)
         self.live[vid] = LiveVehicle(vid, m, controller, vtype, command)
+        self.movement_of[vid] = m.id if m else ""
+
+    def _refuse_signal(self, vid: str, controller: Driver) -> None:
+        """A controlled car drives with speed mode 32, which ignores red lights."""
+        if controller is not None and not isinstance(controller, SumoNative):
+            raise ValueError(
+                f"junction {self.junction.id!r} is controlled by a traffic light, which "
+                f"vehicle {vid}'s controller would ignore (it drives with SUMO's right of "
+                "way off); unsignalize the junction first (load_junction(..., "
+                "unsignalize=True), or unsignalize = true in a scenario)"
+            )
 
     def _movement_on(self, route: tuple[str, ...]) -> Movement | None:
         """The junction movement a route drives through (None: it does not)."""

@@ -65,7 +65,7 @@ to = "C2N"
 @pytest.mark.parametrize(
     "text, fragment",
     [
-        (BASE + "\n[run]\nseeed = 1\n", "run.seeed: unknown key; allowed: seed"),
+        (BASE + "\n[run]\nseeed = 1\n", "run.seeed: unknown key; allowed: duration, seed"),
         (BASE + "\n[run]\ntime_limit = 'long'\n", "run.time_limit: must be a number"),
         (BASE + "\n[run]\ntime_limit = -3\n", "run.time_limit: -3 is out of range"),
         (BASE.replace("C2N", "C2X"), "no movement S2C->C2X"),
@@ -140,10 +140,10 @@ def test_failed_experiment_is_recorded_and_sweep_goes_on(tmp_path, monkeypatch):
 
     real = ex.run
 
-    def flaky(junction, specs, config):
+    def flaky(junction, specs, config, **kw):
         if specs[0].depart_speed == 9.0:
             raise RuntimeError("injected SUMO failure")
-        return real(junction, specs, config)
+        return real(junction, specs, config, **kw)
 
     monkeypatch.setattr(ex, "run", flaky)
     sc = load_scenario(SMOKE)

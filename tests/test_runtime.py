@@ -186,7 +186,7 @@ def test_sumo_driven_traffic_from_a_route_file(paper_junction, tmp_path):
     )
     made = []
 
-    def factory(vid, type_id):
+    def factory(vid, type_id, desired_speed):
         if vid.startswith("ctl"):
             made.append(vid)
             return ConstantSpeed(6.0)

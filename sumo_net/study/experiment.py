@@ -1,25 +1,42 @@
-"""One experiment: a scenario's sweep point under one condition, run on SUMO."""
+"""One experiment: a scenario's sweep point under one condition, run on SUMO.
+
+An experiment's vehicles are the scenario's one-shot cars (inserted exactly
+where and when the file says) and its demand: our flows (drawn from the
+experiment's seed into a route file) and the user's own route files or SUMO
+configuration. Under a braid condition, a share of the demand vehicles
+(``controller.share``, drawn per vehicle; or those of ``controller.vtypes``) is
+braid-controlled, the rest keep SUMO's driver model; under a SUMO condition every
+vehicle does.
+"""
 
 from __future__ import annotations
 
+import json
+import math
+import shutil
+import tempfile
 import time
 import traceback
-from dataclasses import dataclass
+import zlib
+from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 from braid_controller.braids import BraidError, braid_from_trajectories
 from braid_controller.observation import ReportsStats
 
+from ..demand import DemandVehicle, Flow, draw_flow, flow_movements, write_routes
 from ..junction import Junction
 from ..result import RunResult
-from ..runtime import RunConfig, run
+from ..runtime import Progress, RunConfig, run
 from ..session import SessionOptions
-from ..vehicles import VehicleSpec, VehicleType
-from .conditions import VehicleContext, condition
+from ..vehicles import SumoNative, VehicleSpec, VehicleType
+from .conditions import Condition, VehicleContext, condition
+from .measures import Window, measures, read_ssm, read_tripinfo
 from .networks import junction_of
-from .scenario import Experiment
+from .scenario import Experiment, Scenario, Setup, VehicleTypeSpec
 
 #: Controller statistics summed over an experiment's vehicles, and their row column.
 SUMMED_STATS = {
@@ -28,42 +45,64 @@ SUMMED_STATS = {
     "unclassified": "unclassified_rollouts",
     "rollouts": "rollouts",
 }
+#: SUMO outputs a run can keep (file names in its output folder).
+OUTPUT_FILES = {"fcd": "fcd.xml", "tripinfo": "tripinfo.xml", "ssm": "ssm.xml"}
 
 
 @dataclass
 class Outcome:
-    """What an experiment produced: ``row``, its plain-data record (inputs and
-    metrics: what a sweep stores); ``trajectories`` when the scenario asks to
-    store them (``outputs.trajectories``); ``result`` and ``junction`` when the
-    caller asked to keep them (``keep_result``: the ``run`` command's summary)."""
+    """What an experiment produced: ``row``, its plain-data record (inputs,
+    metrics and measures: what a sweep stores); ``trajectories`` when the
+    scenario asks to store them (``outputs.trajectories``); ``result``,
+    ``junction`` and the per-vehicle ``tables`` (tripinfo, ssm with each
+    vehicle's driver) when the caller asked to keep them (``keep_result``)."""
 
     row: dict
     trajectories: pd.DataFrame | None = None
     result: RunResult | None = None
     junction: Junction | None = None
+    tables: dict[str, pd.DataFrame] = field(default_factory=dict)
+    measures: dict = field(default_factory=dict)
 
     @property
     def failed(self) -> bool:
         return bool(self.row.get("error"))
 
 
+def sumo_type(spec: VehicleTypeSpec) -> VehicleType:
+    """Our SUMO vehicle type of a scenario type (id prefixed ``bj.``)."""
+    return VehicleType(id=f"bj.{spec.id}", length=spec.length, width=spec.width, vclass=spec.vclass)
+
+
 def build_vehicles(exp: Experiment, condition_name: str) -> tuple[list[VehicleSpec], list]:
-    """Vehicle specs and their drivers for a registered condition (P(v_high) of a
-    braid controller is drawn per vehicle from the experiment's seed)."""
-    sc = exp.scenario
+    """The one-shot vehicles' specs and drivers for a registered condition
+    (P(v_high) of a braid controller is drawn per vehicle from the seed)."""
     cond = condition(condition_name)
-    vtype = VehicleType(length=sc.vehicle_length, width=sc.vehicle_width)
-    cfg = sc.braid_config(exp.params)
+    j = experiment_junction(exp, condition_name)
+    vtype = sumo_type(exp.setup.vtypes["car"])
+    cfg = exp.scenario.braid_config(exp.params)
     specs, drivers = [], []
     for k, v in enumerate(exp.vehicles):
         d = cond.make(VehicleContext(v.speed, v.inattentive, k, exp.seed, cfg))
         drivers.append(d)
         specs.append(
             VehicleSpec(
-                v.id, (v.origin, v.destination), d, v.speed, depart_pos=v.start, vtype=vtype
+                v.id,
+                _spec_movement(j, v),
+                d,
+                v.speed,
+                depart_pos=v.start,
+                vtype=vtype,
             )
         )
     return specs, drivers
+
+
+def _spec_movement(j: Junction, v):
+    """A one-shot car's movement: on its ``lane`` when the file names one."""
+    if v.lane is None:
+        return (v.origin, v.destination)
+    return j.movement(v.origin, v.destination, from_lane=f"{v.origin}_{v.lane}")
 
 
 def experiment_junction(exp: Experiment, condition_name: str) -> Junction:
@@ -72,11 +111,83 @@ def experiment_junction(exp: Experiment, condition_name: str) -> Junction:
     return junction_of(exp.scenario, condition(condition_name).junction_type)
 
 
+def flows_of(setup: Setup, junction: Junction) -> list[Flow]:
+    """The scenario's flows resolved on the junction; a flow without ``end``
+    runs until the measurement window closes."""
+    end = setup.warmup + (setup.duration or 0.0)
+    return [
+        Flow(
+            f.id,
+            flow_movements(junction, f.origin, f.to, f.turns, f.lane),
+            f.rate,
+            f.begin,
+            min(f.end, end) if f.end is not None else end,
+            f.arrivals,
+            f.speed,
+            sumo_type(setup.vtypes[f.vtype]),
+        )
+        for f in setup.flows
+    ]
+
+
+def demand_offered(flows: list[Flow], window: Window) -> float:
+    """Demand (veh/h) the flows offer during the window, over all approaches."""
+    if window.duration <= 0:
+        return 0.0
+    total = 0.0
+    for f in flows:
+        overlap = max(0.0, min(f.end, window.end) - max(f.begin, window.start))
+        total += f.rate * overlap / window.duration
+    return total
+
+
+def share_draw(seed: int, vid: str) -> float:
+    """A vehicle's uniform draw in [0, 1) for the penetration rate, from the
+    experiment's seed and its id (independent of insertion order)."""
+    return float(np.random.default_rng([int(seed), zlib.crc32(vid.encode()), 0x5A]).random())
+
+
+class DemandDrivers:
+    """The controller factory of an experiment's demand vehicles (ours and the
+    user's): which are braid-controlled (``controller.vtypes``, else a
+    ``controller.share`` of them), their controllers, and what drove whom."""
+
+    def __init__(self, exp: Experiment, cond: Condition, ours: dict[str, DemandVehicle]) -> None:
+        self.exp, self.cond, self.ours = exp, cond, ours
+        self.cfg = exp.scenario.braid_config(exp.params)
+        self.native = cond.junction_type is not None
+        self.drivers: list = []
+        #: vehicle id -> "braid:<condition>" or "sumo:<model>"
+        self.labels: dict[str, str] = {}
+        self._count = len(exp.vehicles)
+
+    def __call__(self, vid: str, type_id: str, desired: float):
+        v = self.ours.get(vid)
+        speed = v.speed if v is not None else desired
+        setup = self.exp.setup
+        if setup.control_vtypes:
+            braid = (
+                type_id in setup.control_vtypes
+                or type_id.removeprefix("bj.") in setup.control_vtypes
+            )
+        else:
+            braid = share_draw(self.exp.seed, vid) < setup.share
+        if self.native or not braid:
+            self.labels[vid] = f"sumo:{self.cond.junction_type or 'driver'}"
+            return SumoNative(speed) if speed > 0 else None
+        ctx = VehicleContext(speed, False, self._count, self.exp.seed, self.cfg)
+        self._count += 1
+        d = self.cond.make(ctx)
+        self.drivers.append(d)
+        self.labels[vid] = f"braid:{self.cond.name}"
+        return d
+
+
 def executed_braid(result: RunResult, junction: Junction, ego_id: str, tilt: float = 1e-3) -> str:
     """Braid word of the executed joint trajectory (:meth:`RunResult.joint_xy`)
     from ``ego_id``'s perspective: its approach's lateral axis, tilted like the
     controller's."""
-    if result.trajectories.empty:
+    if result.trajectories.empty or not result.movement_of.get(ego_id):
         return ""
     _, _, xy = result.joint_xy()
     ego = junction.movement_by_id(result.movement_id(ego_id))
@@ -87,13 +198,15 @@ def executed_braid(result: RunResult, junction: Junction, ego_id: str, tilt: flo
     return " ".join(str(g) for g in b.word) or "e"
 
 
-def controller_columns(drivers: list) -> dict:
-    """Row columns from the drivers' :class:`ReportsStats`: counts summed over
-    the vehicles, ``p_high`` listed in vehicle order."""
+def controller_columns(drivers: list) -> tuple[dict, list[float]]:
+    """Row columns from the drivers' :class:`ReportsStats` (counts summed over
+    the vehicles, ``p_high`` listed in vehicle order) and all their decision
+    times (ms)."""
     stats = [d.stats() for d in drivers if isinstance(d, ReportsStats)]
     cols = {col: sum(int(s.get(key, 0)) for s in stats) for key, col in SUMMED_STATS.items()}
     cols["p_high"] = ",".join(f"{s['p_high']:.4f}" for s in stats if "p_high" in s)
-    return cols
+    times = [t for s in stats for t in s.get("decision_time_ms", ())]
+    return cols, times
 
 
 def _inputs(exp: Experiment, condition_name: str) -> dict:
@@ -108,9 +221,25 @@ def _inputs(exp: Experiment, condition_name: str) -> dict:
     for v in exp.vehicles:
         row[f"speed_{v.id}"] = v.speed
     for k, val in exp.values.items():
-        if k.startswith("controller."):
+        if k.startswith(("controller.", "flows.")):
             row[k] = val
     return row
+
+
+def time_limit(setup: Setup, junction: Junction) -> float:
+    """The run's time limit (s): the file's, else from the network: three times
+    the slowest one-shot car's path time plus its start, at least 60 s; with
+    demand, the end of the measurement window plus that margin."""
+    if setup.time_limit is not None:
+        return setup.time_limit
+    need = 0.0
+    for v in setup.vehicles:
+        m = junction.movement(v.origin, v.destination)
+        need = max(need, 3.0 * (m.length - v.start) / v.speed)
+    base = max(60.0, need)
+    if setup.has_demand:
+        return setup.warmup + (setup.duration or 0.0) + base
+    return base
 
 
 def run_experiment(
@@ -119,47 +248,19 @@ def run_experiment(
     out_dir: Path | None = None,
     keep_result: bool = False,
     gui: bool = False,
+    progress: Progress | None = None,
 ) -> Outcome:
     """Run one experiment and return its :class:`Outcome`. A SUMO or controller
-    failure is recorded in the row's ``error``; it does not raise."""
-    sc = exp.scenario
+    failure is recorded in the row's ``error``; it does not raise (an interrupt
+    does, after SUMO is closed)."""
     row = _inputs(exp, condition_name)
     out = Outcome(row)
     t0 = time.perf_counter()
     try:
-        j = experiment_junction(exp, condition_name)
-        specs, drivers = build_vehicles(exp, condition_name)
-        opts = SessionOptions(
-            step_length=sc.step_length,
-            seed=exp.seed,
-            out_dir=out_dir,
-            gui=gui,
-            fcd_output=sc.fcd and out_dir is not None,
-            tripinfo_output=sc.tripinfo and out_dir is not None,
-        )
-        res = run(
-            j, specs, RunConfig(time_limit=sc.time_limit, options=opts, record_trajectories=True)
-        )
-        row.update(
-            {
-                "collided": bool(res.collisions),
-                "collisions": len(res.collisions),
-                "sumo_collisions": len(res.sumo_collisions),
-                "sumo_agrees": res.sumo_agrees,
-                "max_time_to_destination": res.max_time_to_destination,
-                "timeout": res.timeout,
-                "faults": len(res.faults),
-                "braid": executed_braid(res, j, exp.vehicles[0].id),
-                **controller_columns(drivers),
-                "error": "",
-            }
-        )
-        for vid, ttd in res.time_to_destination.items():
-            row[f"ttd_{vid}"] = ttd
-        if sc.trajectories:  # stored beside the row by the sweep (outputs.trajectories)
-            out.trajectories = res.trajectories
-        if keep_result:
-            out.result, out.junction = res, j
+        with tempfile.TemporaryDirectory(prefix="bj-run-") as work:
+            _run(exp, condition_name, Path(work), out, keep_result, gui, progress)
+            if out_dir is not None:
+                _keep_outputs(exp.setup, Path(work), Path(out_dir))
     except Exception as exc:  # recorded, the sweep goes on
         row.update(
             {
@@ -170,3 +271,116 @@ def run_experiment(
         )
     row["wall_time"] = time.perf_counter() - t0
     return out
+
+
+def _keep_outputs(setup: Setup, work: Path, out_dir: Path) -> None:
+    """Move the SUMO outputs the scenario asks for into ``out_dir``, only once
+    the run has finished (so they are complete or absent, never cut)."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    for key, name in OUTPUT_FILES.items():
+        if setup.outputs.get(key) and (work / name).is_file():
+            shutil.move(str(work / name), out_dir / name)
+
+
+def _run(
+    exp: Experiment,
+    condition_name: str,
+    work: Path,
+    out: Outcome,
+    keep_result: bool,
+    gui: bool,
+    progress: Progress | None,
+) -> None:
+    sc: Scenario = exp.scenario
+    setup = exp.setup
+    cond = condition(condition_name)
+    j = experiment_junction(exp, condition_name)
+    specs, drivers = build_vehicles(exp, condition_name)
+    flows = flows_of(setup, j)
+    ours = [v for f in flows for v in draw_flow(f, exp.seed)]
+    routes = [write_routes(work / "flows.rou.xml", ours)] if ours else []
+    routes += [Path(r) for r in setup.network.routes]
+    factory = DemandDrivers(exp, cond, {v.id: v for v in ours})
+    ssm = setup.has_demand or setup.outputs["ssm"]
+    opts = SessionOptions(
+        step_length=setup.step_length,
+        seed=exp.seed,
+        out_dir=work,
+        gui=gui,
+        fcd_output=setup.outputs["fcd"],
+        tripinfo_output=True,
+        ssm_output=ssm,
+        insertion_checks=setup.has_demand,
+        route_files=routes,
+        configuration=Path(setup.network.sumocfg) if setup.network.sumocfg else None,
+    )
+    window_end = setup.warmup + setup.duration if setup.duration is not None else None
+    cfg = RunConfig(
+        time_limit=time_limit(setup, j),
+        options=opts,
+        record_trajectories=True,
+        end_time=window_end if setup.has_demand else None,
+        progress=progress,
+    )
+    res = run(j, specs, cfg, controller_factory=factory)
+    res.inputs["vehicle_length"] = setup.vtypes["car"].length
+    window = Window(setup.warmup, window_end if window_end is not None else res.end_time)
+    labels = {v.id: _label(cond, d) for v, d in zip(exp.vehicles, drivers, strict=True)}
+    labels.update(factory.labels)
+    tripinfo = read_tripinfo(work / OUTPUT_FILES["tripinfo"])
+    conflicts = read_ssm(work / OUTPUT_FILES["ssm"]) if ssm else None
+    cols, times = controller_columns(drivers + factory.drivers)
+    m = measures(
+        res,
+        j,
+        window,
+        tripinfo,
+        conflicts,
+        labels,
+        demand_offered(flows, window),
+        len({f.origin for f in setup.flows}),
+        times,
+        cols["decisions"],
+    )
+    ego = exp.vehicles[0].id if exp.vehicles else ""
+    out.row.update(
+        {
+            "collided": bool(res.collisions),
+            "collisions": len(res.collisions),
+            "sumo_collisions": len(res.sumo_collisions),
+            "sumo_agrees": res.sumo_agrees,
+            "max_time_to_destination": res.max_time_to_destination,
+            "timeout": res.timeout,
+            "faults": len(res.faults),
+            "braid": executed_braid(res, j, ego) if ego else "",
+            **cols,
+            "error": "",
+        }
+    )
+    for vid in (v.id for v in exp.vehicles):
+        out.row[f"ttd_{vid}"] = res.time_to_destination.get(vid, math.nan)
+    out.row.update(m)
+    out.measures = m
+    if sc.trajectories:  # stored beside the row by the sweep (outputs.trajectories)
+        out.trajectories = res.trajectories
+    if keep_result:
+        out.result, out.junction = res, j
+        out.tables = {
+            "tripinfo": tripinfo.assign(controller=tripinfo.id.map(labels).fillna("sumo:driver")),
+        }
+        if conflicts is not None:
+            out.tables["ssm"] = conflicts.assign(
+                ego_controller=conflicts.ego.map(labels).fillna("sumo:driver"),
+                foe_controller=conflicts.foe.map(labels).fillna("sumo:driver"),
+            )
+
+
+def _label(cond: Condition, driver) -> str:
+    if isinstance(driver, SumoNative):
+        return f"sumo:{cond.junction_type or 'driver'}"
+    return f"braid:{cond.name}"
+
+
+def measures_json(outcome: Outcome) -> str:
+    """The run's measures as JSON (``measures.json`` of ``run``)."""
+    return json.dumps(outcome.measures, indent=1, sort_keys=True, default=str)

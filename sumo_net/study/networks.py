@@ -4,9 +4,10 @@ scenario's vehicles checked against its movements."""
 from __future__ import annotations
 
 from ..build import build_four_way, build_junction
+from ..demand import flow_movements
 from ..errors import NetworkError
 from ..junction import Junction, load_junction
-from .scenario import Scenario, ScenarioError, Validator
+from .scenario import Scenario, ScenarioError, Validator, swept_values
 
 # Process-local cache keyed by (scenario file, network spec, junction type): a
 # Junction is read-only once loaded, and the nets behind it are cached on disk
@@ -27,47 +28,88 @@ def junction_of(sc: Scenario, junction_type: str | None = None) -> Junction:
 def _build(sc: Scenario, junction_type: str | None) -> Junction:
     net = sc.network
     jt = junction_type or net.junction_type
+    vclass = sc.vtype.vclass
     if net.kind == "four_way":
         return load_junction(
             build_four_way(
                 approach_length=net.approach_length, lane_width=net.lane_width, junction_type=jt
-            )
+            ),
+            vclass=vclass,
         )
     if net.kind == "junction":
         return load_junction(
-            build_junction(list(net.arms), lane_width=net.lane_width, junction_type=jt)
+            build_junction(list(net.arms), lane_width=net.lane_width, junction_type=jt),
+            vclass=vclass,
         )
     unsig: bool | str = net.unsignalize
     if junction_type is not None:
         unsig = junction_type
-    return load_junction(net.path, net.junction or None, unsignalize=unsig)
+    return load_junction(net.path, net.junction or None, unsignalize=unsig, vclass=vclass)
 
 
 def check_network(sc: Scenario) -> Junction:
-    """Build or load the scenario's network and check every vehicle's movement
-    and start position against it; :class:`ScenarioError` names the key."""
+    """Build or load the scenario's network and check everything that needs it:
+    the junction is not signalized (or is unsignalized), every vehicle's
+    movement, lane and start position exist, every flow's turns and lane, and no
+    speed (the swept ones included) is above its approach lane's limit.
+    :class:`ScenarioError` names the key."""
     v = Validator(sc.source)
     try:
         j = junction_of(sc)
     except NetworkError as exc:
         raise v.fail("network", str(exc)) from exc
+    if j.signalized:
+        raise v.fail(
+            "network.unsignalize",
+            f"junction {j.id!r} is controlled by a traffic light (type {j.type}); braid "
+            "cars would drive through its signals: set unsignalize = true",
+        )
     have = {(m.from_edge, m.to_edge) for m in j.movements}
     for k, x in enumerate(sc.vehicles):
+        key = f"vehicles[{k}]"
         if (x.origin, x.destination) not in have:
             raise v.fail(
-                f"vehicles[{k}]",
-                f"junction {j.id} has no movement "
-                f"{x.origin}->{x.destination}; it has: "
+                key,
+                f"junction {j.id} has no movement {x.origin}->{x.destination} for vehicle "
+                f"class {j.vclass!r}; it has: "
                 f"{', '.join(sorted(f'{a}->{b}' for a, b in have))}",
             )
-        m = j.movement(x.origin, x.destination)
-        if x.start > m.lanes[0].sumo_length:
+        try:
+            m = (
+                j.movement(x.origin, x.destination, from_lane=f"{x.origin}_{x.lane}")
+                if x.lane is not None
+                else j.movement(x.origin, x.destination)
+            )
+        except NetworkError as exc:
+            raise v.fail(f"{key}.lane", str(exc)) from exc
+        starts = (x.start, *swept_values(sc, f"vehicles.{x.id}.start"))
+        if max(starts) > m.lanes[0].sumo_length:
             raise v.fail(
-                f"vehicles[{k}].start",
-                f"{x.start} m is beyond the approach lane "
+                f"{key}.start",
+                f"{max(starts)} m is beyond the approach lane "
                 f"(allowed: 0 to {m.lanes[0].sumo_length:g} m)",
             )
+        _check_speed(v, f"{key}.speed", (x.speed, *swept_values(sc, f"vehicles.{x.id}.speed")), m)
+    for k, f in enumerate(sc.flows):
+        key = f"flows[{k}]"
+        try:
+            moves = flow_movements(j, f.origin, f.to, f.turns, f.lane)
+        except NetworkError as exc:
+            raise v.fail(key, str(exc)) from exc
+        if f.speed is not None:
+            for m, _ in moves:
+                _check_speed(v, f"{key}.speed", f.speed, m)
     return j
+
+
+def _check_speed(v: Validator, key: str, speeds, m) -> None:
+    top = max(float(s) for s in speeds)
+    if top > m.speed_limit + 1e-9:
+        raise v.fail(
+            key,
+            f"{top:g} m/s is above the speed limit {m.speed_limit:g} m/s of approach "
+            f"lane {m.from_lane}",
+        )
 
 
 __all__ = ["ScenarioError", "check_network", "junction_of"]

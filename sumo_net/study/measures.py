@@ -1,0 +1,220 @@
+"""The measures a traffic engineer reads, from one run and its measurement
+window: throughput against the demand offered, delay and the level of service,
+queues, vehicles left in the network, collisions by kind, SSM conflicts and the
+braid controllers' decision statistics. Also the per-vehicle tables (SUMO's
+tripinfo and SSM conflicts, parsed) with the driver of every vehicle.
+
+Units: s, veh/h, s/veh, vehicles; a measure that cannot be computed is NaN.
+"""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from ..collisions import KINDS
+from ..junction import Junction
+from ..result import RunResult
+from ..session import SSM_THRESHOLDS
+
+#: HCM level of service by control delay (s/veh): the upper bound of each letter.
+LOS_BOUNDS = (("A", 10.0), ("B", 15.0), ("C", 25.0), ("D", 35.0), ("E", 50.0))
+#: A vehicle slower than this (m/s) before the junction is queued.
+QUEUE_SPEED = 0.1
+
+
+def level_of_service(delay: float) -> str:
+    """HCM level of service of a control delay (s/veh): A <= 10, B <= 15,
+    C <= 25, D <= 35, E <= 50, F above; "" when the delay is unknown."""
+    if not math.isfinite(delay):
+        return ""
+    return next((letter for letter, hi in LOS_BOUNDS if delay <= hi), "F")
+
+
+@dataclass(frozen=True)
+class Window:
+    """The measurement window (``start``, ``end``] in s of run time; a window
+    that starts at 0 includes 0 (a one-shot experiment's whole run)."""
+
+    start: float
+    end: float
+
+    @property
+    def duration(self) -> float:
+        return self.end - self.start
+
+    def holds(self, t: float) -> bool:
+        return (self.start < t or t == self.start == 0.0) and t <= self.end
+
+
+def read_tripinfo(path: Path) -> pd.DataFrame:
+    """SUMO's tripinfo output as a table: id, depart, arrival (s of simulation
+    time), duration, timeLoss (s), routeLength (m), vType."""
+    cols = ["id", "depart", "arrival", "duration", "timeLoss", "routeLength", "vType"]
+    if not Path(path).is_file():
+        return pd.DataFrame(columns=cols)
+    rows = [{c: e.get(c) for c in cols} for _, e in ET.iterparse(path) if e.tag == "tripinfo"]
+    df = pd.DataFrame(rows, columns=cols)
+    for c in cols[1:-1]:
+        df[c] = pd.to_numeric(df[c], errors="coerce")
+    return df
+
+
+def read_ssm(path: Path) -> pd.DataFrame:
+    """SUMO's SSM conflicts as a table: ego, foe, begin, end (s), min_ttc,
+    pet (s; NaN when not measured)."""
+    cols = ["ego", "foe", "begin", "end", "min_ttc", "pet"]
+    if not Path(path).is_file():
+        return pd.DataFrame(columns=cols)
+    rows = []
+    for _, e in ET.iterparse(path):
+        if e.tag != "conflict":
+            continue
+        ttc = e.find("minTTC")
+        pet = e.find("PET")
+        rows.append(
+            {
+                "ego": e.get("ego"),
+                "foe": e.get("foe"),
+                "begin": float(e.get("begin")),
+                "end": float(e.get("end")),
+                "min_ttc": _value(ttc),
+                "pet": _value(pet),
+            }
+        )
+        e.clear()
+    return pd.DataFrame(rows, columns=cols)
+
+
+def _value(e) -> float:
+    v = e.get("value") if e is not None else None
+    try:
+        return float(v)
+    except (TypeError, ValueError):  # "NA" when the measure had no value
+        return math.nan
+
+
+def _per_1000(count: int, vehicles: int) -> float:
+    return 1000.0 * count / vehicles if vehicles else math.nan
+
+
+def _pairs(df: pd.DataFrame, mask: pd.Series) -> int:
+    """Distinct vehicle pairs among the rows ``mask`` (ego and foe both log one)."""
+    sub = df[mask]
+    return len({frozenset((a, b)) for a, b in zip(sub.ego, sub.foe, strict=True)})
+
+
+def queue_max(result: RunResult, junction: Junction, window: Window) -> dict[str, float]:
+    """Per approach edge: the most vehicles queued at once (slower than
+    :data:`QUEUE_SPEED` before the junction) during the window."""
+    t = result.trajectories
+    out = {e: 0.0 for e in junction.approach_edges}
+    if t.empty:
+        return out
+    by_id = {m.id: m for m in junction.movements}
+    mv = t.vehicle.map(result.movement_of).map(by_id)
+    has = mv.notna()
+    t, mv = t[has], mv[has]
+    entry = mv.map(lambda m: m.entry_s).astype(float)
+    edge = mv.map(lambda m: m.from_edge)
+    q = (t.speed < QUEUE_SPEED) & (t.s < entry) & (t.time > window.start) & (t.time <= window.end)
+    if q.any():
+        counts = pd.DataFrame({"time": t.time[q], "edge": edge[q]}).groupby(["edge", "time"]).size()
+        for e, n in counts.groupby(level=0).max().items():
+            out[e] = float(n)
+    return out
+
+
+def junction_exit_times(result: RunResult, junction: Junction) -> dict[str, float]:
+    """Per vehicle with a movement: time (s) from its departure until its rear
+    has left the junction box (front at exit_s + its length: a measure that does
+    not depend on how long the exit edge is); NaN if it never did."""
+    t = result.trajectories
+    out: dict[str, float] = {}
+    if t.empty:
+        return out
+    by_id = {m.id: m for m in junction.movements}
+    length = result.inputs.get("vehicle_length", 4.7)
+    for vid, d in t.groupby("vehicle", sort=False):
+        m = by_id.get(result.movement_of.get(vid, ""))
+        if m is None:
+            continue
+        past = d.time[d.s >= m.exit_s + length]
+        out[vid] = float(past.iloc[0] - result.depart_time[vid]) if len(past) else math.nan
+    return out
+
+
+def measures(
+    result: RunResult,
+    junction: Junction,
+    window: Window,
+    tripinfo: pd.DataFrame,
+    ssm: pd.DataFrame | None,
+    drivers: Mapping[str, str],
+    demand_veh_h: float,
+    approaches: int,
+    decision_times_ms: Iterable[float],
+    decisions: int,
+) -> dict:
+    """Every measure of one run (the names are the sweep's result columns).
+
+    ``drivers`` maps vehicle ids to what drove them ("braid:<condition>" or
+    "sumo:<model>"); ``demand_veh_h`` is the demand offered during the window
+    over ``approaches`` approach edges; ``ssm`` is None when the SSM device was
+    not on."""
+    entered = [v for v, t in result.depart_time.items() if window.holds(t)]
+    arrived = [v for v, t in result.arrival_time.items() if window.holds(t)]
+    n = len(entered)
+    out: dict = {
+        "window_start_s": window.start,
+        "window_end_s": window.end,
+        "demand_veh_h": demand_veh_h,
+        "demand_veh_h_per_approach": demand_veh_h / approaches if approaches else math.nan,
+        "vehicles_entered": n,
+        "vehicles_arrived": len(arrived),
+        "throughput_veh_h": 3600.0 * len(arrived) / window.duration
+        if window.duration
+        else math.nan,
+        "in_network_end": len(result.depart_time) - len(result.arrival_time),
+    }
+    loss = tripinfo.timeLoss[tripinfo.id.isin(arrived)].to_numpy(dtype=float)
+    out["delay_mean_s"] = float(loss.mean()) if len(loss) else math.nan
+    out["delay_p95_s"] = float(np.percentile(loss, 95)) if len(loss) else math.nan
+    out["los"] = level_of_service(out["delay_mean_s"])
+    for e, q in queue_max(result, junction, window).items():
+        out[f"queue_max.{e}"] = q
+    for label, found in (
+        ("collisions_per_1000", result.collisions),
+        ("sumo_collisions_per_1000", result.sumo_collisions),
+    ):
+        inside = [c for c in found if window.holds(c.time)]
+        for kind in KINDS:
+            out[f"{label}.{kind}"] = _per_1000(sum(c.kind == kind for c in inside), n)
+    if ssm is not None and len(ssm):
+        w = ssm.begin.map(window.holds)
+        out["ssm_ttc_per_1000"] = _per_1000(
+            _pairs(ssm, w & (ssm.min_ttc < SSM_THRESHOLDS["TTC"])), n
+        )
+        out["ssm_pet_per_1000"] = _per_1000(_pairs(ssm, w & (ssm.pet < SSM_THRESHOLDS["PET"])), n)
+    else:
+        out["ssm_ttc_per_1000"] = out["ssm_pet_per_1000"] = 0.0 if ssm is not None else math.nan
+    kinds = [drivers.get(v, "sumo") for v in result.depart_time]
+    out["braid_vehicles"] = sum(k.startswith("braid") for k in kinds)
+    out["sumo_vehicles"] = len(kinds) - out["braid_vehicles"]
+    sim = result.end_time
+    out["decisions_per_s"] = decisions / sim if sim > 0 else math.nan
+    dt = np.asarray(list(decision_times_ms), dtype=float)
+    for q, name in ((50, "p50"), (99, "p99")):
+        out[f"decision_time_ms.{name}"] = float(np.percentile(dt, q)) if len(dt) else math.nan
+    out["decision_time_ms.max"] = float(dt.max()) if len(dt) else math.nan
+    exits = [x for x in junction_exit_times(result, junction).values()]
+    out["max_time_to_junction_exit"] = (
+        float(max(exits)) if exits and not any(math.isnan(x) for x in exits) else math.nan
+    )
+    return out
