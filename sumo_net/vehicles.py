@@ -277,7 +277,7 @@ class Fleet:
     def insert(self, session: SumoSession) -> None:
         """Create the types and routes of the specs and add their vehicles."""
         specs = [v for v, _ in self.specs.values()]
-        for vt in {v.vtype or self.default_type for v in specs} | {self.default_type}:
+        for vt in {v.vtype or self.default_type for v in specs}:
             session.add_vehicle_type(vt)
         for m in set(self.movements):
             session.add_route(f"bj.spec_route_{m.index}", [m.from_edge, m.to_edge])

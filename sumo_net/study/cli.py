@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import logging
 import os
+import signal
 import sys
 from importlib import resources
 from pathlib import Path
@@ -49,11 +50,67 @@ def _load(path: str | Path) -> Scenario:
     return sc
 
 
-def cmd_run(args) -> int:
-    from .experiment import run_experiment
-    from .report import spacetime_figure
+class Terminated(BaseException):
+    """SIGTERM, raised in the main thread so that SUMO and its outputs are closed
+    on the way out (exit code 143, as shells expect)."""
 
+
+def _on_sigterm(signum, frame) -> None:
+    raise Terminated()
+
+
+def _progress_printer(total: float):
+    """A progress line on stderr for long runs: simulated seconds, vehicles in
+    the network and arrived (a line every call; the runtime calls it every ~2 s)."""
+    tty = sys.stderr.isatty()
+
+    def show(t: float, inside: int, arrived: int) -> None:
+        text = f"  t = {t:7.1f} / {total:.0f} s, {inside} in the network, {arrived} arrived"
+        print(f"\r{text}" if tty else text, end="" if tty else "\n", file=sys.stderr, flush=True)
+
+    return show
+
+
+def _check_gui(args) -> None:
+    from ..session import display_available
+
+    if getattr(args, "gui", False) and not display_available():
+        raise UsageError(
+            "--gui needs a display (DISPLAY or WAYLAND_DISPLAY is not set); run without --gui"
+        )
+
+
+def _check_parquet(sc: Scenario) -> None:
+    if sc.base.outputs.get("parquet"):
+        try:
+            import pyarrow  # noqa: F401
+        except ImportError:
+            raise UsageError(
+                f"{sc.source}: outputs.parquet needs pyarrow: "
+                "pip install 'braid-junctions[parquet]'"
+            ) from None
+
+
+def _write_table(df, path: Path, parquet: bool) -> Path:
+    """A table as CSV (or Parquet), through a temporary name and a rename."""
+    path = path.with_suffix(".parquet" if parquet else ".csv")
+    tmp = path.with_name(f".tmp-{path.name}")
+    if parquet:
+        df.to_parquet(tmp, index=False)
+    else:
+        df.to_csv(tmp, index=False)
+    os.replace(tmp, path)
+    return path
+
+
+def cmd_run(args) -> int:
+    from .experiment import measures_json, run_experiment
+    from .report import spacetime_figure
+    from .store import write_atomic
+
+    _check_gui(args)
     sc = _load(args.scenario)
+    _check_parquet(sc)
     cond = args.condition or sc.condition
     _conditions(cond)
     if not 0 <= args.index < sc.size:
@@ -62,8 +119,11 @@ def cmd_run(args) -> int:
         )
     exp = sc.experiment(args.index)
     out = Path(args.out or f"out/run-{sc.name}-{cond}-{args.index}")
-    out.mkdir(parents=True, exist_ok=True)
-    outcome = run_experiment(exp, cond, out_dir=out, keep_result=True, gui=args.gui)
+    horizon = exp.setup.warmup + (exp.setup.duration or 0.0) if exp.setup.has_demand else 0.0
+    show = _progress_printer(horizon) if horizon > 0 else None
+    outcome = run_experiment(exp, cond, out_dir=out, keep_result=True, gui=args.gui, progress=show)
+    if show is not None and sys.stderr.isatty():
+        print(file=sys.stderr)
     row = outcome.row
     if outcome.failed:
         print(
@@ -72,10 +132,25 @@ def cmd_run(args) -> int:
         )
         return 1
     res, j = outcome.result, outcome.junction
-    res.trajectories.to_csv(out / "trajectories.csv", index=False)
-    fig = spacetime_figure(res, j, exp.vehicles[0].id, out / "spacetime.png")
-    speeds = ", ".join(f"{v.id} {v.speed:g}" for v in exp.vehicles)
+    parquet = exp.setup.outputs["parquet"]
+    out.mkdir(parents=True, exist_ok=True)
+    wrote = [_write_table(res.trajectories, out / "trajectories", parquet)]
+    for name, table in outcome.tables.items():
+        wrote.append(_write_table(table, out / name, parquet))
+    write_atomic(out / "measures.json", measures_json(outcome))
+    wrote.append(out / "measures.json")
     print(f"{sc.name} experiment {args.index}/{sc.size} under {cond} (seed {exp.seed})")
+    if exp.vehicles:
+        wrote.append(spacetime_figure(res, j, exp.vehicles[0].id, out / "spacetime.png"))
+        _print_one_shot(exp, res, row)
+    if exp.setup.has_demand:
+        _print_measures(outcome.measures)
+    print(f"  wrote                  : {', '.join(str(p) for p in wrote)}")
+    return 0
+
+
+def _print_one_shot(exp, res, row) -> None:
+    speeds = ", ".join(f"{v.id} {v.speed:g}" for v in exp.vehicles)
     print(f"  speeds (m/s)           : {speeds}")
     print(
         f"  arrived                : {len(res.arrival_time)}/{len(res.depart_time)}"
@@ -93,8 +168,54 @@ def cmd_run(args) -> int:
             f"  braid decisions        : {row['decisions']} ({row['chose_low']} chose v_low, "
             f"{row['unclassified_rollouts']} of {row['rollouts']} rollouts unclassifiable)"
         )
-    print(f"  wrote                  : {out / 'trajectories.csv'}, {fig}")
-    return 0
+
+
+def _print_measures(m: dict) -> None:
+    def f(key: str, fmt: str = ".1f") -> str:
+        v = m.get(key)
+        return "n/a" if v is None or (isinstance(v, float) and v != v) else format(v, fmt)
+
+    print(
+        f"  window                 : {f('window_start_s', '.0f')}-{f('window_end_s', '.0f')} s, "
+        f"{m['vehicles_entered']} entered, {m['vehicles_arrived']} arrived, "
+        f"{m['in_network_end']} still in at the end"
+    )
+    print(
+        f"  throughput             : {f('throughput_veh_h', '.0f')} veh/h "
+        f"(demand {f('demand_veh_h', '.0f')} veh/h)"
+    )
+    print(
+        f"  delay                  : mean {f('delay_mean_s')} s, p95 {f('delay_p95_s')} s, "
+        f"LOS {m.get('los') or 'n/a'}"
+    )
+    queues = ", ".join(
+        f"{k.split('.', 1)[1]} {v:.0f}" for k, v in m.items() if k.startswith("queue_max.")
+    )
+    print(f"  max queue (vehicles)   : {queues}")
+    print(
+        "  collisions per 1000    : "
+        + ", ".join(
+            f"{k} {m[f'collisions_per_1000.{k}']:.1f}"
+            for k in ("junction", "rear_end", "insertion")
+        )
+        + " (SUMO: "
+        + ", ".join(
+            f"{k} {m[f'sumo_collisions_per_1000.{k}']:.1f}"
+            for k in ("junction", "rear_end", "insertion")
+        )
+        + ")"
+    )
+    print(
+        f"  SSM conflicts per 1000 : TTC < 1.5 s {f('ssm_ttc_per_1000')}, "
+        f"PET < 2 s {f('ssm_pet_per_1000')}"
+    )
+    print(f"  vehicles               : {m['braid_vehicles']} braid, {m['sumo_vehicles']} SUMO")
+    if m["braid_vehicles"]:
+        print(
+            f"  decisions              : {f('decisions_per_s')} /s, time p50 "
+            f"{f('decision_time_ms.p50', '.2f')} ms, p99 {f('decision_time_ms.p99', '.2f')} ms, "
+            f"max {f('decision_time_ms.max', '.2f')} ms"
+        )
 
 
 def _tasks(sc, conds, indices):
@@ -127,6 +248,7 @@ def _run_sweep(tasks, out: Path, args):
 
 def cmd_sweep(args) -> int:
     sc = _load(args.scenario)
+    _check_parquet(sc)
     conds = _conditions(args.conditions) if args.conditions else [sc.condition]
     out = Path(args.out or f"out/{sc.name}")
     tasks = _tasks(sc, conds, _indices(sc, False, args.limit))
@@ -249,14 +371,21 @@ def main(argv: list[str] | None = None) -> int:
         level=(logging.WARNING, logging.INFO, logging.DEBUG)[min(args.verbose, 2)],
         format="%(levelname)s %(name)s: %(message)s",
     )
+    previous = signal.signal(signal.SIGTERM, _on_sigterm)
+    hint = " (rerun with --resume to finish)" if args.command in ("sweep", "paper") else ""
     try:
         return args.func(args)
     except (ScenarioError, NetworkError, UsageError, FileExistsError, FileNotFoundError) as exc:
         print(f"braid-junctions: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print("braid-junctions: interrupted; rerun with --resume to finish", file=sys.stderr)
+        print(f"braid-junctions: interrupted{hint}", file=sys.stderr)
         return 130
+    except Terminated:
+        print(f"braid-junctions: terminated{hint}", file=sys.stderr)
+        return 143
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":

@@ -69,9 +69,10 @@ class Outcome:
         return bool(self.row.get("error"))
 
 
-def sumo_type(spec: VehicleTypeSpec) -> VehicleType:
-    """Our SUMO vehicle type of a scenario type (id prefixed ``bj.``)."""
-    return VehicleType(id=f"bj.{spec.id}", length=spec.length, width=spec.width, vclass=spec.vclass)
+def sumo_type(spec: VehicleTypeSpec, prefix: str = "bj.") -> VehicleType:
+    """Our SUMO vehicle type of a scenario type (id prefixed ``bj.``; the flows'
+    types, defined in our route file, ``bj.flow.``)."""
+    return VehicleType(f"{prefix}{spec.id}", spec.length, spec.width, vclass=spec.vclass)
 
 
 def build_vehicles(exp: Experiment, condition_name: str) -> tuple[list[VehicleSpec], list]:
@@ -124,7 +125,7 @@ def flows_of(setup: Setup, junction: Junction) -> list[Flow]:
             min(f.end, end) if f.end is not None else end,
             f.arrivals,
             f.speed,
-            sumo_type(setup.vtypes[f.vtype]),
+            sumo_type(setup.vtypes[f.vtype], "bj.flow."),
         )
         for f in setup.flows
     ]
@@ -217,6 +218,7 @@ def _inputs(exp: Experiment, condition_name: str) -> dict:
         "seed": exp.seed,
         "inattentive": ",".join(v.id for v in exp.vehicles if v.inattentive),
         "n_vehicles": len(exp.vehicles),
+        "repeat": exp.index % exp.scenario.repeats,
     }
     for v in exp.vehicles:
         row[f"speed_{v.id}"] = v.speed

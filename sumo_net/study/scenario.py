@@ -158,6 +158,8 @@ class Scenario:
     base: Setup
     sweep: tuple[tuple[str, tuple[Any, ...]], ...]
     raw: dict = field(repr=False, compare=False)
+    #: runs of every sweep point, each with its own seed ([run] repeats)
+    repeats: int = 1
 
     # the base setup's fields, read as the scenario's own
     @property
@@ -207,8 +209,9 @@ class Scenario:
 
     @property
     def size(self) -> int:
-        """Number of experiments in the sweep."""
-        return int(np.prod([len(v) for _, v in self.sweep])) if self.sweep else 1
+        """Number of experiments: sweep points times repeats."""
+        points = int(np.prod([len(v) for _, v in self.sweep])) if self.sweep else 1
+        return points * self.repeats
 
     def values(self, index: int) -> dict[str, Any]:
         """The sweep's values of experiment ``index`` (row-major over the fields)."""
@@ -216,7 +219,8 @@ class Scenario:
             raise IndexError(f"experiment {index} out of range 0..{self.size - 1}")
         if not self.sweep:
             return {}
-        combo = next(itertools.islice(itertools.product(*(v for _, v in self.sweep)), index, None))
+        point = index // self.repeats
+        combo = next(itertools.islice(itertools.product(*(v for _, v in self.sweep)), point, None))
         return {k: v for (k, _), v in zip(self.sweep, combo, strict=True)}
 
     def experiment(self, index: int) -> Experiment:
@@ -297,7 +301,7 @@ _VTYPE = {"length", "width", "vclass"}
 _VEHICLE = {"id", "from", "to", "start", "speed", "inattentive", "lane"}
 _FLOW = {"id", "from", "to", "turns", "rate", "arrivals", "begin", "end", "speed", "vtype", "lane"}
 _CONTROLLER = {"condition", "params", "share", "vtypes"}
-_RUN = {"seed", "time_limit", "step_length", "warmup", "duration"}
+_RUN = {"seed", "time_limit", "step_length", "warmup", "duration", "repeats"}
 _OUTPUTS = {"trajectories", "fcd", "tripinfo", "ssm", "parquet"}
 _PARAMS = {f.name: f for f in fields(BraidConfig)}
 _PARAMS.pop("clustering")
@@ -410,7 +414,8 @@ def load_scenario(path: str | Path) -> Scenario:
     base = _setup(v, data)
     sweep = _sweep(v, data, base)
     _check_sweep_values(v, data, sweep)
-    return Scenario(name, path, description, base, sweep, data)
+    repeats = v.integer(data.get("run", {}), "repeats", "run.repeats", 1, lo=1)
+    return Scenario(name, path, description, base, sweep, data, repeats)
 
 
 def _setup(v: Validator, data: dict) -> Setup:
@@ -710,7 +715,9 @@ def _sweep(v: Validator, data: dict, base: Setup) -> tuple:
                     f"'vehicles.<id>.start' with id in {ids}",
                 )
         elif parts[0] == "flows":
-            ok = len(parts) >= 3 and parts[1] in flows
+            ok = len(parts) >= 3 and (parts[1] in flows or (parts[1] == "*" and flows))
+            if ok and parts[1] == "*":  # every flow at once (e.g. one demand level)
+                ok = len(parts) == 3 and parts[2] in ("rate", "begin", "end")
             if ok and parts[2] == "turns":
                 ok = len(parts) == 4 and parts[3] in dict(flows[parts[1]].turns)
             elif ok:
@@ -718,8 +725,9 @@ def _sweep(v: Validator, data: dict, base: Setup) -> tuple:
             if not ok:
                 raise v.fail(
                     full,
-                    "a flow field must be 'flows.<id>.rate|begin|end' or "
-                    f"'flows.<id>.turns.<name>' (a turn the flow names) with id in {list(flows)}",
+                    "a flow field must be 'flows.<id>.rate|begin|end' ('flows.*.rate' for "
+                    "every flow) or 'flows.<id>.turns.<name>' (a turn the flow names) with "
+                    f"id in {list(flows)}",
                 )
         elif parts[0] == "controller":
             ok = key == "controller.share" or (
@@ -757,6 +765,10 @@ def _sweep_values(v: Validator, full: str, spec: Any) -> tuple:
 def _substitute(data: dict, key: str, value: Any) -> None:
     """Put a sweep value into the raw file data at field ``key``."""
     parts = key.split(".")
+    if parts[:2] == ["flows", "*"]:
+        for table in data["flows"]:
+            table[parts[2]] = value
+        return
     if parts[0] in ("vehicles", "flows"):
         default = "v" if parts[0] == "vehicles" else "f"
         table = next(
