@@ -46,26 +46,36 @@ def sumo_binary(name: str) -> Path:
 SUMO_PREFIX = "sumo:"
 
 
-def sumo_root() -> Path:
-    """The installed SUMO's root folder: ``$SUMO_HOME`` when set, else the
-    ``eclipse-sumo`` package directory (where its ``tools/`` and ``data/`` are)."""
+def sumo_roots() -> list[Path]:
+    """Where SUMO's own files may be, in order: ``$SUMO_HOME`` when set, then the
+    ``eclipse-sumo`` package directory (its ``tools/`` and ``data/``). Importing
+    libsumo sets SUMO_HOME to the data-only ``sumo_data`` package when it was
+    unset, which is why both are tried."""
+    roots = []
     home = os.environ.get("SUMO_HOME")
     if home:
-        return Path(home)
+        roots.append(Path(home))
     try:
         import sumo  # the eclipse-sumo wheel
-    except ImportError as exc:
+
+        roots.append(Path(sumo.__file__).parent)
+    except ImportError:
+        pass
+    if not roots:
         raise NetworkError(
             "no SUMO installation: set SUMO_HOME or install the 'eclipse-sumo' package"
-        ) from exc
-    return Path(sumo.__file__).parent
+        )
+    return roots
 
 
 def resolve_sumo_path(text: str, base: Path) -> Path:
-    """A path from a scenario file: ``sumo:<relative path>`` is relative to
-    :func:`sumo_root` (SUMO's own examples need no copy), anything else relative
-    to ``base`` unless absolute."""
+    """A path from a scenario file: ``sumo:<relative path>`` is relative to the
+    installed SUMO (the first of :func:`sumo_roots` that has the file), so that
+    SUMO's own examples need no copy; anything else is relative to ``base``
+    unless absolute."""
     if text.startswith(SUMO_PREFIX):
-        return sumo_root() / text[len(SUMO_PREFIX) :].lstrip("/")
+        rel = text[len(SUMO_PREFIX) :].lstrip("/")
+        roots = sumo_roots()
+        return next((r / rel for r in roots if (r / rel).is_file()), roots[-1] / rel)
     p = Path(text)
     return p if p.is_absolute() else base / p

@@ -65,7 +65,7 @@ to = "C2N"
 @pytest.mark.parametrize(
     "text, fragment",
     [
-        (BASE + "\n[run]\nseeed = 1\n", "run.seeed: unknown key; allowed: duration, seed"),
+        (BASE + "\n[run]\nseeed = 1\n", "run.seeed: unknown key; allowed: duration, repeats, seed"),
         (BASE + "\n[run]\ntime_limit = 'long'\n", "run.time_limit: must be a number"),
         (BASE + "\n[run]\ntime_limit = -3\n", "run.time_limit: -3 is out of range"),
         (BASE.replace("C2N", "C2X"), "no movement S2C->C2X"),
