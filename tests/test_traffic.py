@@ -302,3 +302,48 @@ def test_sigterm_closes_sumo_and_leaves_no_cut_output(tmp_path):
     # outputs are complete or absent: here absent, none cut mid-element
     assert not (out / "fcd.xml").exists() and not (out / "measures.json").exists()
     assert not list(Path(os.environ.get("TMPDIR", "/tmp")).glob("bj-run-*/fcd.xml"))
+
+
+@pytest.mark.slow
+def test_demand_sweep_report_and_parquet_tables(tmp_path):
+    """A sweep over the demand level: the report has a table per condition and
+    demand level and the figures against demand; run writes Parquet when asked."""
+    text = FLOWS.replace("[run]", '[sweep]\n"flows.*.rate" = [150.0, 450.0]\n\n[run]')
+    p = _scenario(tmp_path, text)
+    out = tmp_path / "sweep"
+    args = ["sweep", str(p), "--conditions", "C1,SUMO-priority", "--jobs", "2", "--quiet"]
+    assert _run([*args, "--out", str(out)]) == 0
+    df = pd.read_csv(out / "results.csv")
+    for col in (
+        "demand_veh_h",
+        "throughput_veh_h",
+        "delay_mean_s",
+        "delay_p95_s",
+        "los",
+        "queue_max.S2C",
+        "in_network_end",
+        "collisions_per_1000.junction",
+        "sumo_collisions_per_1000.rear_end",
+        "ssm_ttc_per_1000",
+        "ssm_pet_per_1000",
+        "braid_vehicles",
+        "sumo_vehicles",
+        "decisions_per_s",
+        "decision_time_ms.p99",
+    ):
+        assert col in df.columns, col
+    assert sorted(df["flows.*.rate"].unique()) == [150.0, 450.0]
+    assert _run(["report", str(out)]) == 0
+    table = pd.read_csv(out / "demand.csv")
+    assert len(table) == 4 and set(table.demand_veh_h_per_approach) == {150.0, 450.0}
+    assert (out / "demand.png").stat().st_size > 1000 and "| SUMO-priority | 450 |" in (
+        out / "demand.md"
+    ).read_text()
+    pq = tmp_path / "pq"
+    p2 = _scenario(
+        tmp_path, FLOWS.replace("[run]", "[outputs]\nparquet = true\n\n[run]"), "pq.toml"
+    )
+    assert _run(["run", str(p2), "--condition", "SUMO-priority", "--out", str(pq)]) == 0
+    trips = pd.read_parquet(pq / "tripinfo.parquet")
+    assert len(trips) > 3 and set(trips.controller) == {"sumo:priority"}
+    assert (pq / "trajectories.parquet").is_file()

@@ -178,7 +178,7 @@ def _print_measures(m: dict) -> None:
     print(
         f"  window                 : {f('window_start_s', '.0f')}-{f('window_end_s', '.0f')} s, "
         f"{m['vehicles_entered']} entered, {m['vehicles_arrived']} arrived, "
-        f"{m['in_network_end']} still in at the end"
+        f"{m['in_network_end']} still in at the end, {m['waiting_to_enter_end']} waiting to enter"
     )
     print(
         f"  throughput             : {f('throughput_veh_h', '.0f')} veh/h "
@@ -186,7 +186,8 @@ def _print_measures(m: dict) -> None:
     )
     print(
         f"  delay                  : mean {f('delay_mean_s')} s, p95 {f('delay_p95_s')} s, "
-        f"LOS {m.get('los') or 'n/a'}"
+        f"LOS {m.get('los') or 'n/a'}; with the wait to enter {f('control_delay_mean_s')} s, "
+        f"LOS {m.get('los_control') or 'n/a'}"
     )
     queues = ", ".join(
         f"{k.split('.', 1)[1]} {v:.0f}" for k, v in m.items() if k.startswith("queue_max.")

@@ -343,6 +343,7 @@ def _run(
         len({f.origin for f in setup.flows}),
         times,
         cols["decisions"],
+        [(v.id, v.depart) for v in ours],
     )
     ego = exp.vehicles[0].id if exp.vehicles else ""
     out.row.update(

@@ -56,7 +56,16 @@ class Window:
 def read_tripinfo(path: Path) -> pd.DataFrame:
     """SUMO's tripinfo output as a table: id, depart, arrival (s of simulation
     time), duration, timeLoss (s), routeLength (m), vType."""
-    cols = ["id", "depart", "arrival", "duration", "timeLoss", "routeLength", "vType"]
+    cols = [
+        "id",
+        "depart",
+        "arrival",
+        "duration",
+        "timeLoss",
+        "departDelay",
+        "routeLength",
+        "vType",
+    ]
     if not Path(path).is_file():
         return pd.DataFrame(columns=cols)
     rows = [{c: e.get(c) for c in cols} for _, e in ET.iterparse(path) if e.tag == "tripinfo"]
@@ -161,13 +170,15 @@ def measures(
     approaches: int,
     decision_times_ms: Iterable[float],
     decisions: int,
+    due: Iterable[tuple[str, float]] = (),
 ) -> dict:
     """Every measure of one run (the names are the sweep's result columns).
 
     ``drivers`` maps vehicle ids to what drove them ("braid:<condition>" or
     "sumo:<model>"); ``demand_veh_h`` is the demand offered during the window
     over ``approaches`` approach edges; ``ssm`` is None when the SSM device was
-    not on."""
+    not on; ``due`` lists (id, due time s) of the demand vehicles we drew, to count
+    those still waiting to enter at the end."""
     entered = [v for v, t in result.depart_time.items() if window.holds(t)]
     arrived = [v for v, t in result.arrival_time.items() if window.holds(t)]
     n = len(entered)
@@ -187,6 +198,17 @@ def measures(
     out["delay_mean_s"] = float(loss.mean()) if len(loss) else math.nan
     out["delay_p95_s"] = float(np.percentile(loss, 95)) if len(loss) else math.nan
     out["los"] = level_of_service(out["delay_mean_s"])
+    wait = tripinfo.departDelay[tripinfo.id.isin(arrived)].to_numpy(dtype=float)
+    out["depart_delay_mean_s"] = float(wait.mean()) if len(wait) else math.nan
+    # timeLoss starts at insertion: with queues reaching back to the network's
+    # edge, the wait to enter is delay too (the vehicles never inserted are in
+    # waiting_to_enter_end)
+    both = loss + wait if len(wait) == len(loss) else loss
+    out["control_delay_mean_s"] = float(both.mean()) if len(both) else math.nan
+    out["los_control"] = level_of_service(out["control_delay_mean_s"])
+    out["waiting_to_enter_end"] = sum(
+        1 for vid, t in due if t <= result.end_time and vid not in result.depart_time
+    )
     for e, q in queue_max(result, junction, window).items():
         out[f"queue_max.{e}"] = q
     for label, found in (
