@@ -42,7 +42,11 @@ def main() -> None:
                     return u
 
                 c.choose = wrapped
-            r = run(experiment_junction(exp, cond), specs, RunConfig(time_limit=sc.time_limit))
+            r = run(
+                experiment_junction(exp, cond),
+                specs,
+                RunConfig(time_limit=exp.setup.time_limit or 60.0),
+            )
             runs += 1
             collided += bool(r.collisions)
             for safe_low, safe_high, chose_low in log:
