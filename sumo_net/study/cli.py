@@ -134,7 +134,10 @@ def cmd_run(args) -> int:
     res, j = outcome.result, outcome.junction
     parquet = exp.setup.outputs["parquet"]
     out.mkdir(parents=True, exist_ok=True)
-    wrote = [_write_table(res.trajectories, out / "trajectories", parquet)]
+    traj = res.trajectories.assign(
+        controller=res.trajectories.vehicle.map(outcome.drivers).fillna("sumo:driver")
+    )
+    wrote = [_write_table(traj, out / "trajectories", parquet)]
     for name, table in outcome.tables.items():
         wrote.append(_write_table(table, out / name, parquet))
     write_atomic(out / "measures.json", measures_json(outcome))

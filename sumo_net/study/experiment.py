@@ -63,6 +63,8 @@ class Outcome:
     junction: Junction | None = None
     tables: dict[str, pd.DataFrame] = field(default_factory=dict)
     measures: dict = field(default_factory=dict)
+    #: vehicle id -> what drove it ("braid:<condition>" or "sumo:<model>")
+    drivers: dict[str, str] = field(default_factory=dict)
 
     @property
     def failed(self) -> bool:
@@ -367,7 +369,7 @@ def _run(
     if sc.trajectories:  # stored beside the row by the sweep (outputs.trajectories)
         out.trajectories = res.trajectories
     if keep_result:
-        out.result, out.junction = res, j
+        out.result, out.junction, out.drivers = res, j, labels
         out.tables = {
             "tripinfo": tripinfo.assign(controller=tripinfo.id.map(labels).fillna("sumo:driver")),
         }
