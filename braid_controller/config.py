@@ -102,6 +102,11 @@ class BraidConfig:
         (drives on straight; default, see braid_controller.rollouts) or "stay".
     decision_period: decide every this many calls (simulation steps), holding the
         speed in between (1: every 0.1 s step, the prototype's choice).
+    rollout_budget: at most this many rollouts per decision: every combination of
+        the others' options is enumerated while they fit (2 x 6^(k-1) for k
+        vehicles, exact), else this many are sampled by the options'
+        probabilities. 2592 = k = 5 exact (BENCHMARKS.md: about 8-12 ms a decision),
+        so the paper's scenarios (k <= 4) are always exact.
     """
 
     v_low_ratio: float = 0.5
@@ -119,6 +124,7 @@ class BraidConfig:
     vehicle_length: float = 4.7
     after_end: str = "extend"
     decision_period: int = 1
+    rollout_budget: int = 2592
 
     def __post_init__(self) -> None:
         checks = [
@@ -140,6 +146,10 @@ class BraidConfig:
             (
                 isinstance(self.decision_period, int) and self.decision_period >= 1,
                 "decision_period must be an integer >= 1 (steps)",
+            ),
+            (
+                isinstance(self.rollout_budget, int) and self.rollout_budget >= 2,
+                "rollout_budget must be an integer >= 2 (rollouts)",
             ),
         ]
         for ok, msg in checks:

@@ -17,8 +17,10 @@ Modelling choices where the paper is silent (see also BraidConfig):
 
 from __future__ import annotations
 
+import logging
 import math
 import time
+import zlib
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
@@ -27,6 +29,8 @@ from .belief import beliefs, collision_probability, entropy, rollout_classes
 from .config import BraidConfig
 from .observation import EXECUTION, Observation
 from .rollouts import AgentOptions, PathAtlas, build_rollouts
+
+log = logging.getLogger(__name__)
 
 
 @dataclass
@@ -38,6 +42,7 @@ class DecisionStats:
     rollouts: int = 0
     unclassified: int = 0
     chose_low: int = 0
+    approximate: int = 0  # decisions whose rollouts were sampled (over the budget)
 
 
 @dataclass
@@ -177,7 +182,12 @@ class BraidController:
             cfg.vehicle_length,
             cfg.after_end,
             self._atlas_for(obs.movements),
+            budget=cfg.rollout_budget,
+            rng=np.random.default_rng([zlib.crc32(obs.ego_id.encode()), self.counts.decisions]),
         )
+        if not ro.exact:
+            self.counts.approximate += 1
+            _warn_budget(len(agents), cfg.rollout_budget)
         cls = rollout_classes(ro, clustering=cfg.clustering)
         pnc = 1.0 - collision_probability(ro.d_min, cfg.a, cfg.delta)
         bel = beliefs(cls.ids, cls.count, ro.weight, pnc, ro.ego_speed, 2)
@@ -204,6 +214,20 @@ class BraidController:
                 )
             self._atlas = (movements, PathAtlas(movements))
         return self._atlas[1]
+
+
+_WARNED = [False]  # process-local: the budget note is logged once per process
+
+
+def _warn_budget(vehicles: int, budget: int) -> None:
+    if not _WARNED[0]:
+        _WARNED[0] = True
+        log.info(
+            "a decision with %d vehicles exceeds the rollout budget (%d): its rollouts are "
+            "sampled from now on (BraidConfig.rollout_budget)",
+            vehicles,
+            budget,
+        )
 
 
 def make_controller(

@@ -59,6 +59,8 @@ class Rollouts:
     sizes: tuple[int, ...]
     d_min: np.ndarray
     times: np.ndarray
+    #: every combination enumerated (False: sampled above the budget)
+    exact: bool = True
 
     @property
     def count(self) -> int:
@@ -143,8 +145,18 @@ def build_rollouts(
     vehicle_length: float = 4.7,
     after_end: str = "extend",
     atlas: PathAtlas | None = None,
+    budget: int | None = None,
+    rng: np.random.Generator | None = None,
 ) -> Rollouts:
     """All rollouts of ``agents`` projected on the axis at ``angle`` (rad).
+
+    While every combination of options fits ``budget`` (rollouts; None: no
+    limit) they are all enumerated, each weighted by the probability of the
+    others' options. Above it, ``budget // K_ego`` combinations are sampled per
+    ego option, the others' options drawn independently from their
+    probabilities (with ``rng``), each sample weighted 1 / count: an unbiased
+    estimate of the same belief, with a standard error that falls as
+    1/sqrt(count) (``Rollouts.exact`` says which).
 
     ``atlas``: the junction's paths (row k = the path with ``index`` k), built
     once per junction by the caller; without one, an atlas of the agents' own
@@ -179,21 +191,46 @@ def build_rollouts(
     X = c * front[..., 0] + s * front[..., 1]  # (sum K_j, T)
     Y = -s * front[..., 0] + c * front[..., 1]
     C = centre[..., 0] + 1j * centre[..., 1]
-    option = np.indices(sizes).reshape(n, -1).T  # (R, n)
-    R = len(option)
-    weight = np.ones(R)
-    for j in range(n):
-        if j != ego:
-            weight *= w_rows[j][option[:, j]]
+    exact = budget is None or math.prod(sizes) <= budget
+    if exact:
+        option = np.indices(sizes).reshape(n, -1).T  # (R, n)
+        weight = np.ones(len(option))
+        for j in range(n):
+            if j != ego:
+                weight *= w_rows[j][option[:, j]]
+    else:
+        option, weight = sample_options(sizes, ego, w_rows, budget, rng)
     # A pair's distance depends only on the two vehicles' options: compute it for
     # every (pair, option pair) at once, then take the minimum over pairs.
-    d_min = np.full(R, np.inf)
+    d_min = np.full(len(option), np.inf)
     if n >= 2:
         lay = layout(tuple(sizes))
         seg = _segment_min((C[lay.ga] - C[lay.gb])[:, None, :])  # per combo
         d_min = seg[lay.combos(option)].min(axis=1)
     ego_speed = option[:, ego] % len(agents[ego].speeds)
-    return Rollouts(option, ego_speed, weight, X, Y, tuple(sizes), d_min, times)
+    return Rollouts(option, ego_speed, weight, X, Y, tuple(sizes), d_min, times, exact)
+
+
+def sample_options(
+    sizes: Sequence[int],
+    ego: int,
+    w_rows: Sequence[np.ndarray],
+    budget: int,
+    rng: np.random.Generator | None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """``budget // sizes[ego]`` option combinations per ego option: the others'
+    options drawn independently by their probabilities ``w_rows[j]``; weights
+    1 / count per sample (so each ego option's weights sum to 1, as exactly)."""
+    rng = rng if rng is not None else np.random.default_rng(0)
+    k_ego = sizes[ego]
+    m = max(budget // k_ego, 1)
+    option = np.empty((k_ego * m, len(sizes)), dtype=np.intp)
+    option[:, ego] = np.repeat(np.arange(k_ego), m)
+    for j, k in enumerate(sizes):
+        if j != ego:
+            p = w_rows[j] / w_rows[j].sum()
+            option[:, j] = rng.choice(k, size=k_ego * m, p=p)
+    return option, np.full(k_ego * m, 1.0 / m)
 
 
 def min_distance(ctr: np.ndarray) -> np.ndarray:

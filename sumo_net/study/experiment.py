@@ -44,6 +44,7 @@ SUMMED_STATS = {
     "chose_low": "chose_low",
     "unclassified": "unclassified_rollouts",
     "rollouts": "rollouts",
+    "approximate": "approximate_decisions",
 }
 #: SUMO outputs a run can keep (file names in its output folder).
 OUTPUT_FILES = {"fcd": "fcd.xml", "tripinfo": "tripinfo.xml", "ssm": "ssm.xml"}

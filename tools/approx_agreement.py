@@ -1,0 +1,108 @@
+"""Sampled decisions against exact enumeration (issue: bounded decisions).
+
+Records the decision states of braid cars in a continuous-flow run (the paper's
+junction, turning flows), then, per number k of vehicles modelled, decides each
+state exactly (every option combination) and by sampling with each budget, and
+reports how often the sampled decision picks the same speed, the mean absolute
+error of the two entropies, and the median decision time.
+
+Run:  .venv/bin/python tools/approx_agreement.py [--rate 300] [--duration 120]
+      [--budgets 432 1296 2592] [--states 60] [--max-k 6]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from collections import defaultdict
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from braid_controller.observation import NEGOTIATION
+from braid_controller.policy import BraidController
+from sumo_net.study.experiment import run_experiment
+from sumo_net.study.scenario import load_scenario
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def record(rate: int, duration: float) -> list:
+    """(controller, observation) of every decision state of a C2 flow run."""
+    sc = load_scenario(ROOT / "scenarios" / "demand" / f"turning_{rate}.toml")
+    exp = sc.experiment(0)
+    exp = replace(exp, setup=replace(exp.setup, warmup=0.0, duration=duration))
+    seen: list = []
+    real = BraidController.choose
+
+    def spy(self, obs):
+        seen.append((self, obs))
+        return real(self, obs)
+
+    BraidController.choose = spy
+    try:
+        out = run_experiment(exp, "C2")
+    finally:
+        BraidController.choose = real
+    if out.failed:
+        raise SystemExit(out.row["error"])
+    return [(c, o) for c, o in seen if o.zone[o.ego] == NEGOTIATION]
+
+
+def decide(ctl: BraidController, obs, budget: int) -> tuple[float, tuple, int, float]:
+    ctl.config = replace(ctl.config, rollout_budget=budget)
+    t0 = time.perf_counter()
+    u = ctl.choose(obs)
+    dt = time.perf_counter() - t0
+    return u, ctl.last.entropy, len(ctl.agents(obs)[0]), dt
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--rate", type=int, default=300)
+    ap.add_argument("--duration", type=float, default=120.0)
+    ap.add_argument("--budgets", type=int, nargs="+", default=[432, 1296, 2592])
+    ap.add_argument("--states", type=int, default=60, help="states per k at most")
+    ap.add_argument("--max-k", type=int, default=6)
+    args = ap.parse_args()
+    states = record(args.rate, args.duration)
+    by_k: dict[int, list] = defaultdict(list)
+    for c, o in states:
+        by_k[len(c.agents(o)[0])].append((c, o))
+    print(
+        f"{len(states)} negotiating decision states; per k: "
+        + ", ".join(f"{k}: {len(v)}" for k, v in sorted(by_k.items()))
+    )
+    print(
+        "| k | states | budget | same speed | mean abs entropy error | "
+        "median ms exact | median ms sampled |"
+    )
+    print("|---|---|---|---|---|---|---|")
+    for k in sorted(by_k):
+        if k > args.max_k:
+            continue
+        pick = by_k[k][:: max(1, len(by_k[k]) // args.states)][: args.states]
+        exact = [decide(c, o, 10**9) for c, o in pick]
+        for b in args.budgets:
+            if 2 * 6 ** (k - 1) <= b:
+                continue  # exact anyway
+            approx = [decide(c, o, b) for c, o in pick]
+            same = np.mean([a[0] == e[0] for a, e in zip(approx, exact, strict=True)])
+            err = np.mean(
+                [
+                    np.nanmean(np.abs(np.subtract(a[1], e[1])))
+                    for a, e in zip(approx, exact, strict=True)
+                    if np.all(np.isfinite(a[1])) and np.all(np.isfinite(e[1]))
+                ]
+                or [np.nan]
+            )
+            print(
+                f"| {k} | {len(pick)} | {b} | {same:.3f} | {err:.4f} | "
+                f"{np.median([e[3] for e in exact]) * 1e3:.1f} | "
+                f"{np.median([a[3] for a in approx]) * 1e3:.1f} |"
+            )
+
+
+if __name__ == "__main__":
+    main()
