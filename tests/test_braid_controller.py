@@ -351,3 +351,55 @@ def test_vehicles_off_the_junction_are_left_out():
     assert len(agents) == 2 and ego_at == 0 and agents[0].speeds[1][0] == 8.0
     assert ctl.decide(o) in (ctl.v_low, ctl.v_high)
     assert ctl.last.rollouts == 4
+
+
+def _five_cars():
+    """Five negotiating cars, two of them on the ego's cross street: 2 x 6^4 =
+    2,592 option combinations."""
+    mv = [
+        Line(0, (1.8, -60), (0, 1), length=120, entry=57, lane="S"),
+        Line(1, (60, 1.8), (-1, 0), length=120, entry=57, lane="E"),
+        Line(2, (60, 1.8), (0, 1), length=120, entry=57, lane="E"),
+        Line(3, (60, 1.8), (0, -1), length=120, entry=57, lane="E"),
+        Line(4, (-1.8, 60), (0, -1), length=120, entry=57, lane="N"),
+        Line(5, (-1.8, 60), (1, 0), length=120, entry=57, lane="N"),
+        Line(6, (-1.8, 60), (-1, 0), length=120, entry=57, lane="N"),
+    ]
+    o = obs_for(
+        0,
+        [30.0, 28.0, 20.0, 33.0, 25.0],
+        [8, 8, 7, 8, 9],
+        [NEGOTIATION] * 5,
+        mv,
+        ["S", "E", "E", "N", "N"],
+        [0, -1, -1, -1, -1],
+    )
+    return mv, o
+
+
+def test_rollout_budget_is_honoured_and_sampling_weights_sum_to_one():
+    _, o = _five_cars()
+    ctl = BraidController(8.0, 0.7)
+    agents, k = ctl.agents(o)
+    exact = build_rollouts(agents, k, 0.3, 10.0, 0.2)
+    assert exact.exact and exact.count == 2592
+    rng = np.random.default_rng(1)
+    ro = build_rollouts(agents, k, 0.3, 10.0, 0.2, budget=1000, rng=rng)
+    assert not ro.exact and ro.count <= 1000
+    for u in range(2):
+        assert ro.weight[ro.ego_speed == u].sum() == pytest.approx(1.0)
+    assert build_rollouts(agents, k, 0.3, 10.0, 0.2, budget=2592).exact
+
+
+def test_sampled_belief_approximates_exact_and_is_reproducible():
+    _, o = _five_cars()
+    exact = BraidController(8.0, 0.7)
+    exact.choose(o)
+    sampled = BraidController(8.0, 0.7, BraidConfig(rollout_budget=2000))
+    sampled.choose(o)
+    assert exact.counts.approximate == 0 and sampled.counts.approximate == 1
+    assert sampled.last.rollouts <= 2000
+    assert np.allclose(sampled.last.entropy, exact.last.entropy, atol=0.1)
+    again = BraidController(8.0, 0.7, BraidConfig(rollout_budget=2000))
+    again.choose(o)  # the same state, controller and count: the same samples
+    assert again.last.entropy == sampled.last.entropy and again.last.choice == sampled.last.choice
