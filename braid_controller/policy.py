@@ -27,6 +27,7 @@ import numpy as np
 
 from .belief import beliefs, collision_probability, entropy, rollout_classes
 from .config import BraidConfig
+from .interaction import ConflictZones, interaction_set
 from .observation import EXECUTION, Observation
 from .rollouts import AgentOptions, PathAtlas, build_rollouts
 
@@ -43,6 +44,8 @@ class DecisionStats:
     unclassified: int = 0
     chose_low: int = 0
     approximate: int = 0  # decisions whose rollouts were sampled (over the budget)
+    modelled_sum: int = 0  # vehicles modelled, summed over decisions
+    modelled_max: int = 0  # the most vehicles one decision modelled
 
 
 @dataclass
@@ -97,6 +100,7 @@ class BraidController:
         self.last: Decision | None = None
         self._v_seen: dict[str, float] = {}
         self._atlas: tuple[object, PathAtlas] | None = None
+        self._zones: tuple[object, ConflictZones] | None = None
         self._calls = 0
 
     def stats(self) -> dict[str, float | int]:
@@ -172,6 +176,11 @@ class BraidController:
     def _decision(self, obs: Observation) -> float:
         cfg = self.config
         agents, k = self.agents(obs)
+        if _combinations(agents) > cfg.rollout_budget:
+            # only over the budget, so that small scenes (the paper's) stay as they were
+            agents, k = interaction_set(agents, k, self._zones_for(obs.movements))
+        self.counts.modelled_sum += len(agents)
+        self.counts.modelled_max = max(self.counts.modelled_max, len(agents))
         angle = obs.movements[obs.own_movement].projection_angle + cfg.tilt
         ro = build_rollouts(
             agents,
@@ -203,6 +212,12 @@ class BraidController:
         self.last = Decision((self.v_low, self.v_high), h, cost, choice, ro.count, cls.count, bel)
         return choice
 
+    def _zones_for(self, movements: tuple) -> ConflictZones:
+        """The junction's conflict zones, built once per movement tuple."""
+        if self._zones is None or self._zones[0] is not movements:
+            self._zones = (movements, ConflictZones(movements))
+        return self._zones[1]
+
     def _atlas_for(self, movements: tuple) -> PathAtlas:
         """The atlas of the junction's paths, built once per movement tuple."""
         if self._atlas is None or self._atlas[0] is not movements:
@@ -214,6 +229,11 @@ class BraidController:
                 )
             self._atlas = (movements, PathAtlas(movements))
         return self._atlas[1]
+
+
+def _combinations(agents: list[AgentOptions]) -> int:
+    """Rollouts an exact enumeration of these agents' options would build."""
+    return math.prod(len(a.paths) * len(a.speeds) for a in agents)
 
 
 _WARNED = [False]  # process-local: the budget note is logged once per process

@@ -403,3 +403,22 @@ def test_sampled_belief_approximates_exact_and_is_reproducible():
     again = BraidController(8.0, 0.7, BraidConfig(rollout_budget=2000))
     again.choose(o)  # the same state, controller and count: the same samples
     assert again.last.entropy == sampled.last.entropy and again.last.choice == sampled.last.choice
+
+
+def test_interaction_set_drops_followers_and_vehicles_past_the_conflicts():
+    from braid_controller.interaction import ConflictZones, interaction_set
+
+    north = Line(0, (1.8, -60), (0, 1), length=120, entry=57, lane="S")
+    west = Line(1, (60, 1.8), (-1, 0), length=120, entry=57, lane="E")
+    zones = ConflictZones([north, west])
+    assert 60 < zones.last[0, 1] < 70  # west's path meets north's around x = 1.8
+    speeds = ((4.0, 0.3), (8.0, 0.7))
+    agents = [
+        AgentOptions(((north, 1.0),), speeds, 30.0),  # the ego
+        AgentOptions(((north, 1.0),), speeds, 10.0),  # behind it on its lane: a follower
+        AgentOptions(((north, 1.0),), speeds, 45.0),  # ahead of it: a leader, kept
+        AgentOptions(((west, 1.0),), speeds, 40.0),  # approaching the crossing: kept
+        AgentOptions(((west, 1.0),), speeds, 90.0),  # past the crossing: dropped
+    ]
+    kept, at = interaction_set(agents, 0, zones)
+    assert at == 0 and [a.s0 for a in kept] == [30.0, 45.0, 40.0]

@@ -75,32 +75,32 @@ def main() -> None:
         + ", ".join(f"{k}: {len(v)}" for k, v in sorted(by_k.items()))
     )
     print(
-        "| k | states | budget | same speed | mean abs entropy error | "
-        "median ms exact | median ms sampled |"
+        "| k | states over budget | median exact rollouts | budget | same speed | "
+        "mean abs entropy error | median ms exact | median ms sampled |"
     )
-    print("|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|")
     for k in sorted(by_k):
         if k > args.max_k:
             continue
         pick = by_k[k][:: max(1, len(by_k[k]) // args.states)][: args.states]
-        exact = [decide(c, o, 10**9) for c, o in pick]
+        exact = [(*decide(c, o, 10**9), c.last.rollouts) for c, o in pick]
         for b in args.budgets:
-            if 2 * 6 ** (k - 1) <= b:
-                continue  # exact anyway
-            approx = [decide(c, o, b) for c, o in pick]
-            same = np.mean([a[0] == e[0] for a, e in zip(approx, exact, strict=True)])
-            err = np.mean(
-                [
-                    np.nanmean(np.abs(np.subtract(a[1], e[1])))
-                    for a, e in zip(approx, exact, strict=True)
-                    if np.all(np.isfinite(a[1])) and np.all(np.isfinite(e[1]))
-                ]
-                or [np.nan]
-            )
+            # only the states whose exact enumeration is over this budget
+            idx = [i for i, e in enumerate(exact) if e[4] > b]
+            if not idx:
+                continue
+            approx = {i: decide(pick[i][0], pick[i][1], b) for i in idx}
+            same = np.mean([approx[i][0] == exact[i][0] for i in idx])
+            errs = [
+                np.mean(np.abs(np.subtract(approx[i][1], exact[i][1])))
+                for i in idx
+                if np.all(np.isfinite(approx[i][1])) and np.all(np.isfinite(exact[i][1]))
+            ]
             print(
-                f"| {k} | {len(pick)} | {b} | {same:.3f} | {err:.4f} | "
-                f"{np.median([e[3] for e in exact]) * 1e3:.1f} | "
-                f"{np.median([a[3] for a in approx]) * 1e3:.1f} |"
+                f"| {k} | {len(idx)} | {int(np.median([exact[i][4] for i in idx]))} | {b} | "
+                f"{same:.3f} | {np.mean(errs) if errs else float('nan'):.4f} | "
+                f"{np.median([exact[i][3] for i in idx]) * 1e3:.1f} | "
+                f"{np.median([approx[i][3] for i in idx]) * 1e3:.1f} |"
             )
 
 

@@ -209,6 +209,9 @@ def controller_columns(drivers: list) -> tuple[dict, list[float]]:
     stats = [d.stats() for d in drivers if isinstance(d, ReportsStats)]
     cols = {col: sum(int(s.get(key, 0)) for s in stats) for key, col in SUMMED_STATS.items()}
     cols["p_high"] = ",".join(f"{s['p_high']:.4f}" for s in stats if "p_high" in s)
+    modelled = sum(int(s.get("modelled_sum", 0)) for s in stats)
+    cols["vehicles_modelled_mean"] = modelled / cols["decisions"] if cols["decisions"] else math.nan
+    cols["vehicles_modelled_max"] = max((int(s.get("modelled_max", 0)) for s in stats), default=0)
     times = [t for s in stats for t in s.get("decision_time_ms", ())]
     return cols, times
 
