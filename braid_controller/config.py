@@ -105,8 +105,11 @@ class BraidConfig:
     rollout_budget: at most this many rollouts per decision: every combination of
         the others' options is enumerated while they fit (2 x 6^(k-1) for k
         vehicles, exact), else this many are sampled by the options'
-        probabilities. 2592 = k = 5 exact (BENCHMARKS.md: about 8-12 ms a decision),
-        so the paper's scenarios (k <= 4) are always exact.
+        probabilities, after dropping the vehicles outside the interaction set
+        (braid_controller.interaction). 2592 = k = 5 exact (BENCHMARKS.md: about
+        8-12 ms a decision), so the paper's scenarios (k <= 4) are always exact;
+        the sampled decisions agree with exact ones in 67-100 % of the recorded
+        flow states so far (EXPERIMENTS.md): a first step, not the final method.
     """
 
     v_low_ratio: float = 0.5

@@ -13,6 +13,7 @@ Run:  .venv/bin/python tools/approx_agreement.py [--rate 300] [--duration 120]
 from __future__ import annotations
 
 import argparse
+import math
 import time
 from collections import defaultdict
 from dataclasses import replace
@@ -64,12 +65,19 @@ def main() -> None:
     ap.add_argument("--duration", type=float, default=120.0)
     ap.add_argument("--budgets", type=int, nargs="+", default=[432, 1296, 2592])
     ap.add_argument("--states", type=int, default=60, help="states per k at most")
-    ap.add_argument("--max-k", type=int, default=6)
+    ap.add_argument("--max-k", type=int, default=12)
+    ap.add_argument("--max-exact", type=int, default=100_000, help="largest exact reference")
     args = ap.parse_args()
     states = record(args.rate, args.duration)
     by_k: dict[int, list] = defaultdict(list)
+    skipped = 0
     for c, o in states:
-        by_k[len(c.agents(o)[0])].append((c, o))
+        agents = c.agents(o)[0]
+        if math.prod(len(a.paths) * len(a.speeds) for a in agents) > args.max_exact:
+            skipped += 1  # the reference would not fit in memory
+            continue
+        by_k[len(agents)].append((c, o))
+    print(f"{skipped} states with more than {args.max_exact} exact rollouts left out")
     print(
         f"{len(states)} negotiating decision states; per k: "
         + ", ".join(f"{k}: {len(v)}" for k, v in sorted(by_k.items()))
