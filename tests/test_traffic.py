@@ -347,3 +347,42 @@ def test_demand_sweep_report_and_parquet_tables(tmp_path):
     trips = pd.read_parquet(pq / "tripinfo.parquet")
     assert len(trips) > 3 and set(trips.controller) == {"sumo:priority"}
     assert (pq / "trajectories.parquet").is_file()
+
+
+@pytest.mark.slow
+def test_a_users_sumo_configuration(tmp_path, paper_net):
+    """A .sumocfg of the user's: its network and route files are used as they are,
+    the braid controller drives the vType the scenario names."""
+    import shutil
+
+    shutil.copy(paper_net, tmp_path / "j.net.xml")
+    (tmp_path / "d.rou.xml").write_text(
+        '<routes><vType id="mine" length="4.7" width="1.7"/>'
+        '<route id="sn" edges="S2C C2N"/><route id="ew" edges="E2C C2W"/>'
+        '<flow id="a" type="mine" route="sn" begin="0" end="30" period="6" departSpeed="max"/>'
+        '<flow id="b" route="ew" begin="0" end="30" period="6" departSpeed="max"/>'
+        "</routes>"
+    )
+    (tmp_path / "my.sumocfg").write_text(
+        '<configuration><input><net-file value="j.net.xml"/>'
+        '<route-files value="d.rou.xml"/></input></configuration>'
+    )
+    text = """
+name = "cfg"
+[network]
+kind = "file"
+sumocfg = "my.sumocfg"
+[controller]
+condition = "C1"
+vtypes = ["mine"]
+[run]
+duration = 40.0
+"""
+    sc = load_scenario(_scenario(tmp_path, text))
+    assert sc.network.path.endswith("j.net.xml")
+    out = tmp_path / "out"
+    assert _run(["run", str(_scenario(tmp_path, text)), "--out", str(out)]) == 0
+    m = json.loads((out / "measures.json").read_text())
+    assert m["braid_vehicles"] == 5 and m["sumo_vehicles"] == 5
+    trips = pd.read_csv(out / "tripinfo.csv")
+    assert set(trips[trips.id.str.startswith("a")].controller) == {"braid:C1"}
