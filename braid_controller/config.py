@@ -24,6 +24,10 @@ class BraidCondition:
     clustering: bool
     true_paths: bool
     paper: bool = False
+    #: None keeps the configured value (see BraidConfig); set by conditions beyond the paper
+    risk_weight: float | None = None
+    decide_in_box: bool | None = None
+    follow_leader: bool | None = None
 
 
 #: The braid controller's conditions, in the paper's order; adding a condition is
@@ -63,6 +67,16 @@ BRAID_CONDITIONS: dict[str, BraidCondition] = {
         clustering=False,
         true_paths=True,
         paper=True,
+    ),
+    "C6": BraidCondition(
+        "braid inference as C2 with an explicit collision-risk term, re-deciding in "
+        "the junction and a safe following speed (not in the paper)",
+        w=None,
+        clustering=True,
+        true_paths=False,
+        risk_weight=10.0,
+        decide_in_box=True,
+        follow_leader=True,
     ),
 }
 CONDITIONS = tuple(BRAID_CONDITIONS)
@@ -110,6 +124,13 @@ class BraidConfig:
         8-12 ms a decision), so the paper's scenarios (k <= 4) are always exact;
         the sampled decisions agree with exact ones in 67-100 % of the recorded
         flow states so far (EXPERIMENTS.md): a first step, not the final method.
+    risk_weight: lambda of an explicit collision-risk term, J(u) = w C_d(u) +
+        (1 - w) H_u + lambda P_c(u) with P_c(u) the option's collision mass (0: the
+        paper's objective, where collisions only lower the entropy's mass).
+    decide_in_box: keep deciding in the execution zone (the paper holds the
+        entry speed there); a car may then still brake inside the junction.
+    follow_leader: never command more than a safe following speed behind the car
+        ahead on the own path (stopping distance at 4.5 m/s^2 with a 2.5 m margin).
     """
 
     v_low_ratio: float = 0.5
@@ -128,6 +149,9 @@ class BraidConfig:
     after_end: str = "extend"
     decision_period: int = 1
     rollout_budget: int = 2592
+    risk_weight: float = 0.0
+    decide_in_box: bool = False
+    follow_leader: bool = False
 
     def __post_init__(self) -> None:
         checks = [
@@ -154,6 +178,7 @@ class BraidConfig:
                 isinstance(self.rollout_budget, int) and self.rollout_budget >= 2,
                 "rollout_budget must be an integer >= 2 (rollouts)",
             ),
+            (self.risk_weight >= 0, "risk_weight must be >= 0"),
         ]
         for ok, msg in checks:
             if not ok:
@@ -165,7 +190,12 @@ class BraidConfig:
         if c is None:
             raise ValueError(f"unknown condition {condition!r}; allowed: {', '.join(CONDITIONS)}")
         w = self.w if c.w is None else c.w
-        return replace(self, w=w, clustering=c.clustering, true_paths=c.true_paths)
+        extra = {
+            k: getattr(c, k)
+            for k in ("risk_weight", "decide_in_box", "follow_leader")
+            if getattr(c, k) is not None
+        }
+        return replace(self, w=w, clustering=c.clustering, true_paths=c.true_paths, **extra)
 
 
 def draw_p_high(seed: int, vehicle_index: int, p_range: tuple[float, float] = (0.6, 0.8)) -> float:

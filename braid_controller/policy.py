@@ -117,15 +117,24 @@ class BraidController:
         for vid, v in zip(obs.ids, obs.speed.tolist(), strict=True):
             if v > self._v_seen.get(vid, -1.0):
                 self._v_seen[vid] = v
-        if obs.zone[k] >= EXECUTION:
-            return self.command  # hold the speed the junction was entered with
+        cfg = self.config
+        if obs.zone[k] >= EXECUTION and not cfg.decide_in_box:
+            return self._safe(obs, self.command)  # hold the speed the junction was entered with
         if self.w >= 1.0:
             self.command = self.v_high  # C_d alone: the desired speed
-            return self.command
+            return self._safe(obs, self.command)
         self._calls += 1
         if (self._calls - 1) % self.config.decision_period == 0:
             self.command = self.choose(obs)
-        return self.command
+        return self._safe(obs, self.command)
+
+    def _safe(self, obs: Observation, u: float) -> float:
+        """``u`` (m/s), capped at the safe following speed behind the car ahead
+        on the own path when ``follow_leader`` is set (else ``u`` itself)."""
+        if not self.config.follow_leader or obs.n < 2:
+            return u
+        v = follow_speed(obs, self.config.vehicle_length)
+        return u if v >= u else v
 
     # -- the method -------------------------------------------------------------
 
@@ -204,6 +213,9 @@ class BraidController:
         # C_d: remaining distance after one decision period, normalised between
         # the two options (high -> 0, low -> 1)
         cost = (self.w * 1.0 + (1 - self.w) * h[0], self.w * 0.0 + (1 - self.w) * h[1])
+        if cfg.risk_weight > 0:  # an option's weights sum to 1: the rest is its collision mass
+            risk = 1.0 - bel.sum(axis=1)
+            cost = (cost[0] + cfg.risk_weight * risk[0], cost[1] + cfg.risk_weight * risk[1])
         choice = self.v_low if cost[0] < cost[1] else self.v_high
         self.counts.decisions += 1
         self.counts.rollouts += ro.count
@@ -229,6 +241,34 @@ class BraidController:
                 )
             self._atlas = (movements, PathAtlas(movements))
         return self._atlas[1]
+
+
+#: Braking (m/s^2) and standstill margin (m) of the safe following speed.
+FOLLOW_DECEL = 4.5
+FOLLOW_GAP = 2.5
+#: A car this close (m) to the own path, laterally, is on it.
+ON_PATH = 1.2
+
+
+def follow_speed(obs: Observation, length: float, horizon: float = 60.0) -> float:
+    """The highest speed (m/s) from which the ego can still stop behind the car
+    ahead of it on its own path, if that car braked at the same rate: gap g to
+    its rear, leader speed v_l, ``sqrt(v_l^2 + 2 b (g - margin - v_l dt))``
+    (inf when no car is ahead within ``horizon`` m). Everything comes from the
+    observation: positions projected on the ego's own path."""
+    path = obs.movements[obs.own_movement].polyline
+    s = path.project(obs.position)  # (n,) arc length of everyone's front on the ego's path
+    near = np.hypot(*(obs.position - path.point_at(s)).T) < ON_PATH
+    me = obs.ego
+    ahead = near & (s > s[me]) & (s - s[me] < horizon)
+    ahead[me] = False
+    if not ahead.any():
+        return math.inf
+    j = int(np.flatnonzero(ahead)[np.argmin(s[ahead])])
+    gap = float(s[j] - s[me]) - length
+    vl = float(obs.speed[j])
+    room = gap - FOLLOW_GAP - vl * obs.step_length
+    return math.sqrt(max(vl * vl + 2.0 * FOLLOW_DECEL * room, 0.0)) if room > 0 else 0.0
 
 
 def _combinations(agents: list[AgentOptions]) -> int:
@@ -258,6 +298,7 @@ def make_controller(
     *,
     inattentive: bool = False,
 ):
-    """The controller of one vehicle under condition ``"C1"``..``"C5"``."""
+    """The controller of one vehicle under a condition of
+    :data:`~braid_controller.config.BRAID_CONDITIONS` (``"C1"``..``"C6"``)."""
     cfg = (config or BraidConfig()).for_condition(condition)
     return BraidController(v_high, p_high, cfg, inattentive=inattentive)
