@@ -69,12 +69,11 @@ BRAID_CONDITIONS: dict[str, BraidCondition] = {
         paper=True,
     ),
     "C6": BraidCondition(
-        "braid inference as C2 with an explicit collision-risk term, re-deciding in "
-        "the junction and a safe following speed (not in the paper)",
+        "braid inference as C2, re-deciding inside the junction and never above a "
+        "safe following speed (not in the paper)",
         w=None,
         clustering=True,
         true_paths=False,
-        risk_weight=10.0,
         decide_in_box=True,
         follow_leader=True,
     ),

@@ -229,7 +229,7 @@ def _inputs(exp: Experiment, condition_name: str) -> dict:
     for v in exp.vehicles:
         row[f"speed_{v.id}"] = v.speed
     for k, val in exp.values.items():
-        if k.startswith(("controller.", "flows.")):
+        if k.startswith(("controller.", "flows.")) or k.endswith(".to"):
             row[k] = val
     return row
 

@@ -67,29 +67,31 @@ def check_network(sc: Scenario) -> Junction:
     have = {(m.from_edge, m.to_edge) for m in j.movements}
     for k, x in enumerate(sc.vehicles):
         key = f"vehicles[{k}]"
-        if (x.origin, x.destination) not in have:
-            raise v.fail(
-                key,
-                f"junction {j.id} has no movement {x.origin}->{x.destination} for vehicle "
-                f"class {j.vclass!r}; it has: "
-                f"{', '.join(sorted(f'{a}->{b}' for a, b in have))}",
-            )
-        try:
-            m = (
-                j.movement(x.origin, x.destination, from_lane=f"{x.origin}_{x.lane}")
-                if x.lane is not None
-                else j.movement(x.origin, x.destination)
-            )
-        except NetworkError as exc:
-            raise v.fail(f"{key}.lane", str(exc)) from exc
-        starts = (x.start, *swept_values(sc, f"vehicles.{x.id}.start"))
-        if max(starts) > m.lanes[0].sumo_length:
-            raise v.fail(
-                f"{key}.start",
-                f"{max(starts)} m is beyond the approach lane "
-                f"(allowed: 0 to {m.lanes[0].sumo_length:g} m)",
-            )
-        _check_speed(v, f"{key}.speed", (x.speed, *swept_values(sc, f"vehicles.{x.id}.speed")), m)
+        for dest in (x.destination, *swept_values(sc, f"vehicles.{x.id}.to")):
+            if (x.origin, dest) not in have:
+                raise v.fail(
+                    key,
+                    f"junction {j.id} has no movement {x.origin}->{dest} for vehicle "
+                    f"class {j.vclass!r}; it has: "
+                    f"{', '.join(sorted(f'{a}->{b}' for a, b in have))}",
+                )
+            try:
+                m = (
+                    j.movement(x.origin, dest, from_lane=f"{x.origin}_{x.lane}")
+                    if x.lane is not None
+                    else j.movement(x.origin, dest)
+                )
+            except NetworkError as exc:
+                raise v.fail(f"{key}.lane", str(exc)) from exc
+            starts = (x.start, *swept_values(sc, f"vehicles.{x.id}.start"))
+            if max(starts) > m.lanes[0].sumo_length:
+                raise v.fail(
+                    f"{key}.start",
+                    f"{max(starts)} m is beyond the approach lane "
+                    f"(allowed: 0 to {m.lanes[0].sumo_length:g} m)",
+                )
+            speeds = (x.speed, *swept_values(sc, f"vehicles.{x.id}.speed"))
+            _check_speed(v, f"{key}.speed", speeds, m)
     for k, f in enumerate(sc.flows):
         key = f"flows[{k}]"
         try:

@@ -691,7 +691,7 @@ def _controller(v: Validator, data: dict) -> tuple[str, dict, float, tuple[str, 
 
 #: Sweepable fields: a pattern per kind, checked against the base setup.
 _SWEEP_HELP = (
-    "sweep fields are 'vehicles.<id>.speed|start', 'flows.<id>.rate|begin|end', "
+    "sweep fields are 'vehicles.<id>.speed|start|to', 'flows.<id>.rate|begin|end', "
     "'flows.<id>.turns.<name>', 'controller.share' or 'controller.params.<name>'"
 )
 
@@ -708,11 +708,11 @@ def _sweep(v: Validator, data: dict, base: Setup) -> tuple:
         full = f"sweep.{key!r}" if "." in key else f"sweep.{key}"
         parts = key.split(".")
         if parts[0] == "vehicles":
-            if len(parts) != 3 or parts[1] not in ids or parts[2] not in ("speed", "start"):
+            if len(parts) != 3 or parts[1] not in ids or parts[2] not in ("speed", "start", "to"):
                 raise v.fail(
                     full,
-                    "a vehicle field must be 'vehicles.<id>.speed' or "
-                    f"'vehicles.<id>.start' with id in {ids}",
+                    "a vehicle field must be 'vehicles.<id>.speed', 'vehicles.<id>.start' "
+                    f"or 'vehicles.<id>.to' (its exit edge) with id in {ids}",
                 )
         elif parts[0] == "flows":
             ok = len(parts) >= 3 and (parts[1] in flows or (parts[1] == "*" and flows))
