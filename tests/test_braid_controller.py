@@ -422,3 +422,42 @@ def test_interaction_set_drops_followers_and_vehicles_past_the_conflicts():
     ]
     kept, at = interaction_set(agents, 0, zones)
     assert at == 0 and [a.s0 for a in kept] == [30.0, 45.0, 40.0]
+
+
+def test_follow_speed_caps_the_command_behind_a_car_ahead():
+    from braid_controller.policy import FOLLOW_DECEL, FOLLOW_GAP, follow_speed
+
+    lane = Line(0, (0, -60), (0, 1), length=120, entry=57, lane="S")
+    cross = Line(1, (60, 0), (-1, 0), length=120, entry=57, lane="E")
+
+    def obs(gap_front: float, v_lead: float):
+        o = obs_for(
+            0,
+            [20.0, 20.0 + gap_front, 10.0],
+            [8, v_lead, 8],
+            [NEGOTIATION] * 3,
+            [lane, cross],
+            ["S", "S", "E"],
+            [0, 0, -1],
+        )
+        o.scene.position = np.array(
+            [lane.point_at(20.0), lane.point_at(20.0 + gap_front), cross.point_at(10.0)]
+        )
+        return o
+
+    stopped = obs(6.0, 0.0)  # 6 m front to front: 1.3 m to its rear, inside the margin
+    assert follow_speed(stopped, 4.7) == 0.0
+    far = obs(30.0, 5.0)
+    room = 30.0 - 4.7 - FOLLOW_GAP - 5.0 * 0.1
+    assert follow_speed(far, 4.7) == pytest.approx(math.sqrt(25.0 + 2 * FOLLOW_DECEL * room))
+    c6 = make_controller("C6", 8.0, 0.7)
+    assert c6.decide(stopped) == 0.0  # whatever it chose, never above the follow speed
+    assert c6.decide(far) <= follow_speed(far, 4.7) + 1e-12
+    c2 = make_controller("C2", 8.0, 0.7)
+    assert c2.decide(stopped) in (4.0, 8.0)  # the paper's method has no such layer
+    assert math.isinf(
+        follow_speed(
+            obs_for(0, [20.0, 10.0], [8, 8], [NEGOTIATION] * 2, [lane, cross], ["S", "E"], [0, -1]),
+            4.7,
+        )
+    )
