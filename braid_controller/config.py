@@ -69,11 +69,14 @@ BRAID_CONDITIONS: dict[str, BraidCondition] = {
         paper=True,
     ),
     "C6": BraidCondition(
-        "braid inference as C2, re-deciding inside the junction and never above a "
-        "safe following speed (not in the paper)",
+        "braid inference as C2 with a collision-risk term, re-deciding inside the "
+        "junction and never above a safe following speed (not in the paper)",
         w=None,
         clustering=True,
         true_paths=False,
+        # chosen among 0, 1, 3 and 10 on S1-S3, S3i and a two-left-turners scenario
+        # (EXPERIMENTS.md, "A braid condition for turning traffic")
+        risk_weight=1.0,
         decide_in_box=True,
         follow_leader=True,
     ),
