@@ -49,13 +49,13 @@ class Recorder:
         return self.inner.decide(obs)
 
 
-def record(n: int, seed: int = 3):
+def record(n: int, seed: int = 3, condition: str = "C2"):
     j = load_junction(build_four_way())
     specs, rec = [], None
     for k in range(n):
         a, b, v, _ = BASE[k]
         pos = 0.0 if k < 4 else 15.0  # followers start behind the leader... ahead here
-        ctl = make_controller("C2", v, draw_p_high(seed, k))
+        ctl = make_controller(condition, v, draw_p_high(seed, k))
         if k == 0:
             rec = Recorder(ctl)
             ctl = rec
@@ -91,9 +91,10 @@ def main() -> None:
     ap.add_argument("--decisions", type=int, default=200)
     ap.add_argument("--profile", type=int, default=0, help="print a profile for this n")
     ap.add_argument("--n", type=int, nargs="+", default=[2, 3, 4, 5, 6])
+    ap.add_argument("--condition", default="C2", help="a braid condition (C2..C6)")
     args = ap.parse_args()
     for n in args.n:
-        rec = record(n)
+        rec = record(n, condition=args.condition)
         times, rollouts = time_decisions(rec, n, args.decisions)
         if not len(times):
             print(f"n={n}: no negotiating states recorded")
