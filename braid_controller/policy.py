@@ -246,8 +246,9 @@ class BraidController:
 #: Braking (m/s^2) and standstill margin (m) of the safe following speed.
 FOLLOW_DECEL = 4.5
 FOLLOW_GAP = 2.5
-#: A car this close (m) to the own path, laterally, is on it.
+#: A car this close (m) to the own path, laterally, and heading along it (rad) is on it.
 ON_PATH = 1.2
+ALONG = math.pi / 4
 
 
 def follow_speed(obs: Observation, length: float, horizon: float = 60.0) -> float:
@@ -259,6 +260,9 @@ def follow_speed(obs: Observation, length: float, horizon: float = 60.0) -> floa
     path = obs.movements[obs.own_movement].polyline
     s = path.project(obs.position)  # (n,) arc length of everyone's front on the ego's path
     near = np.hypot(*(obs.position - path.point_at(s)).T) < ON_PATH
+    # a car crossing the path is no leader: it must drive along it (within 45 deg)
+    turn = np.angle(np.exp(1j * (obs.heading - path.heading_at(s))))
+    near &= np.abs(turn) < ALONG
     me = obs.ego
     ahead = near & (s > s[me]) & (s - s[me] < horizon)
     ahead[me] = False

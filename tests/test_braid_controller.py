@@ -443,6 +443,7 @@ def test_follow_speed_caps_the_command_behind_a_car_ahead():
         o.scene.position = np.array(
             [lane.point_at(20.0), lane.point_at(20.0 + gap_front), cross.point_at(10.0)]
         )
+        o.scene.heading = np.array([math.pi / 2, math.pi / 2, math.pi])
         return o
 
     stopped = obs(6.0, 0.0)  # 6 m front to front: 1.3 m to its rear, inside the margin
@@ -455,6 +456,9 @@ def test_follow_speed_caps_the_command_behind_a_car_ahead():
     assert c6.decide(far) <= follow_speed(far, 4.7) + 1e-12
     c2 = make_controller("C2", 8.0, 0.7)
     assert c2.decide(stopped) in (4.0, 8.0)  # the paper's method has no such layer
+    crossing = obs(6.0, 0.0)
+    crossing.scene.heading = np.array([math.pi / 2, 0.0, math.pi])  # it crosses the path
+    assert math.isinf(follow_speed(crossing, 4.7))  # a crossing car is no leader
     assert math.isinf(
         follow_speed(
             obs_for(0, [20.0, 10.0], [8, 8], [NEGOTIATION] * 2, [lane, cross], ["S", "E"], [0, -1]),
