@@ -246,9 +246,8 @@ class BraidController:
 #: Braking (m/s^2) and standstill margin (m) of the safe following speed.
 FOLLOW_DECEL = 4.5
 FOLLOW_GAP = 2.5
-#: A car this close (m) to the own path, laterally, and heading along it (rad) is on it.
+#: A car this close (m) to the own path, laterally, is on it.
 ON_PATH = 1.2
-ALONG = math.pi / 4
 
 
 def follow_speed(obs: Observation, length: float, horizon: float = 60.0) -> float:
@@ -256,13 +255,15 @@ def follow_speed(obs: Observation, length: float, horizon: float = 60.0) -> floa
     ahead of it on its own path, if that car braked at the same rate: gap g to
     its rear, leader speed v_l, ``sqrt(v_l^2 + 2 b (g - margin - v_l dt))``
     (inf when no car is ahead within ``horizon`` m). Everything comes from the
-    observation: positions projected on the ego's own path."""
+    observation: positions projected on the ego's own path.
+
+    A car crossing the path ahead counts too (an obstacle to stop behind):
+    requiring cars to head along the path removed C6's timeouts but raised its
+    collisions everywhere (S3 0.000 -> 0.086, T3 0.123 -> 0.216, EXPERIMENTS.md);
+    the price is that two cars can block each other for good."""
     path = obs.movements[obs.own_movement].polyline
     s = path.project(obs.position)  # (n,) arc length of everyone's front on the ego's path
     near = np.hypot(*(obs.position - path.point_at(s)).T) < ON_PATH
-    # a car crossing the path is no leader: it must drive along it (within 45 deg)
-    turn = np.angle(np.exp(1j * (obs.heading - path.heading_at(s))))
-    near &= np.abs(turn) < ALONG
     me = obs.ego
     ahead = near & (s > s[me]) & (s - s[me] < horizon)
     ahead[me] = False

@@ -458,7 +458,7 @@ def test_follow_speed_caps_the_command_behind_a_car_ahead():
     assert c2.decide(stopped) in (4.0, 8.0)  # the paper's method has no such layer
     crossing = obs(6.0, 0.0)
     crossing.scene.heading = np.array([math.pi / 2, 0.0, math.pi])  # it crosses the path
-    assert math.isinf(follow_speed(crossing, 4.7))  # a crossing car is no leader
+    assert follow_speed(crossing, 4.7) == 0.0  # an obstacle on the path ahead all the same
     assert math.isinf(
         follow_speed(
             obs_for(0, [20.0, 10.0], [8, 8], [NEGOTIATION] * 2, [lane, cross], ["S", "E"], [0, -1]),
