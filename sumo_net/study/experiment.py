@@ -178,7 +178,9 @@ class DemandDrivers:
             braid = share_draw(self.exp.seed, vid) < setup.share
         if self.native or not braid:
             self.labels[vid] = f"sumo:{self.cond.junction_type or 'driver'}"
-            return SumoNative(speed) if speed > 0 else None
+            if v is None:
+                return None  # the user's own traffic stays exactly as their files say
+            return SumoNative(speed)  # ours: SUMO's driver, at most its drawn speed
         ctx = VehicleContext(speed, False, self._count, self.exp.seed, self.cfg)
         self._count += 1
         d = self.cond.make(ctx)
