@@ -491,9 +491,6 @@ def _network(v: Validator, data: dict) -> NetworkSpec:
         v.file(r, f"network.routes[{k}]")
         for k, r in enumerate(v.strings(net, "routes", "network.routes"))
     )
-    if routes and kind != "file":
-        # a built network's edges are ours: route files for it are fine too
-        pass
     return NetworkSpec(
         kind=kind,
         approach_length=v.number(
