@@ -29,7 +29,7 @@ from .belief import beliefs, collision_probability, entropy, rollout_classes
 from .config import BraidConfig
 from .interaction import ConflictZones, interaction_set
 from .observation import EXECUTION, Observation
-from .rollouts import AgentOptions, PathAtlas, build_rollouts
+from .rollouts import AgentOptions, PathAtlas, build_rollouts, option_count
 
 log = logging.getLogger(__name__)
 
@@ -185,7 +185,7 @@ class BraidController:
     def _decision(self, obs: Observation) -> float:
         cfg = self.config
         agents, k = self.agents(obs)
-        if _combinations(agents) > cfg.rollout_budget:
+        if option_count(agents) > cfg.rollout_budget:
             # only over the budget, so that small scenes (the paper's) stay as they were
             agents, k = interaction_set(agents, k, self._zones_for(obs.movements))
         self.counts.modelled_sum += len(agents)
@@ -274,11 +274,6 @@ def follow_speed(obs: Observation, length: float, horizon: float = 60.0) -> floa
     vl = float(obs.speed[j])
     room = gap - FOLLOW_GAP - vl * obs.step_length
     return math.sqrt(max(vl * vl + 2.0 * FOLLOW_DECEL * room, 0.0)) if room > 0 else 0.0
-
-
-def _combinations(agents: list[AgentOptions]) -> int:
-    """Rollouts an exact enumeration of these agents' options would build."""
-    return math.prod(len(a.paths) * len(a.speeds) for a in agents)
 
 
 _WARNED = [False]  # process-local: the budget note is logged once per process

@@ -82,6 +82,11 @@ class Rollouts:
         return xp, yp
 
 
+def option_count(agents: Sequence[AgentOptions]) -> int:
+    """Rollouts an exact enumeration of these agents' options builds."""
+    return math.prod(len(a.paths) * len(a.speeds) for a in agents)
+
+
 def horizon_samples(agents: Sequence[AgentOptions], cap: float, dt: float) -> int:
     """Samples T: until every vehicle could have finished its path at its slowest
     option, capped at ``cap`` s."""
@@ -191,7 +196,7 @@ def build_rollouts(
     X = c * front[..., 0] + s * front[..., 1]  # (sum K_j, T)
     Y = -s * front[..., 0] + c * front[..., 1]
     C = centre[..., 0] + 1j * centre[..., 1]
-    exact = budget is None or math.prod(sizes) <= budget
+    exact = budget is None or option_count(agents) <= budget
     if exact:
         option = np.indices(sizes).reshape(n, -1).T  # (R, n)
         weight = np.ones(len(option))

@@ -90,28 +90,10 @@ def flow_movements(
                 f"it has: {', '.join(have)}"
             )
         for exit_edge in exits:
-            out.append((_pick_lane(junction, origin, exit_edge, lane), share / total / len(exits)))
+            out.append(
+                (junction.movement(origin, exit_edge, lane=lane), share / total / len(exits))
+            )
     return tuple(out)
-
-
-def _pick_lane(junction: Junction, origin: str, to: str, lane: int | None) -> Movement:
-    """The movement origin -> to on approach lane ``lane`` (index), or the
-    rightmost one that makes it."""
-    if lane is None:
-        return junction.movement(origin, to)
-    lane_id = f"{origin}_{lane}"
-    try:
-        return junction.movement(origin, to, from_lane=lane_id)
-    except NetworkError:
-        ok = sorted(
-            m.from_lane.rsplit("_", 1)[1]
-            for m in junction.movements
-            if m.from_edge == origin and m.to_edge == to
-        )
-        raise NetworkError(
-            f"lane {lane} of {origin} has no movement to {to} for vehicle class "
-            f"{junction.vclass!r}; lanes that have: {', '.join(ok)}"
-        ) from None
 
 
 def draw_flow(flow: Flow, seed: int) -> list[DemandVehicle]:

@@ -177,9 +177,19 @@ class Junction:
             mt = self.__dict__["_movement_tuple"] = tuple(self.movements)
         return mt
 
-    def movement(self, from_edge: str, to_edge: str, from_lane: str | None = None) -> Movement:
-        """The movement from ``from_edge`` to ``to_edge`` (the rightmost lane's
-        when several lanes make it, unless ``from_lane`` is given)."""
+    def movement(
+        self,
+        from_edge: str,
+        to_edge: str,
+        from_lane: str | None = None,
+        *,
+        lane: int | None = None,
+    ) -> Movement:
+        """The movement from ``from_edge`` to ``to_edge``: from approach lane
+        ``from_lane`` (an id) or ``lane`` (an index on ``from_edge``) when given,
+        else the rightmost lane's when several lanes make it."""
+        if lane is not None:
+            from_lane = f"{from_edge}_{lane}"
         found = [
             m
             for m in self.movements
@@ -187,14 +197,23 @@ class Junction:
             and m.to_edge == to_edge
             and (from_lane is None or m.from_lane == from_lane)
         ]
-        if not found:
-            have = sorted({f"{m.from_edge}->{m.to_edge}" for m in self.movements})
-            lane = "" if from_lane is None else f" from lane {from_lane}"
+        if found:
+            return found[0]
+        lanes = sorted(
+            m.from_lane.rsplit("_", 1)[1]
+            for m in self.movements
+            if m.from_edge == from_edge and m.to_edge == to_edge
+        )
+        if from_lane is not None and lanes:
             raise NetworkError(
-                f"junction {self.id!r} has no movement {from_edge}->{to_edge}{lane}; "
-                f"it has: {', '.join(have)}"
+                f"lane {from_lane} has no movement to {to_edge} for vehicle class "
+                f"{self.vclass!r}; lanes of {from_edge} that have: {', '.join(lanes)}"
             )
-        return found[0]
+        have = sorted({f"{m.from_edge}->{m.to_edge}" for m in self.movements})
+        raise NetworkError(
+            f"junction {self.id!r} has no movement {from_edge}->{to_edge}; "
+            f"it has: {', '.join(have)}"
+        )
 
     def movement_by_id(self, movement_id: str) -> Movement:
         """The movement with ``id`` "<from lane>><to lane>"."""

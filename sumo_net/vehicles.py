@@ -106,10 +106,6 @@ def resolve_movement(junction: Junction, m: Movement | tuple[str, str], vid: str
         raise ValueError(f"vehicle {vid}: {exc}") from exc
 
 
-def is_controller(c: object) -> bool:
-    return callable(getattr(c, "decide", None))
-
-
 def validate_specs(junction: Junction, specs: Sequence[VehicleSpec]) -> list[Movement]:
     """Check every spec against the junction; returns their movements."""
     seen = set()

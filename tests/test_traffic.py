@@ -386,3 +386,13 @@ duration = 40.0
     assert m["braid_vehicles"] == 5 and m["sumo_vehicles"] == 5
     trips = pd.read_csv(out / "tripinfo.csv")
     assert set(trips[trips.id.str.startswith("a")].controller) == {"braid:C1"}
+
+
+def test_a_lane_picks_the_approach_lane_or_is_refused(tmp_path, paper_junction):
+    m = paper_junction.movement("S2C", "C2N", lane=0)
+    assert m.from_lane == "S2C_0"
+    with pytest.raises(ValueError, match="lanes of S2C that have: 0"):
+        paper_junction.movement("S2C", "C2N", lane=3)
+    text = '[[vehicles]]\nfrom = "S2C"\nto = "C2N"\nlane = 3\n'
+    with pytest.raises(ScenarioError, match=r"vehicles\[0\]\.lane: lane S2C_3 has no movement"):
+        check_network(load_scenario(_scenario(tmp_path, text)))

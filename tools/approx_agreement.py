@@ -13,7 +13,6 @@ Run:  .venv/bin/python tools/approx_agreement.py [--rate 300] [--duration 120]
 from __future__ import annotations
 
 import argparse
-import math
 import time
 from collections import defaultdict
 from dataclasses import replace
@@ -23,6 +22,7 @@ import numpy as np
 
 from braid_controller.observation import NEGOTIATION
 from braid_controller.policy import BraidController
+from braid_controller.rollouts import option_count
 from sumo_net.study.experiment import run_experiment
 from sumo_net.study.scenario import load_scenario
 
@@ -73,7 +73,7 @@ def main() -> None:
     skipped = 0
     for c, o in states:
         agents = c.agents(o)[0]
-        if math.prod(len(a.paths) * len(a.speeds) for a in agents) > args.max_exact:
+        if option_count(agents) > args.max_exact:
             skipped += 1  # the reference would not fit in memory
             continue
         by_k[len(agents)].append((c, o))

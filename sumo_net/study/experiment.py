@@ -106,7 +106,7 @@ def _spec_movement(j: Junction, v):
     """A one-shot car's movement: on its ``lane`` when the file names one."""
     if v.lane is None:
         return (v.origin, v.destination)
-    return j.movement(v.origin, v.destination, from_lane=f"{v.origin}_{v.lane}")
+    return j.movement(v.origin, v.destination, lane=v.lane)
 
 
 def experiment_junction(exp: Experiment, condition_name: str) -> Junction:

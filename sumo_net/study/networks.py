@@ -76,11 +76,7 @@ def check_network(sc: Scenario) -> Junction:
                     f"{', '.join(sorted(f'{a}->{b}' for a, b in have))}",
                 )
             try:
-                m = (
-                    j.movement(x.origin, dest, from_lane=f"{x.origin}_{x.lane}")
-                    if x.lane is not None
-                    else j.movement(x.origin, dest)
-                )
+                m = j.movement(x.origin, dest, lane=x.lane)
             except NetworkError as exc:
                 raise v.fail(f"{key}.lane", str(exc)) from exc
             starts = (x.start, *swept_values(sc, f"vehicles.{x.id}.start"))
