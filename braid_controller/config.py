@@ -93,7 +93,9 @@ BRAID_CONDITIONS: dict[str, BraidCondition] = {
 }
 CONDITIONS = tuple(BRAID_CONDITIONS)
 ENTROPY_FORMS = ("normalized", "unnormalized")
-INTERACTION_MODES = ("above_budget", "always")
+INTERACTION_MODES = ("never", "above_budget", "always")
+#: How a decision above the rollout budget is made (BraidConfig.approximation).
+APPROXIMATIONS = ("factored", "sample")
 
 
 @dataclass(frozen=True)
@@ -129,14 +131,16 @@ class BraidConfig:
         (drives on straight; default, see braid_controller.rollouts) or "stay".
     decision_period: decide every this many calls (simulation steps), holding the
         speed in between (1: every 0.1 s step, the prototype's choice).
-    rollout_budget: at most this many rollouts per decision: every combination of
-        the others' options is enumerated while they fit (2 x 6^(k-1) for k
-        vehicles, exact), else this many are sampled by the options'
-        probabilities, after dropping the vehicles outside the interaction set
-        (braid_controller.interaction). 2592 = k = 5 exact (BENCHMARKS.md: about
-        8-12 ms a decision), so the paper's scenarios (k <= 4) are always exact;
-        the sampled decisions agree with exact ones in 67-100 % of the recorded
-        flow states so far (EXPERIMENTS.md): a first step, not the final method.
+    rollout_budget: every combination of the others' options is enumerated
+        while they fit this many rollouts (2 x 6^(k-1) for k vehicles, exact);
+        above it the decision is approximated within it (``approximation``).
+        2592 = k = 5 exact (BENCHMARKS.md: about 8-12 ms a decision), so the
+        paper's scenarios (k <= 4) are always exact.
+    approximation: above the budget, "factored" (an exact core of the most
+        relevant vehicles that fits the budget, every other vehicle through its
+        pair with the ego: braid_controller.factored) or "sample" (that many
+        rollouts sampled by the options' probabilities). Agreement of both with
+        exact enumeration: EXPERIMENTS.md.
     risk_weight: lambda of an explicit collision-risk term, J(u) = w C_d(u) +
         (1 - w) H_u + lambda P_c(u) with P_c(u) the option's collision mass (0: the
         paper's objective, where collisions only lower the entropy's mass).
@@ -154,11 +158,14 @@ class BraidConfig:
         vehicle, before it goes when nothing near the junction moves (so that
         cars waiting for each other do not wait for good; (1, 5) s gave a mean
         delay of 16.9 s at 150 veh/h per approach, (0.2, 1) s 6.6 s).
-    interaction: when the interaction set is applied: "above_budget" (only when
-        enumerating everyone would exceed ``rollout_budget``, so that the
-        paper's scenes stay as they were) or "always" (then also the rule that
-        drops cars that cannot arrive before the ego has passed:
-        braid_controller.interaction.interaction_set).
+    interaction: when the interaction set (braid_controller.interaction) is
+        applied: "never" (the default: everyone is modelled; above the budget the
+        factored approximation takes the least relevant vehicles at the cost of
+        their pair with the ego, and dropping them cost agreement with exact
+        enumeration, EXPERIMENTS.md), "above_budget" (only to decisions whose
+        enumeration would exceed ``rollout_budget``: the first step's rule, with
+        ``approximation="sample"``) or "always" (then also the rule that drops
+        cars that cannot arrive before the ego has passed).
     """
 
     v_low_ratio: float = 0.5
@@ -181,9 +188,10 @@ class BraidConfig:
     decide_in_box: bool = False
     follow_leader: bool = False
     follow_in_rollouts: bool = False
-    interaction: str = "above_budget"
+    interaction: str = "never"
     stop_risk: float = 1.0
     stop_patience: tuple[float, float] = (0.2, 1.0)
+    approximation: str = "factored"
 
     def __post_init__(self) -> None:
         checks = [
@@ -219,6 +227,10 @@ class BraidConfig:
             (
                 self.interaction in INTERACTION_MODES,
                 f"interaction must be one of {INTERACTION_MODES}",
+            ),
+            (
+                self.approximation in APPROXIMATIONS,
+                f"approximation must be one of {APPROXIMATIONS}",
             ),
         ]
         for ok, msg in checks:

@@ -28,6 +28,7 @@ import numpy as np
 
 from .belief import beliefs, collision_probability, entropy, rollout_classes
 from .config import BraidConfig
+from .factored import choose_core, factored_belief, relevance_order
 from .geometry import shared_for_paths
 from .interaction import conflict_zones, interaction_set
 from .observation import EXECUTION, Observation
@@ -35,9 +36,10 @@ from .rollouts import (
     FOLLOW_GAP,
     AgentOptions,
     PathAtlas,
-    build_rollouts,
     link_followers,
     option_count,
+    option_tables,
+    rollouts_of,
 )
 
 log = logging.getLogger(__name__)
@@ -67,7 +69,12 @@ class Decision:
     choice: float
     rollouts: int = 0
     classes: int = 0
+    #: bel[u, b] of an exact or sampled decision (None when factored: see mass)
     belief: np.ndarray | None = field(default=None, repr=False)
+    #: collision-free mass of each option (1 - its collision mass)
+    mass: np.ndarray | None = field(default=None, repr=False)
+    exact: bool = True  # every option combination enumerated
+    modelled: int = 0  # vehicles modelled, the ego included
 
 
 class BraidController:
@@ -271,9 +278,10 @@ class BraidController:
     def _decision(self, obs: Observation) -> float:
         cfg = self.config
         agents, k = self.agents(obs)
-        if cfg.interaction == "always" or option_count(agents) > cfg.rollout_budget:
-            # by default only over the budget, so that small scenes (the paper's)
-            # stay as they were
+        if cfg.interaction == "always" or (
+            cfg.interaction == "above_budget" and option_count(agents) > cfg.rollout_budget
+        ):
+            # "above_budget" keeps small scenes (the paper's) as they were
             reach = cfg.interaction == "always"  # C2-C5 keep the original two rules
             agents, k = interaction_set(
                 agents,
@@ -289,7 +297,7 @@ class BraidController:
         if len(agents) == 1:
             return self._alone()
         angle = obs.movements[obs.own_movement].projection_angle + cfg.tilt
-        ro = build_rollouts(
+        tab = option_tables(
             agents,
             k,
             angle,
@@ -298,29 +306,42 @@ class BraidController:
             cfg.vehicle_length,
             cfg.after_end,
             self._atlas_for(obs.movements),
-            budget=cfg.rollout_budget,
-            rng=np.random.default_rng([zlib.crc32(obs.ego_id.encode()), self.counts.decisions]),
         )
-        if not ro.exact:
+        if option_count(agents) <= cfg.rollout_budget or cfg.approximation == "sample":
+            ro = rollouts_of(
+                tab,
+                cfg.rollout_budget,
+                np.random.default_rng([zlib.crc32(obs.ego_id.encode()), self.counts.decisions]),
+            )
+            cls = rollout_classes(ro, clustering=cfg.clustering)
+            pnc = 1.0 - collision_probability(ro.d_min, cfg.a, cfg.delta)
+            bel = beliefs(cls.ids, cls.count, ro.weight, pnc, ro.ego_speed, 2)
+            h = (entropy(bel[0], cfg.entropy), entropy(bel[1], cfg.entropy))
+            mass = bel.sum(axis=1)
+            exact, count, classes, unclassified = ro.exact, ro.count, cls.count, cls.unclassified
+        else:
+            order = relevance_order(tab)
+            core = choose_core(tab.sizes, k, order, cfg.rollout_budget)
+            fb = factored_belief(tab, core, cfg.a, cfg.delta, cfg.clustering, cfg.entropy)
+            h, mass, bel = fb.entropy, fb.mass, None
+            exact, count, classes, unclassified = False, fb.rollouts, fb.classes, fb.unclassified
+        if not exact:
             self.counts.approximate += 1
-            _warn_budget(len(agents), cfg.rollout_budget)
-        cls = rollout_classes(ro, clustering=cfg.clustering)
-        pnc = 1.0 - collision_probability(ro.d_min, cfg.a, cfg.delta)
-        bel = beliefs(cls.ids, cls.count, ro.weight, pnc, ro.ego_speed, 2)
-        h = (entropy(bel[0], cfg.entropy), entropy(bel[1], cfg.entropy))
+            _warn_budget(len(agents), cfg.rollout_budget, cfg.approximation)
         # C_d: remaining distance after one decision period, normalised between
         # the two options (high -> 0, low -> 1)
         cost = (self.w * 1.0 + (1 - self.w) * h[0], self.w * 0.0 + (1 - self.w) * h[1])
         if cfg.risk_weight > 0:  # an option's weights sum to 1: the rest is its collision mass
-            risk = 1.0 - bel.sum(axis=1)
+            risk = 1.0 - mass
             cost = (cost[0] + cfg.risk_weight * risk[0], cost[1] + cfg.risk_weight * risk[1])
         choice = self.v_low if cost[0] < cost[1] else self.v_high
-        self._risk = float(1.0 - bel[0 if choice == self.v_low else 1].sum())
+        self._risk = float(1.0 - mass[0 if choice == self.v_low else 1])
         self.counts.decisions += 1
-        self.counts.rollouts += ro.count
-        self.counts.unclassified += cls.unclassified
+        self.counts.rollouts += count
+        self.counts.unclassified += unclassified
         self.counts.chose_low += choice == self.v_low
-        self.last = Decision((self.v_low, self.v_high), h, cost, choice, ro.count, cls.count, bel)
+        speeds = (self.v_low, self.v_high)
+        self.last = Decision(speeds, h, cost, choice, count, classes, bel, mass, exact, len(agents))
         return choice
 
     def _alone(self) -> float:
@@ -332,7 +353,9 @@ class BraidController:
         self.counts.rollouts += 2
         bel = np.ones((2, 1))
         cost = (self.w, 0.0)
-        self.last = Decision((self.v_low, self.v_high), (0.0, 0.0), cost, self.v_high, 2, 1, bel)
+        self.last = Decision(
+            (self.v_low, self.v_high), (0.0, 0.0), cost, self.v_high, 2, 1, bel, np.ones(2), True, 1
+        )
         return self.v_high
 
     def _atlas_for(self, movements: tuple) -> PathAtlas:
@@ -449,14 +472,19 @@ def _anyone_moving(obs: Observation) -> bool:
 _WARNED = [False]  # process-local: the budget note is logged once per process
 
 
-def _warn_budget(vehicles: int, budget: int) -> None:
+def _warn_budget(vehicles: int, budget: int, approximation: str) -> None:
     if not _WARNED[0]:
         _WARNED[0] = True
+        how = {
+            "factored": "decided on an exact core and pairwise factors",
+            "sample": "decided on sampled rollouts",
+        }[approximation]
         log.info(
-            "a decision with %d vehicles exceeds the rollout budget (%d): its rollouts are "
-            "sampled from now on (BraidConfig.rollout_budget)",
+            "a decision with %d vehicles exceeds the rollout budget (%d): such decisions are "
+            "%s from now on (BraidConfig.rollout_budget, approximation)",
             vehicles,
             budget,
+            how,
         )
 
 

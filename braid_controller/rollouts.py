@@ -205,7 +205,45 @@ class PathAtlas:
         return pts
 
 
-def build_rollouts(
+@dataclass
+class OptionTables:
+    """Every option of every vehicle sampled once: the rows of vehicle j are
+    ``rows(j)`` (path-major, speed-minor), ``X``, ``Y`` (sum K_j, T) its front's
+    projected coordinates, ``C`` (sum K_j, T) its footprint centre as a complex
+    number (m), ``weights[j]`` (K_j,) the probability of each option (ones for
+    the ego, whose options are not uncertain to itself), ``times`` (T,) s."""
+
+    X: np.ndarray
+    Y: np.ndarray
+    C: np.ndarray
+    sizes: tuple[int, ...]
+    weights: list[np.ndarray]
+    times: np.ndarray
+    ego: int
+    ego_speeds: int  # the ego's speed options (its option index mod this)
+
+    def rows(self, j: int) -> slice:
+        start = sum(self.sizes[:j])
+        return slice(start, start + self.sizes[j])
+
+    def subset(self, keep: Sequence[int]) -> OptionTables:
+        """The tables of vehicles ``keep`` (increasing indices, the ego among them),
+        in that order."""
+        keep = list(keep)
+        idx = np.concatenate([np.arange(self.rows(j).start, self.rows(j).stop) for j in keep])
+        return OptionTables(
+            self.X[idx],
+            self.Y[idx],
+            self.C[idx],
+            tuple(self.sizes[j] for j in keep),
+            [self.weights[j] for j in keep],
+            self.times,
+            keep.index(self.ego),
+            self.ego_speeds,
+        )
+
+
+def option_tables(
     agents: Sequence[AgentOptions],
     ego: int,
     angle: float,
@@ -214,30 +252,21 @@ def build_rollouts(
     vehicle_length: float = 4.7,
     after_end: str = "extend",
     atlas: PathAtlas | None = None,
-    budget: int | None = None,
-    rng: np.random.Generator | None = None,
-) -> Rollouts:
-    """All rollouts of ``agents`` projected on the axis at ``angle`` (rad).
-
-    While every combination of options fits ``budget`` (rollouts; None: no
-    limit) they are all enumerated, each weighted by the probability of the
-    others' options. Above it, ``budget // K_ego`` combinations are sampled per
-    ego option, the others' options drawn independently from their
-    probabilities (with ``rng``), each sample weighted 1 / count: an unbiased
-    estimate of the same belief, with a standard error that falls as
-    1/sqrt(count) (``Rollouts.exact`` says which).
+) -> OptionTables:
+    """The :class:`OptionTables` of ``agents`` projected on the axis at ``angle``
+    (rad), sampled every ``dt`` s until every vehicle could have finished its
+    path at its slowest option (at most ``horizon`` s); followers held behind
+    their leaders (:func:`follow_leaders`).
 
     ``atlas``: the junction's paths (row k = the path with ``index`` k), built
     once per junction by the caller; without one, an atlas of the agents' own
-    paths is built for this call.
-    """
+    paths is built for this call."""
     if after_end not in ("extend", "stay"):
         raise ValueError(f"after_end must be 'extend' or 'stay', got {after_end!r}")
     T = horizon_samples(agents, horizon, dt)
     times = np.arange(T) * dt
     c, s = math.cos(angle), math.sin(angle)
     half = 0.5 * vehicle_length
-    n = len(agents)
     sizes = [len(ag.paths) * len(ag.speeds) for ag in agents]
     # one row per (vehicle, path, speed) option, path-major within a vehicle
     path_obj = [p for ag in agents for p, _ in ag.paths for _ in ag.speeds]
@@ -262,24 +291,59 @@ def build_rollouts(
     X = c * front[..., 0] + s * front[..., 1]  # (sum K_j, T)
     Y = -s * front[..., 0] + c * front[..., 1]
     C = centre[..., 0] + 1j * centre[..., 1]
-    exact = budget is None or option_count(agents) <= budget
+    return OptionTables(X, Y, C, tuple(sizes), w_rows, times, ego, len(agents[ego].speeds))
+
+
+def build_rollouts(
+    agents: Sequence[AgentOptions],
+    ego: int,
+    angle: float,
+    horizon: float,
+    dt: float,
+    vehicle_length: float = 4.7,
+    after_end: str = "extend",
+    atlas: PathAtlas | None = None,
+    budget: int | None = None,
+    rng: np.random.Generator | None = None,
+) -> Rollouts:
+    """All rollouts of ``agents`` projected on the axis at ``angle`` (rad)
+    (:func:`option_tables`, then :func:`rollouts_of`)."""
+    tab = option_tables(agents, ego, angle, horizon, dt, vehicle_length, after_end, atlas)
+    return rollouts_of(tab, budget, rng)
+
+
+def rollouts_of(
+    tab: OptionTables, budget: int | None = None, rng: np.random.Generator | None = None
+) -> Rollouts:
+    """The rollouts of option tables ``tab``.
+
+    While every combination of options fits ``budget`` (rollouts; None: no
+    limit) they are all enumerated, each weighted by the probability of the
+    others' options. Above it, ``budget // K_ego`` combinations are sampled per
+    ego option, the others' options drawn independently from their
+    probabilities (with ``rng``), each sample weighted 1 / count: an unbiased
+    estimate of the same belief, with a standard error that falls as
+    1/sqrt(count) (``Rollouts.exact`` says which).
+    """
+    sizes, ego, n = list(tab.sizes), tab.ego, len(tab.sizes)
+    exact = budget is None or math.prod(sizes) <= budget
     if exact:
         option = np.indices(sizes).reshape(n, -1).T  # (R, n)
         weight = np.ones(len(option))
         for j in range(n):
             if j != ego:
-                weight *= w_rows[j][option[:, j]]
+                weight *= tab.weights[j][option[:, j]]
     else:
-        option, weight = sample_options(sizes, ego, w_rows, budget, rng)
+        option, weight = sample_options(sizes, ego, tab.weights, budget, rng)
     # A pair's distance depends only on the two vehicles' options: compute it for
     # every (pair, option pair) at once, then take the minimum over pairs.
     d_min = np.full(len(option), np.inf)
     if n >= 2:
         lay = layout(tuple(sizes))
-        seg = _segment_min((C[lay.ga] - C[lay.gb])[:, None, :])  # per combo
+        seg = segment_min((tab.C[lay.ga] - tab.C[lay.gb])[:, None, :])  # per combo
         d_min = seg[lay.combos(option)].min(axis=1)
-    ego_speed = option[:, ego] % len(agents[ego].speeds)
-    return Rollouts(option, ego_speed, weight, X, Y, tuple(sizes), d_min, times, exact)
+    ego_speed = option[:, ego] % tab.ego_speeds
+    return Rollouts(option, ego_speed, weight, tab.X, tab.Y, tuple(sizes), d_min, tab.times, exact)
 
 
 def sample_options(
@@ -314,10 +378,10 @@ def min_distance(ctr: np.ndarray) -> np.ndarray:
     if n < 2:
         return np.full(R, np.inf)
     i, j = np.triu_indices(n, 1)
-    return _segment_min((ctr[i] - ctr[j]).transpose(1, 0, 2))
+    return segment_min((ctr[i] - ctr[j]).transpose(1, 0, 2))
 
 
-def _segment_min(rel: np.ndarray) -> np.ndarray:
+def segment_min(rel: np.ndarray) -> np.ndarray:
     """min over axes 1 and 2 of |rel| with exact minima between samples, for
     ``rel`` (R, P, T) complex relative positions: (R,)."""
     if rel.shape[2] < 2:

@@ -395,14 +395,88 @@ def test_sampled_belief_approximates_exact_and_is_reproducible():
     _, o = _five_cars()
     exact = BraidController(8.0, 0.7)
     exact.choose(o)
-    sampled = BraidController(8.0, 0.7, BraidConfig(rollout_budget=2000))
+    sampled = BraidController(8.0, 0.7, BraidConfig(rollout_budget=2000, approximation="sample"))
     sampled.choose(o)
     assert exact.counts.approximate == 0 and sampled.counts.approximate == 1
     assert sampled.last.rollouts <= 2000
     assert np.allclose(sampled.last.entropy, exact.last.entropy, atol=0.1)
-    again = BraidController(8.0, 0.7, BraidConfig(rollout_budget=2000))
+    again = BraidController(8.0, 0.7, BraidConfig(rollout_budget=2000, approximation="sample"))
     again.choose(o)  # the same state, controller and count: the same samples
     assert again.last.entropy == sampled.last.entropy and again.last.choice == sampled.last.choice
+
+
+def _tables(o, ctl):
+    from braid_controller.rollouts import option_tables
+
+    agents, k = ctl.agents(o)
+    angle = o.movements[o.own_movement].projection_angle + ctl.config.tilt
+    return agents, k, option_tables(agents, k, angle, 10.0, 0.2)
+
+
+def test_factored_belief_is_exact_with_everyone_in_the_core_or_one_other():
+    from braid_controller.factored import factored_belief
+    from braid_controller.rollouts import rollouts_of
+
+    _, o = _five_cars()
+    ctl = BraidController(8.0, 0.7)
+    agents, k, tab = _tables(o, ctl)
+    ro = rollouts_of(tab)
+    for clustering in (True, False):
+        cls = braid_classes(*ro.expanded(), clustering=clustering)
+        pnc = 1.0 - collision_probability(ro.d_min, 1.0, 3.0)
+        bel = beliefs(cls.ids, cls.count, ro.weight, pnc, ro.ego_speed, 2)
+        fb = factored_belief(tab, range(len(agents)), 1.0, 3.0, clustering)
+        assert fb.entropy == pytest.approx((entropy(bel[0]), entropy(bel[1])))
+        assert np.allclose(fb.mass, bel.sum(axis=1)) and fb.rollouts == ro.count
+        # the ego and one other: the pair factor alone is the exact 2-strand belief
+        for j in range(len(agents)):
+            if j == k:
+                continue
+            pair = tab.subset(sorted((k, j)))
+            two = rollouts_of(pair)
+            c2 = braid_classes(*two.expanded(), clustering=clustering)
+            p2 = 1.0 - collision_probability(two.d_min, 1.0, 3.0)
+            b2 = beliefs(c2.ids, c2.count, two.weight, p2, two.ego_speed, 2)
+            f2 = factored_belief(pair, [pair.ego], 1.0, 3.0, clustering)
+            assert f2.entropy == pytest.approx((entropy(b2[0]), entropy(b2[1])))
+            assert np.allclose(f2.mass, b2.sum(axis=1))
+
+
+def test_factored_core_fits_the_budget_and_takes_the_most_relevant_first():
+    from braid_controller.factored import choose_core, relevance_order
+
+    _, o = _five_cars()
+    ctl = BraidController(8.0, 0.7)
+    agents, k, tab = _tables(o, ctl)
+    order = relevance_order(tab)
+    # the ego at s = 30 on S; 28 / 20 m on E, 33 / 25 m on N (57 m to the entry):
+    # the first car of each approach before the one behind it
+    assert sorted(order) == [1, 2, 3, 4]
+    assert order.index(1) < order.index(2) and order.index(3) < order.index(4)
+    for budget in (2, 12, 72, 432):
+        core = choose_core(tab.sizes, k, order, budget)
+        assert k in core and math.prod(tab.sizes[j] for j in core) <= budget
+        assert core == sorted([k, *order[: len(core) - 1]])  # a prefix: all sizes are 6
+    assert choose_core((2, 1, 6, 1), 0, [2, 1, 3], 4) == [0, 1, 3]  # 6 skipped, 1s fit
+
+
+def test_factored_decision_reports_itself_and_is_reproducible():
+    _, o = _five_cars()
+    exact = BraidController(8.0, 0.7)
+    exact.choose(o)
+    assert exact.last.exact and exact.last.modelled == 5
+    cfg = BraidConfig(rollout_budget=432)
+    fac = BraidController(8.0, 0.7, cfg)
+    fac.choose(o)
+    assert not fac.last.exact and fac.counts.approximate == 1 and fac.last.belief is None
+    # a core of four (432 rollouts) and the fifth car's 2 x 6 option pairs
+    assert fac.last.rollouts == 432 + 12
+    assert fac.last.choice == exact.last.choice
+    # the factored entropy leaves out the order in which the ego meets the fifth car
+    assert np.all(np.asarray(fac.last.entropy) <= np.asarray(exact.last.entropy) + 1e-9)
+    again = BraidController(8.0, 0.7, cfg)
+    again.choose(o)
+    assert again.last.entropy == fac.last.entropy and np.array_equal(again.last.mass, fac.last.mass)
 
 
 def test_interaction_set_drops_followers_and_vehicles_past_the_conflicts():

@@ -3,7 +3,8 @@
 Records the decision states of braid cars in a continuous-flow run (the paper's
 junction, turning flows), then, per number k of vehicles modelled, decides each
 state exactly (every option combination) and by sampling with each budget, and
-reports how often the sampled decision picks the same speed, the mean absolute
+reports how often the approximate decision (``--approximations``: factored,
+sampled) picks the same speed, the mean absolute
 error of the two entropies, and the median decision time.
 
 Run:  .venv/bin/python tools/approx_agreement.py [--rate 300] [--duration 120]
@@ -51,8 +52,10 @@ def record(rate: int, duration: float) -> list:
     return [(c, o) for c, o in seen if o.zone[o.ego] == NEGOTIATION]
 
 
-def decide(ctl: BraidController, obs, budget: int) -> tuple[float, tuple, int, float]:
-    ctl.config = replace(ctl.config, rollout_budget=budget)
+def decide(
+    ctl: BraidController, obs, budget: int, approximation: str = "factored"
+) -> tuple[float, tuple, int, float]:
+    ctl.config = replace(ctl.config, rollout_budget=budget, approximation=approximation)
     t0 = time.perf_counter()
     u = ctl.choose(obs)
     dt = time.perf_counter() - t0
@@ -64,6 +67,9 @@ def main() -> None:
     ap.add_argument("--rate", type=int, default=300)
     ap.add_argument("--duration", type=float, default=120.0)
     ap.add_argument("--budgets", type=int, nargs="+", default=[432, 1296, 2592])
+    ap.add_argument(
+        "--approximations", nargs="+", default=["factored", "sample"], help="BraidConfig field"
+    )
     ap.add_argument("--states", type=int, default=60, help="states per k at most")
     ap.add_argument("--max-k", type=int, default=12)
     ap.add_argument("--max-exact", type=int, default=100_000, help="largest exact reference")
@@ -83,33 +89,37 @@ def main() -> None:
         + ", ".join(f"{k}: {len(v)}" for k, v in sorted(by_k.items()))
     )
     print(
-        "| k | states over budget | median exact rollouts | budget | same speed | "
-        "mean abs entropy error | median ms exact | median ms sampled |"
+        "| k | states over budget | median exact rollouts | budget | approximation | same speed | "
+        "mean abs entropy error | median ms exact | median ms approximate |"
     )
-    print("|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|")
     for k in sorted(by_k):
         if k > args.max_k:
             continue
-        pick = by_k[k][:: max(1, len(by_k[k]) // args.states)][: args.states]
+        # states that some budget approximates (the others decide exactly anyway)
+        over = [(c, o) for c, o in by_k[k] if option_count(c.agents(o)[0]) > min(args.budgets)]
+        pick = over[:: max(1, len(over) // args.states)][: args.states]
         exact = [(*decide(c, o, 10**9), c.last.rollouts) for c, o in pick]
         for b in args.budgets:
             # only the states whose exact enumeration is over this budget
             idx = [i for i, e in enumerate(exact) if e[4] > b]
             if not idx:
                 continue
-            approx = {i: decide(pick[i][0], pick[i][1], b) for i in idx}
-            same = np.mean([approx[i][0] == exact[i][0] for i in idx])
-            errs = [
-                np.mean(np.abs(np.subtract(approx[i][1], exact[i][1])))
-                for i in idx
-                if np.all(np.isfinite(approx[i][1])) and np.all(np.isfinite(exact[i][1]))
-            ]
-            print(
-                f"| {k} | {len(idx)} | {int(np.median([exact[i][4] for i in idx]))} | {b} | "
-                f"{same:.3f} | {np.mean(errs) if errs else float('nan'):.4f} | "
-                f"{np.median([exact[i][3] for i in idx]) * 1e3:.1f} | "
-                f"{np.median([approx[i][3] for i in idx]) * 1e3:.1f} |"
-            )
+            for how in args.approximations:
+                approx = {i: decide(pick[i][0], pick[i][1], b, how) for i in idx}
+                same = np.mean([approx[i][0] == exact[i][0] for i in idx])
+                errs = [
+                    np.mean(np.abs(np.subtract(approx[i][1], exact[i][1])))
+                    for i in idx
+                    if np.all(np.isfinite(approx[i][1])) and np.all(np.isfinite(exact[i][1]))
+                ]
+                print(
+                    f"| {k} | {len(idx)} | {int(np.median([exact[i][4] for i in idx]))} | {b} | "
+                    f"{how} | {same:.3f} | {np.mean(errs) if errs else float('nan'):.4f} | "
+                    f"{np.median([exact[i][3] for i in idx]) * 1e3:.1f} | "
+                    f"{np.median([approx[i][3] for i in idx]) * 1e3:.1f} |",
+                    flush=True,
+                )
 
 
 if __name__ == "__main__":

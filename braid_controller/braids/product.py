@@ -77,7 +77,7 @@ def layout(sizes: tuple[int, ...]) -> Layout:
     return lay
 
 
-class _Events:
+class PairEvents:
     """Crossings of every strand pair for every option pair, in one batch."""
 
     def __init__(self, X: np.ndarray, Y: np.ndarray, ga, gb, tol: float) -> None:
@@ -164,7 +164,7 @@ def stacked_crossing_words(
     r_idx = np.arange(R)[:, None]
     rank = np.empty_like(order)
     rank[r_idx, order] = np.arange(n)  # index -> label
-    ev = _Events(X, Y, lay.ga, lay.gb, tol)
+    ev = PairEvents(X, Y, lay.ga, lay.gb, tol)
     combo = lay.combos(option)  # (R, P)
     bad = (ev.near[combo] | ev.ambiguous[combo]).any(axis=1)
     errors = LazyErrors(bad, lambda r: _rollout_error(r, order[r], lay.pairs, ev, combo[r]))

@@ -1,0 +1,201 @@
+"""Decisions above the rollout budget without enumerating every combination:
+an exact core and pairwise factors for everyone else.
+
+Enumerating every option combination costs 2 x 6^(k-1) rollouts for k
+vehicles. Above the budget, the decision keeps the vehicles that matter most to
+the ego (:func:`relevance_order`: the soonest to come close to it under some
+option) in a *core* that is enumerated exactly, as
+many as fit the budget, and models each remaining vehicle j only through its
+pair with the ego:
+
+* the core's belief over braids of the core's strands, per ego option, as in
+  the exact computation;
+* per remaining vehicle j, the belief over the braid of the (ego, j) pair (a
+  2-strand braid, so its class is the exponent sum of the pair's crossings) of
+  every (ego option, option of j), weighted by j's option probability and the
+  pair's P(no collision).
+
+Given the ego's option the vehicles' options are independent, so if the
+outcomes of these factors were independent and their collision terms
+multiplied, the joint belief would be their product: its normalised entropy is
+the sum of the factors' entropies, and its collision-free mass the product of
+theirs. That is the approximation; what it leaves out is the braid's memory of
+*which order* the ego meets the remaining vehicles in relative to the core (and
+the remaining vehicles' crossings with each other, which do not depend on the
+ego's choice). Its agreement with exact enumeration is measured in
+EXPERIMENTS.md (``tools/approx_agreement.py``).
+
+The cost is one exact enumeration within the budget plus K_ego x K_j option
+pairs per remaining vehicle: linear in the number of vehicles instead of
+exponential.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from .belief import beliefs, collision_probability, rollout_classes
+from .braids.product import PairEvents
+from .rollouts import OptionTables, rollouts_of, segment_min
+
+
+@dataclass
+class FactoredBelief:
+    """The approximate belief of one decision: ``entropy`` (nats) and
+    ``mass`` (collision-free mass) per ego speed option; ``rollouts``: the core's
+    rollouts plus the pair factors' option pairs; ``classes``: the core's braid
+    classes plus the pair factors' classes; ``core``: the vehicles enumerated
+    exactly (indices into the tables)."""
+
+    entropy: tuple[float, ...]
+    mass: np.ndarray
+    rollouts: int
+    classes: int
+    unclassified: int
+    core: tuple[int, ...]
+    core_belief: np.ndarray
+
+
+#: Centres closer than this (m) count as a close approach for the relevance order
+#: (the interaction set's conflict reach).
+REACH = 5.0
+
+
+def relevance_order(tab: OptionTables, reach: float = REACH) -> list[int]:
+    """The vehicles other than the ego, most relevant first: by the first sample
+    at which, under some pair of options, its footprint centre comes within
+    ``reach`` m of the ego's (never: last), then by the closest such approach,
+    then by index. Computed on the option tables, so it needs nothing of the
+    junction's geometry but the paths already sampled."""
+    e = tab.rows(tab.ego)
+    ego_c = tab.C[e]  # (K_ego, T)
+    T = ego_c.shape[1]
+    key = []
+    for j in range(len(tab.sizes)):
+        if j == tab.ego:
+            continue
+        d = np.abs(ego_c[:, None, :] - tab.C[tab.rows(j)][None])  # (K_ego, K_j, T)
+        close = (d < reach).reshape(-1, T)
+        first = int(np.argmax(close, axis=1)[close.any(axis=1)].min()) if close.any() else T
+        key.append((first, float(d.min()), j))
+    return [j for *_, j in sorted(key)]
+
+
+def choose_core(sizes: Sequence[int], ego: int, order: Sequence[int], budget: int) -> list[int]:
+    """The ego and, in ``order`` (most relevant first), every vehicle whose
+    options still fit: the product of the core's option counts stays within
+    ``budget`` (a vehicle that does not fit is skipped, a later smaller one may
+    still fit). Returned in increasing index order."""
+    core, size = [ego], sizes[ego]
+    for j in order:
+        if j != ego and size * sizes[j] <= budget:
+            core.append(j)
+            size *= sizes[j]
+    return sorted(core)
+
+
+def factored_belief(
+    tab: OptionTables,
+    core: Sequence[int],
+    a: float,
+    delta: float,
+    clustering: bool = True,
+    form: str = "normalized",
+) -> FactoredBelief:
+    """The factored belief of tables ``tab`` with ``core`` (indices, the ego
+    among them) enumerated exactly; the collision sigmoid's ``a`` (1/m) and
+    ``delta`` (m); ``clustering`` False makes every option pair its own outcome
+    (C4, C5); ``form``: the entropy form (see :func:`~braid_controller.belief.entropy`)."""
+    K = tab.ego_speeds
+    sub = tab.subset(core)
+    ro = rollouts_of(sub)
+    cls = rollout_classes(ro, clustering=clustering)
+    pnc = 1.0 - collision_probability(ro.d_min, a, delta)
+    core_bel = beliefs(cls.ids, cls.count, ro.weight, pnc, ro.ego_speed, K)
+    factors = [core_bel]
+    rollouts, classes, unclassified = ro.count, cls.count, cls.unclassified
+    rest = [j for j in range(len(tab.sizes)) if j not in set(core)]
+    if rest:
+        pair_bel, n_cls, n_bad, n_pairs = _pair_factors(tab, rest, a, delta, clustering)
+        factors += pair_bel
+        rollouts += n_pairs
+        classes += n_cls
+        unclassified += n_bad
+    mass = np.prod([f.sum(axis=1) for f in factors], axis=0)
+    h = tuple(_product_entropy([f[u] for f in factors], form) for u in range(K))
+    return FactoredBelief(h, mass, rollouts, classes, unclassified, tuple(core), core_bel)
+
+
+def _pair_factors(
+    tab: OptionTables, rest: Sequence[int], a: float, delta: float, clustering: bool
+) -> tuple[list[np.ndarray], int, int, int]:
+    """Per remaining vehicle j, ``bel[u, c]``: mass of the (ego, j) pair's braid
+    class c among the option pairs with ego speed u; all pairs in one batch of
+    crossing events. Returns the beliefs, their class count, the option pairs
+    whose braid could not be computed (each its own class) and the option pairs."""
+    e = tab.rows(tab.ego)
+    ego_rows = np.arange(e.start, e.stop)
+    ga, gb, owner = [], [], []
+    for j in rest:
+        r = tab.rows(j)
+        rows = np.arange(r.start, r.stop)
+        ga.append(np.repeat(ego_rows, len(rows)))  # ego option-major
+        gb.append(np.tile(rows, len(ego_rows)))
+        owner.append(len(ga[-1]))
+    ga, gb = np.concatenate(ga), np.concatenate(gb)
+    ev = PairEvents(tab.X, tab.Y, ga, gb, 1e-10)
+    bad = ev.near | ev.ambiguous
+    # a 2-strand braid is sigma_1^m: its class is the exponent sum m
+    expo = ev.direction.sum(axis=1) if ev.E else np.zeros(len(ga), dtype=np.int64)
+    d = segment_min((tab.C[ga] - tab.C[gb])[:, None, :])
+    pnc = 1.0 - collision_probability(d, a, delta)
+    out, n_cls, start = [], 0, 0
+    for j, m in zip(rest, owner, strict=True):
+        sl = slice(start, start + m)
+        start += m
+        kj = tab.sizes[j]
+        u = (ga[sl] - ego_rows[0]) % tab.ego_speeds
+        w = np.tile(tab.weights[j], len(ego_rows))
+        if clustering:
+            _, ids = np.unique(expo[sl], return_inverse=True)
+            ids = ids.reshape(-1)
+        else:
+            ids = np.tile(np.arange(kj), len(ego_rows))
+        count = int(ids.max()) + 1
+        nb = bad[sl]
+        if nb.any():  # each unclassifiable option pair is its own outcome
+            ids = ids.copy()
+            ids[nb] = count + np.arange(int(nb.sum()))
+            count += int(nb.sum())
+        out.append(beliefs(ids, count, w, pnc[sl], u, tab.ego_speeds))
+        n_cls += count
+    return out, n_cls, int(bad.sum()), len(ga)
+
+
+def _product_entropy(masses: Sequence[np.ndarray], form: str) -> float:
+    """Entropy (nats) of the product of independent class masses: the sum of the
+    factors' entropies when normalised (+inf when a factor has no mass left);
+    unnormalised, ``-sum m log m`` of the product measure, which is
+    ``sum_f h_f prod_{g != f} M_g`` (h_f the factor's own ``-sum m log m``, M_g
+    a factor's total)."""
+    ms = [m[m > 0] for m in masses]
+    totals = [float(m.sum()) for m in ms]
+    if form == "normalized":
+        if min(totals) <= 1e-300:
+            return math.inf
+        h = 0.0
+        for m, t in zip(ms, totals, strict=True):
+            p = m / t
+            h -= float((p * np.log(p)).sum())
+        return h
+    if form == "unnormalized":
+        h = 0.0
+        for f, m in enumerate(ms):
+            rest = math.prod(t for g, t in enumerate(totals) if g != f)
+            h += rest * float(-(m * np.log(m)).sum())
+        return h
+    raise ValueError(f"entropy form must be 'normalized' or 'unnormalized', got {form!r}")
