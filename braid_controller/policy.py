@@ -113,6 +113,8 @@ class BraidController:
         self.counts = DecisionStats()
         #: wall time (ms) of every decision made (for the decision-time measures)
         self.decision_times_ms: list[float] = []
+        #: (time s, wall ms, vehicles modelled, rollouts, exact) of every decision
+        self.decision_log: list[tuple[float, float, int, int, bool]] = []
         self.last: Decision | None = None
         self._v_seen: dict[str, float] = {}
         self._calls = 0
@@ -128,11 +130,14 @@ class BraidController:
 
     def stats(self) -> dict[str, float | int]:
         """Plain-data statistics of this controller's run: the decision counts of
-        :class:`DecisionStats` and its ``p_high``."""
+        :class:`DecisionStats`, its ``p_high``, and per decision its wall time and
+        its ``decision_log`` row (see :attr:`decision_log`)."""
         return {
             **asdict(self.counts),
             "p_high": self.p_high,
+            "vehicle": self._ego_id,
             "decision_time_ms": list(self.decision_times_ms),
+            "decision_log": list(self.decision_log),
         }
 
     def decide(self, obs: Observation) -> float:
@@ -272,7 +277,10 @@ class BraidController:
         chosen speed (m/s); :attr:`last` keeps the details."""
         t0 = time.perf_counter()
         choice = self._decision(obs)
-        self.decision_times_ms.append((time.perf_counter() - t0) * 1e3)
+        ms = (time.perf_counter() - t0) * 1e3
+        self.decision_times_ms.append(ms)
+        d = self.last
+        self.decision_log.append((obs.time, ms, d.modelled, d.rollouts, d.exact))
         return choice
 
     def _decision(self, obs: Observation) -> float:

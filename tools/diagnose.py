@@ -34,14 +34,15 @@ def logged_run(exp, condition: str) -> tuple[pd.DataFrame, list]:
     def spy(self, obs):
         u = real(self, obs)
         d = self.last
-        low, high = d.belief.sum(axis=1)  # collision-free mass of each option
+        low, high = d.mass  # collision-free mass of each option
         log.append(
             {
                 "time": obs.time,
                 "vehicle": obs.ego_id,
                 "s": float(obs.s[obs.ego]),
                 "zone": int(obs.zone[obs.ego]),
-                "modelled": len(self.agents(obs)[0]),
+                "modelled": d.modelled,
+                "exact": d.exact,
                 "rollouts": d.rollouts,
                 "classes": d.classes,
                 "collision_mass_low": 1.0 - low,

@@ -37,8 +37,8 @@ def main() -> None:
 
                 def wrapped(obs, c=c, orig=c.choose, log=log):
                     u = orig(obs)
-                    bel = c.last.belief  # rows: low, high; sum = non-collision mass
-                    log.append((bel[0].sum(), bel[1].sum(), u == c.v_low))
+                    low, high = c.last.mass  # collision-free mass of each option
+                    log.append((low, high, u == c.v_low))
                     return u
 
                 c.choose = wrapped

@@ -147,7 +147,7 @@ def cmd_run(args) -> int:
         wrote.append(spacetime_figure(res, j, exp.vehicles[0].id, out / "spacetime.png"))
         _print_one_shot(exp, res, row)
     if exp.setup.has_demand:
-        _print_measures(outcome.measures)
+        _print_measures(outcome.measures, row)
     print(f"  wrote                  : {', '.join(str(p) for p in wrote)}")
     return 0
 
@@ -173,7 +173,7 @@ def _print_one_shot(exp, res, row) -> None:
         )
 
 
-def _print_measures(m: dict) -> None:
+def _print_measures(m: dict, row: dict | None = None) -> None:
     def f(key: str, fmt: str = ".1f") -> str:
         v = m.get(key)
         return "n/a" if v is None or (isinstance(v, float) and v != v) else format(v, fmt)
@@ -219,6 +219,13 @@ def _print_measures(m: dict) -> None:
             f"  decisions              : {f('decisions_per_s')} /s, time p50 "
             f"{f('decision_time_ms.p50', '.2f')} ms, p99 {f('decision_time_ms.p99', '.2f')} ms, "
             f"max {f('decision_time_ms.max', '.2f')} ms"
+        )
+    if row and row.get("decisions"):
+        print(
+            f"  vehicles modelled      : mean {row['vehicles_modelled_mean']:.1f}, max "
+            f"{row['vehicles_modelled_max']}; {row['approximate_decisions']} of "
+            f"{row['decisions']} decisions approximate (over the rollout budget; "
+            "per decision: decisions.csv)"
         )
 
 

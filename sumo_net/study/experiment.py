@@ -220,6 +220,25 @@ def controller_columns(drivers: list) -> tuple[dict, list[float]]:
     return cols, times
 
 
+#: Columns of the per-decision table (``decisions.csv`` of ``run``).
+DECISION_COLUMNS = ["vehicle", "time", "wall_ms", "vehicles_modelled", "rollouts", "exact"]
+
+
+def decision_table(drivers: list) -> pd.DataFrame:
+    """One row per braid decision of the run: the deciding vehicle, the
+    simulation time (s), its wall time (ms), the vehicles it modelled (the ego
+    included), the rollouts it built (with the factored approximation: the
+    core's rollouts plus the pair factors' option pairs) and whether every
+    option combination was enumerated."""
+    rows = [
+        (s.get("vehicle", ""), *entry)
+        for s in (d.stats() for d in drivers if isinstance(d, ReportsStats))
+        for entry in s.get("decision_log", ())
+    ]
+    table = pd.DataFrame(rows, columns=DECISION_COLUMNS)
+    return table.sort_values(["time", "vehicle"], kind="stable", ignore_index=True)
+
+
 def _inputs(exp: Experiment, condition_name: str) -> dict:
     row = {
         "scenario": exp.scenario.name,
@@ -381,6 +400,9 @@ def _run(
         out.tables = {
             "tripinfo": tripinfo.assign(controller=tripinfo.id.map(labels).fillna("sumo:driver")),
         }
+        decisions = decision_table(drivers + factory.drivers)
+        if len(decisions):
+            out.tables["decisions"] = decisions
         if conflicts is not None:
             out.tables["ssm"] = conflicts.assign(
                 ego_controller=conflicts.ego.map(labels).fillna("sumo:driver"),
