@@ -120,7 +120,7 @@ def factored_belief(
     rollouts, classes, unclassified = ro.count, cls.count, cls.unclassified
     rest = [j for j in range(len(tab.sizes)) if j not in set(core)]
     if rest:
-        pair_bel, n_cls, n_bad, n_pairs = _pair_factors(tab, rest, a, delta, clustering)
+        pair_bel, n_cls, n_bad, n_pairs = pair_beliefs(tab, rest, a, delta, clustering)
         factors += pair_bel
         rollouts += n_pairs
         classes += n_cls
@@ -130,13 +130,15 @@ def factored_belief(
     return FactoredBelief(h, mass, rollouts, classes, unclassified, tuple(core), core_bel)
 
 
-def _pair_factors(
+def pair_beliefs(
     tab: OptionTables, rest: Sequence[int], a: float, delta: float, clustering: bool
 ) -> tuple[list[np.ndarray], int, int, int]:
-    """Per remaining vehicle j, ``bel[u, c]``: mass of the (ego, j) pair's braid
-    class c among the option pairs with ego speed u; all pairs in one batch of
+    """Per vehicle j of ``rest``, ``bel[u, c]``: mass of the (ego, j) pair's braid
+    class c among the option pairs with ego speed u (weighted by j's option
+    probability and the pair's P(no collision)); all pairs in one batch of
     crossing events. Returns the beliefs, their class count, the option pairs
-    whose braid could not be computed (each its own class) and the option pairs."""
+    whose braid could not be computed (each its own class) and the option pairs.
+    For a scene of the ego and one other vehicle this is the exact belief."""
     e = tab.rows(tab.ego)
     ego_rows = np.arange(e.start, e.stop)
     ga, gb, owner = [], [], []
@@ -160,15 +162,15 @@ def _pair_factors(
         kj = tab.sizes[j]
         u = (ga[sl] - ego_rows[0]) % tab.ego_speeds
         w = np.tile(tab.weights[j], len(ego_rows))
+        nb = bad[sl]
         if clustering:
-            _, ids = np.unique(expo[sl], return_inverse=True)
-            ids = ids.reshape(-1)
+            ids = np.zeros(m, dtype=np.intp)
+            _, inv = np.unique(expo[sl][~nb], return_inverse=True)
+            ids[~nb] = inv.reshape(-1)
         else:
             ids = np.tile(np.arange(kj), len(ego_rows))
-        count = int(ids.max()) + 1
-        nb = bad[sl]
+        count = int(ids[~nb].max()) + 1 if (~nb).any() else 0
         if nb.any():  # each unclassifiable option pair is its own outcome
-            ids = ids.copy()
             ids[nb] = count + np.arange(int(nb.sum()))
             count += int(nb.sum())
         out.append(beliefs(ids, count, w, pnc[sl], u, tab.ego_speeds))

@@ -28,7 +28,7 @@ import numpy as np
 
 from .belief import beliefs, collision_probability, entropy, rollout_classes
 from .config import BraidConfig
-from .factored import choose_core, factored_belief, relevance_order
+from .factored import choose_core, factored_belief, pair_beliefs, relevance_order
 from .geometry import shared_for_paths
 from .interaction import conflict_zones, interaction_set
 from .observation import EXECUTION, Observation
@@ -315,7 +315,15 @@ class BraidController:
             cfg.after_end,
             self._atlas_for(obs.movements),
         )
-        if option_count(agents) <= cfg.rollout_budget or cfg.approximation == "sample":
+        if len(agents) == 2:
+            # two strands: the pair tables are the exact belief (B_2 is the integers),
+            # without sorting crossings into words
+            (bel,), classes, unclassified, count = pair_beliefs(
+                tab, [1 - k], cfg.a, cfg.delta, cfg.clustering
+            )
+            h = (entropy(bel[0], cfg.entropy), entropy(bel[1], cfg.entropy))
+            mass, exact = bel.sum(axis=1), True
+        elif option_count(agents) <= cfg.rollout_budget or cfg.approximation == "sample":
             ro = rollouts_of(
                 tab,
                 cfg.rollout_budget,

@@ -479,6 +479,35 @@ def test_factored_decision_reports_itself_and_is_reproducible():
     assert again.last.entropy == fac.last.entropy and np.array_equal(again.last.mass, fac.last.mass)
 
 
+@pytest.mark.parametrize("clustering", [True, False])
+def test_two_vehicle_decisions_equal_the_general_computation(clustering):
+    from braid_controller.rollouts import rollouts_of
+
+    mv, _ = _five_cars()
+    rng = np.random.default_rng(5)
+    for trial in range(40):
+        ego = trial % 2  # the ego first or second in the scene
+        s = rng.uniform(10.0, 56.0, 2)
+        v = rng.uniform(4.0, 10.0, 2)
+        approach = ["S", "E"] if trial % 4 < 2 else ["S", "N"]
+        o = obs_for(ego, s, v, [NEGOTIATION] * 2, mv, approach, [0, 0] if ego == 0 else [-1, 0])
+        if ego == 1:
+            o = obs_for(1, s, v, [NEGOTIATION] * 2, mv, approach[::-1], [-1, 0])
+        ctl = BraidController(8.0, 0.7, BraidConfig(clustering=clustering))
+        choice = ctl.choose(o)
+        agents, k, tab = _tables(o, ctl)
+        ro = rollouts_of(tab)
+        cls = braid_classes(*ro.expanded(), clustering=clustering)
+        pnc = 1.0 - collision_probability(ro.d_min, 1.0, 3.0)
+        bel = beliefs(cls.ids, cls.count, ro.weight, pnc, ro.ego_speed, 2)
+        h = (entropy(bel[0]), entropy(bel[1]))
+        assert ctl.last.entropy == pytest.approx(h, abs=1e-12)
+        assert np.allclose(ctl.last.mass, bel.sum(axis=1), rtol=0, atol=1e-12)
+        assert ctl.last.rollouts == ro.count and ctl.last.exact
+        cost = (0.05 + 0.95 * h[0], 0.95 * h[1])
+        assert choice == (ctl.v_low if cost[0] < cost[1] else ctl.v_high)
+
+
 def test_interaction_set_drops_followers_and_vehicles_past_the_conflicts():
     from braid_controller.interaction import ConflictZones, interaction_set
 
