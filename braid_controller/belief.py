@@ -9,7 +9,8 @@ non-collision mass (default) or the paper's literal unnormalised
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -34,7 +35,13 @@ class Classes:
     ids: np.ndarray
     count: int
     unclassified: int
-    words: list[tuple[int, ...] | None]
+    #: builds :attr:`words` on demand (a decision never needs them)
+    _words: Callable[[], list] = field(repr=False, default=list)
+
+    @property
+    def words(self) -> list[tuple[int, ...] | None]:
+        """A representative braid word per class (None: an unclassified rollout)."""
+        return self._words()
 
 
 def braid_classes(xp: np.ndarray, yp: np.ndarray, clustering: bool = True) -> Classes:
@@ -55,27 +62,33 @@ def classes_of(cw: CrossingWords, clustering: bool = True) -> Classes:
     bad = cw.failed
     unclassified = int(bad.sum())
     if not clustering:
-        return Classes(np.arange(R), R, unclassified, [None] * R)
+        return Classes(np.arange(R), R, unclassified, lambda: [None] * R)
     first, group = cw.distinct()
     word_class = _braid_of_words(cw.gens[first], cw.lengths[first], n)
-    # the class's representative: the first distinct word that has it
-    _, rep = np.unique(word_class, return_index=True)
-    words: list = [tuple(cw.gens[first[u], : cw.lengths[first[u]]].tolist()) for u in rep]
     ids = word_class[group]
     count = int(ids.max()) + 1 if R else 0
+
+    def words() -> list:
+        # the class's representative: the first distinct word that has it
+        _, rep = np.unique(word_class, return_index=True)
+        out: list = [tuple(cw.gens[first[u], : cw.lengths[first[u]]].tolist()) for u in rep]
+        return out + [None] * unclassified
+
     if unclassified:
         ids = ids.copy()
         ids[bad] = count + np.arange(unclassified)
-        words += [None] * unclassified
         count += unclassified
     return Classes(ids, count, unclassified, words)
 
 
-# Process-local memo: (strand count, word) -> its Dynnikov coordinates (a pure
-# function of the key, never mutated). Small scenes repeat the same few words from
-# decision to decision, and a dict lookup is cheaper than a numpy pass per letter.
-_COORDS: dict[tuple[int, tuple[int, ...]], tuple[int, ...]] = {}
-_COORDS_MAX = 200_000
+# Process-local memo: strand count -> {word as int8 bytes -> braid id}, where equal
+# ids mean equal braids (ids index _BRAIDS: Dynnikov coordinates, or a Garside
+# normal form where they would overflow). A pure function of the key, never
+# mutated; small scenes repeat the same few words from decision to decision, and
+# a dict lookup is cheaper than a numpy pass per letter.
+_WORD_ID: dict[int, dict[bytes, int]] = {}
+_BRAIDS: dict[tuple, int] = {}
+_MEMO_MAX = 200_000
 #: Up to this many distinct words a decision uses the memo (A/B against 64 on
 #: tools/bench_scale.py and bench_decision.py: 512 was as fast or faster at every k).
 SMALL = 512
@@ -90,23 +103,31 @@ def _braid_of_words(gens: np.ndarray, lengths: np.ndarray, n: int) -> np.ndarray
     W = len(gens)
     if W == 0:
         return np.zeros(0, dtype=np.intp)
-    if W > SMALL:
+    if W > SMALL or n > 127:
         return _braid_of_many_words(gens, lengths, n)
-    rows = gens.tolist()
-    words = [tuple(r[:m]) for r, m in zip(rows, lengths.tolist(), strict=True)]
-    keys: list = [_COORDS.get((n, w)) for w in words]
-    miss = [u for u, k in enumerate(keys) if k is None]
+    # a word's letters are +-1..n-1, never 0: its int8 row without the zero
+    # padding is the word itself, and one C call makes every row a bytes key
+    rows = np.ascontiguousarray(gens, dtype=np.int8)
+    width = rows.shape[1]
+    raw = rows.view(np.dtype((np.void, width))).ravel().tolist() if width else [b""] * W
+    words = [r.rstrip(b"\0") for r in raw]
+    if len(_BRAIDS) > _MEMO_MAX:
+        _WORD_ID.clear()
+        _BRAIDS.clear()
+    memo = _WORD_ID.setdefault(n, {})
+    ids = [memo.get(w, -1) for w in words]
+    miss = [u for u, i in enumerate(ids) if i < 0]
     if miss:
         coords, overflow = loop_coordinates(gens[miss], lengths[miss], n)
-        if len(_COORDS) > _COORDS_MAX:
-            _COORDS.clear()
         for u, c, bad in zip(miss, coords.tolist(), overflow.tolist(), strict=True):
             if bad:
-                keys[u] = ("nf", normal_form(words[u], n))
+                word = tuple(gens[u, : lengths[u]].tolist())
+                key: tuple = ("nf", n, normal_form(word, n))
             else:
-                keys[u] = _COORDS[(n, words[u])] = tuple(c)
-    seen: dict = {}
-    return np.array([seen.setdefault(k, len(seen)) for k in keys], dtype=np.intp)
+                key = (n, *c)
+            ids[u] = memo[words[u]] = _BRAIDS.setdefault(key, len(_BRAIDS))
+    seen: dict[int, int] = {}
+    return np.array([seen.setdefault(i, len(seen)) for i in ids], dtype=np.intp)
 
 
 def _braid_of_many_words(gens: np.ndarray, lengths: np.ndarray, n: int) -> np.ndarray:

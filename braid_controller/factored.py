@@ -105,17 +105,30 @@ def factored_belief(
     delta: float,
     clustering: bool = True,
     form: str = "normalized",
+    budget: int | None = None,
+    rng: np.random.Generator | None = None,
 ) -> FactoredBelief:
     """The factored belief of tables ``tab`` with ``core`` (indices, the ego
-    among them) enumerated exactly; the collision sigmoid's ``a`` (1/m) and
-    ``delta`` (m); ``clustering`` False makes every option pair its own outcome
-    (C4, C5); ``form``: the entropy form (see :func:`~braid_controller.belief.entropy`)."""
+    among them) enumerated exactly, or, when its combinations exceed ``budget``,
+    sampled (:func:`~braid_controller.rollouts.sample_options` with ``rng``); the
+    collision sigmoid's ``a`` (1/m) and ``delta`` (m); ``clustering`` False makes
+    every option pair its own outcome (C4, C5); ``form``: the entropy form (see
+    :func:`~braid_controller.belief.entropy`).
+
+    A sampled core's plug-in entropy is biased low by about (S - 1) / (2 m) for
+    S classes seen in m draws, more for the option that meets more classes; the
+    normalised entropy gets that Miller-Madow correction (agreement with exact
+    enumeration on recorded flow states: EXPERIMENTS.md)."""
     K = tab.ego_speeds
     sub = tab.subset(core)
-    ro = rollouts_of(sub)
+    ro = rollouts_of(sub, budget, rng)
     cls = rollout_classes(ro, clustering=clustering)
     pnc = 1.0 - collision_probability(ro.d_min, a, delta)
     core_bel = beliefs(cls.ids, cls.count, ro.weight, pnc, ro.ego_speed, K)
+    bias = np.zeros(K)
+    if not ro.exact and form == "normalized":
+        draws = max(budget // K, 1)
+        bias = (np.count_nonzero(core_bel > 0, axis=1) - 1).clip(0) / (2 * draws)
     factors = [core_bel]
     rollouts, classes, unclassified = ro.count, cls.count, cls.unclassified
     rest = [j for j in range(len(tab.sizes)) if j not in set(core)]
@@ -126,7 +139,7 @@ def factored_belief(
         classes += n_cls
         unclassified += n_bad
     mass = np.prod([f.sum(axis=1) for f in factors], axis=0)
-    h = tuple(_product_entropy([f[u] for f in factors], form) for u in range(K))
+    h = tuple(_product_entropy([f[u] for f in factors], form) + bias[u] for u in range(K))
     return FactoredBelief(h, mass, rollouts, classes, unclassified, tuple(core), core_bel)
 
 

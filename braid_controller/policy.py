@@ -28,7 +28,12 @@ import numpy as np
 
 from .belief import beliefs, collision_probability, entropy, rollout_classes
 from .config import BraidConfig
-from .factored import choose_core, factored_belief, pair_beliefs, relevance_order
+from .factored import (
+    choose_core,
+    factored_belief,
+    pair_beliefs,
+    relevance_order,
+)
 from .geometry import shared_for_paths
 from .interaction import conflict_zones, interaction_set
 from .observation import EXECUTION, Observation
@@ -323,22 +328,30 @@ class BraidController:
             )
             h = (entropy(bel[0], cfg.entropy), entropy(bel[1], cfg.entropy))
             mass, exact = bel.sum(axis=1), True
-        elif option_count(agents) <= cfg.rollout_budget or cfg.approximation == "sample":
-            ro = rollouts_of(
-                tab,
-                cfg.rollout_budget,
-                np.random.default_rng([zlib.crc32(obs.ego_id.encode()), self.counts.decisions]),
-            )
+        elif option_count(agents) <= cfg.rollout_budget:
+            ro = rollouts_of(tab)
             cls = rollout_classes(ro, clustering=cfg.clustering)
             pnc = 1.0 - collision_probability(ro.d_min, cfg.a, cfg.delta)
             bel = beliefs(cls.ids, cls.count, ro.weight, pnc, ro.ego_speed, 2)
             h = (entropy(bel[0], cfg.entropy), entropy(bel[1], cfg.entropy))
             mass = bel.sum(axis=1)
-            exact, count, classes, unclassified = ro.exact, ro.count, cls.count, cls.unclassified
-        else:
-            order = relevance_order(tab)
-            core = choose_core(tab.sizes, k, order, cfg.rollout_budget)
-            fb = factored_belief(tab, core, cfg.a, cfg.delta, cfg.clustering, cfg.entropy)
+            exact, count, classes, unclassified = True, ro.count, cls.count, cls.unclassified
+        else:  # over the budget: braid_controller.factored
+            if cfg.approximation == "factored":
+                core = choose_core(tab.sizes, k, relevance_order(tab), cfg.rollout_budget)
+            else:  # "sample": everyone in a sampled core
+                core = list(range(len(agents)))
+            rng = np.random.default_rng([zlib.crc32(obs.ego_id.encode()), self.counts.decisions])
+            fb = factored_belief(
+                tab,
+                core,
+                cfg.a,
+                cfg.delta,
+                cfg.clustering,
+                cfg.entropy,
+                budget=cfg.rollout_budget,
+                rng=rng,
+            )
             h, mass, bel = fb.entropy, fb.mass, None
             exact, count, classes, unclassified = False, fb.rollouts, fb.classes, fb.unclassified
         if not exact:

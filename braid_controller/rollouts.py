@@ -353,19 +353,25 @@ def sample_options(
     budget: int,
     rng: np.random.Generator | None,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """``budget // sizes[ego]`` option combinations per ego option: the others'
-    options drawn independently by their probabilities ``w_rows[j]``; weights
-    1 / count per sample (so each ego option's weights sum to 1, as exactly)."""
+    """``budget // sizes[ego]`` combinations of the others' options, drawn
+    independently by their probabilities ``w_rows[j]``, and the same combinations
+    for every ego option (common random numbers: the two options' beliefs, whose
+    difference decides, are estimated on the same futures of the others).
+    Combinations drawn more than once are one rollout with their summed weight;
+    each ego option's weights sum to 1, as exactly."""
     rng = rng if rng is not None else np.random.default_rng(0)
     k_ego = sizes[ego]
     m = max(budget // k_ego, 1)
-    option = np.empty((k_ego * m, len(sizes)), dtype=np.intp)
-    option[:, ego] = np.repeat(np.arange(k_ego), m)
+    others = np.empty((m, len(sizes)), dtype=np.intp)
+    others[:, ego] = 0
     for j, k in enumerate(sizes):
         if j != ego:
             p = w_rows[j] / w_rows[j].sum()
-            option[:, j] = rng.choice(k, size=k_ego * m, p=p)
-    return option, np.full(k_ego * m, 1.0 / m)
+            others[:, j] = rng.choice(k, size=m, p=p)
+    drawn, count = np.unique(others, axis=0, return_counts=True)
+    option = np.repeat(drawn[None], k_ego, axis=0).reshape(-1, len(sizes))
+    option[:, ego] = np.repeat(np.arange(k_ego), len(drawn))
+    return option, np.tile(count / m, k_ego)
 
 
 def min_distance(ctr: np.ndarray) -> np.ndarray:

@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from braid_controller.interaction import conflict_zones, interaction_set
 from braid_controller.observation import NEGOTIATION
 from braid_controller.policy import BraidController
 from braid_controller.rollouts import option_count
@@ -30,8 +31,8 @@ from sumo_net.study.scenario import load_scenario
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def record(rate: int, duration: float) -> list:
-    """(controller, observation) of every decision state of a C2 flow run."""
+def record(rate: int, duration: float, condition: str = "C2") -> list:
+    """(controller, observation) of every decision state of a flow run."""
     sc = load_scenario(ROOT / "scenarios" / "demand" / f"turning_{rate}.toml")
     exp = sc.experiment(0)
     exp = replace(exp, setup=replace(exp.setup, warmup=0.0, duration=duration))
@@ -44,12 +45,27 @@ def record(rate: int, duration: float) -> list:
 
     BraidController.choose = spy
     try:
-        out = run_experiment(exp, "C2")
+        out = run_experiment(exp, condition)
     finally:
         BraidController.choose = real
     if out.failed:
         raise SystemExit(out.row["error"])
     return [(c, o) for c, o in seen if o.zone[o.ego] == NEGOTIATION]
+
+
+def modelled(ctl: BraidController, obs) -> list:
+    """The agents an exact decision enumerates (after the interaction set, when
+    the condition always applies it)."""
+    agents, k = ctl.agents(obs)
+    if ctl.config.interaction == "always":
+        agents, k = interaction_set(
+            agents,
+            k,
+            conflict_zones(obs.movements),
+            horizon=ctl.config.horizon,
+            length=ctl.config.vehicle_length,
+        )
+    return agents
 
 
 def decide(
@@ -65,6 +81,7 @@ def decide(
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--rate", type=int, default=300)
+    ap.add_argument("--condition", default="C2", help="the braid condition recorded and decided")
     ap.add_argument("--duration", type=float, default=120.0)
     ap.add_argument("--budgets", type=int, nargs="+", default=[432, 1296, 2592])
     ap.add_argument(
@@ -74,11 +91,11 @@ def main() -> None:
     ap.add_argument("--max-k", type=int, default=12)
     ap.add_argument("--max-exact", type=int, default=100_000, help="largest exact reference")
     args = ap.parse_args()
-    states = record(args.rate, args.duration)
+    states = record(args.rate, args.duration, args.condition)
     by_k: dict[int, list] = defaultdict(list)
     skipped = 0
     for c, o in states:
-        agents = c.agents(o)[0]
+        agents = modelled(c, o)
         if option_count(agents) > args.max_exact:
             skipped += 1  # the reference would not fit in memory
             continue
@@ -97,7 +114,7 @@ def main() -> None:
         if k > args.max_k:
             continue
         # states that some budget approximates (the others decide exactly anyway)
-        over = [(c, o) for c, o in by_k[k] if option_count(c.agents(o)[0]) > min(args.budgets)]
+        over = [(c, o) for c, o in by_k[k] if option_count(modelled(c, o)) > min(args.budgets)]
         pick = over[:: max(1, len(over) // args.states)][: args.states]
         exact = [(*decide(c, o, 10**9), c.last.rollouts) for c, o in pick]
         for b in args.budgets:
