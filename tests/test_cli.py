@@ -106,6 +106,24 @@ def test_run_prints_a_summary(tmp_path, capsys):
     assert (out / "trajectories.csv").is_file()
 
 
+@pytest.mark.slow
+def test_run_writes_every_decision(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert cli.main(["run", str(SMOKE), "--condition", "C2", "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    decisions = pd.read_csv(out / "decisions.csv")
+    assert list(decisions.columns) == [
+        "vehicle", "time", "wall_ms", "vehicles_modelled", "rollouts", "exact"
+    ]  # fmt: skip
+    n = int(text.split("braid decisions        : ")[1].split()[0])
+    assert len(decisions) == n > 0 and set(decisions.vehicle) <= {"v1", "v2"}
+    assert decisions.exact.all() and decisions.vehicles_modelled.between(1, 2).all()
+    # the ego's 2 speeds x the other's 3 paths x 2 speeds, 1 option once it is in the box
+    pairs = decisions.rollouts[decisions.vehicles_modelled == 2]
+    assert set(pairs) <= {2, 4, 12} and 12 in set(pairs)
+    assert decisions.time.is_monotonic_increasing
+
+
 def _metrics(df):
     return df[METRICS].sort_values(["condition", "index"]).reset_index(drop=True)
 
