@@ -502,15 +502,19 @@ _WARNED = [False]  # process-local: the budget note is logged once per process
 
 
 def _warn_budget(vehicles: int, budget: int, approximation: str) -> None:
+    """Say once per process (a warning, so that it shows without -v) that
+    decisions are being approximated: the results are then not exact braid
+    inference, which a user should know."""
     if not _WARNED[0]:
         _WARNED[0] = True
         how = {
-            "factored": "decided on an exact core and pairwise factors",
-            "sample": "decided on sampled rollouts",
+            "factored": "an exact core of the most relevant vehicles and pair factors",
+            "sample": "sampled rollouts",
         }[approximation]
-        log.info(
-            "a decision with %d vehicles exceeds the rollout budget (%d): such decisions are "
-            "%s from now on (BraidConfig.rollout_budget, approximation)",
+        log.warning(
+            "a decision with %d vehicles exceeds the rollout budget (%d rollouts): such "
+            "decisions are approximated by %s from now on (controller.params.rollout_budget, "
+            "approximation; approximate_decisions and decisions.csv count them)",
             vehicles,
             budget,
             how,

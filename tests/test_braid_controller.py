@@ -460,7 +460,10 @@ def test_factored_core_fits_the_budget_and_takes_the_most_relevant_first():
     assert choose_core((2, 1, 6, 1), 0, [2, 1, 3], 4) == [0, 1, 3]  # 6 skipped, 1s fit
 
 
-def test_factored_decision_reports_itself_and_is_reproducible():
+def test_factored_decision_reports_itself_and_is_reproducible(caplog, monkeypatch):
+    import braid_controller.policy as policy
+
+    monkeypatch.setattr(policy, "_WARNED", [False])
     _, o = _five_cars()
     exact = BraidController(8.0, 0.7)
     exact.choose(o)
@@ -477,6 +480,9 @@ def test_factored_decision_reports_itself_and_is_reproducible():
     again = BraidController(8.0, 0.7, cfg)
     again.choose(o)
     assert again.last.entropy == fac.last.entropy and np.array_equal(again.last.mass, fac.last.mass)
+    # the log says so once per process, not per decision
+    said = [r for r in caplog.records if "exceeds the rollout budget" in r.getMessage()]
+    assert len(said) == 1 and said[0].levelname == "WARNING"
 
 
 @pytest.mark.parametrize("clustering", [True, False])
