@@ -40,7 +40,7 @@ import numpy as np
 
 from .belief import beliefs, collision_probability, rollout_classes
 from .braids.product import PairEvents
-from .rollouts import OptionTables, rollouts_of, segment_min
+from .rollouts import OptionTables, fits_budget, rollouts_of, segment_min
 
 
 @dataclass
@@ -87,14 +87,14 @@ def relevance_order(tab: OptionTables, reach: float = REACH) -> list[int]:
 
 def choose_core(sizes: Sequence[int], ego: int, order: Sequence[int], budget: int) -> list[int]:
     """The ego and, in ``order`` (most relevant first), every vehicle whose
-    options still fit: the product of the core's option counts stays within
-    ``budget`` (a vehicle that does not fit is skipped, a later smaller one may
-    still fit). Returned in increasing index order."""
-    core, size = [ego], sizes[ego]
+    options still fit: the core's enumeration stays within ``budget``
+    (:func:`~braid_controller.rollouts.fits_budget`: rollouts, and rollouts
+    times strand pairs; a vehicle that does not fit is skipped, a later smaller
+    one may still fit). Returned in increasing index order."""
+    core = [ego]
     for j in order:
-        if j != ego and size * sizes[j] <= budget:
+        if j != ego and fits_budget([sizes[i] for i in (*core, j)], budget):
             core.append(j)
-            size *= sizes[j]
     return sorted(core)
 
 

@@ -41,6 +41,7 @@ from .rollouts import (
     FOLLOW_GAP,
     AgentOptions,
     PathAtlas,
+    fits_budget,
     link_followers,
     option_count,
     option_tables,
@@ -328,7 +329,7 @@ class BraidController:
             )
             h = (entropy(bel[0], cfg.entropy), entropy(bel[1], cfg.entropy))
             mass, exact = bel.sum(axis=1), True
-        elif option_count(agents) <= cfg.rollout_budget:
+        elif fits_budget(tab.sizes, cfg.rollout_budget):
             ro = rollouts_of(tab)
             cls = rollout_classes(ro, clustering=cfg.clustering)
             pnc = 1.0 - collision_probability(ro.d_min, cfg.a, cfg.delta)

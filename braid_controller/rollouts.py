@@ -151,6 +151,23 @@ def option_count(agents: Sequence[AgentOptions]) -> int:
     return math.prod(len(a.paths) * len(a.speeds) for a in agents)
 
 
+#: A rollout's braid and distance cost grows with its strand pairs: a budget of
+#: R rollouts allows R x this many (rollout, strand pair) evaluations, what five
+#: vehicles cost at the budget. Without it a 2,592-rollout decision with 12
+#: strands (most of them cars in the box, one option each) cost 30 ms, three
+#: times a five-car one (a C2 flow run at 600 veh/h per approach).
+PAIRS_AT_BUDGET = 10
+
+
+def fits_budget(sizes: Sequence[int], budget: int) -> bool:
+    """Whether enumerating options ``sizes`` (per vehicle) fits a budget of
+    ``budget`` rollouts: at most that many rollouts, and at most
+    ``budget * PAIRS_AT_BUDGET`` rollouts times strand pairs."""
+    n = len(sizes)
+    rollouts = math.prod(sizes)
+    return rollouts <= budget and rollouts * max(n * (n - 1) // 2, 1) <= budget * PAIRS_AT_BUDGET
+
+
 def horizon_samples(agents: Sequence[AgentOptions], cap: float, dt: float) -> int:
     """Samples T: until every vehicle could have finished its path at its slowest
     option, capped at ``cap`` s."""

@@ -458,6 +458,8 @@ def test_factored_core_fits_the_budget_and_takes_the_most_relevant_first():
         assert k in core and math.prod(tab.sizes[j] for j in core) <= budget
         assert core == sorted([k, *order[: len(core) - 1]])  # a prefix: all sizes are 6
     assert choose_core((2, 1, 6, 1), 0, [2, 1, 3], 4) == [0, 1, 3]  # 6 skipped, 1s fit
+    # one-option cars cost strand pairs: 2 rollouts x 55 pairs (11 strands) <= 12 x 10
+    assert choose_core((2,) + (1,) * 20, 0, range(1, 21), 12) == list(range(11))
 
 
 def test_factored_decision_reports_itself_and_is_reproducible(caplog, monkeypatch):

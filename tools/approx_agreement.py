@@ -24,7 +24,7 @@ import numpy as np
 from braid_controller.interaction import conflict_zones, interaction_set
 from braid_controller.observation import NEGOTIATION
 from braid_controller.policy import BraidController
-from braid_controller.rollouts import option_count
+from braid_controller.rollouts import fits_budget, option_count
 from sumo_net.study.experiment import run_experiment
 from sumo_net.study.scenario import load_scenario
 
@@ -66,6 +66,11 @@ def modelled(ctl: BraidController, obs) -> list:
             length=ctl.config.vehicle_length,
         )
     return agents
+
+
+def fits(agents: list, budget: int) -> bool:
+    """Whether a decision over these agents is exact at this budget."""
+    return fits_budget([len(a.paths) * len(a.speeds) for a in agents], budget)
 
 
 def decide(
@@ -114,12 +119,12 @@ def main() -> None:
         if k > args.max_k:
             continue
         # states that some budget approximates (the others decide exactly anyway)
-        over = [(c, o) for c, o in by_k[k] if option_count(modelled(c, o)) > min(args.budgets)]
+        over = [(c, o) for c, o in by_k[k] if not fits(modelled(c, o), min(args.budgets))]
         pick = over[:: max(1, len(over) // args.states)][: args.states]
         exact = [(*decide(c, o, 10**9), c.last.rollouts) for c, o in pick]
         for b in args.budgets:
             # only the states whose exact enumeration is over this budget
-            idx = [i for i, e in enumerate(exact) if e[4] > b]
+            idx = [i for i, (c, o) in enumerate(pick) if not fits(modelled(c, o), b)]
             if not idx:
                 continue
             for how in args.approximations:
