@@ -40,7 +40,7 @@ import numpy as np
 
 from .belief import beliefs, collision_probability, rollout_classes
 from .braids.product import PairEvents
-from .rollouts import OptionTables, fits_budget, rollouts_of, segment_min
+from .rollouts import OptionTables, fits_budget, rollouts_of, sample_size, segment_min
 
 
 @dataclass
@@ -127,7 +127,7 @@ def factored_belief(
     core_bel = beliefs(cls.ids, cls.count, ro.weight, pnc, ro.ego_speed, K)
     bias = np.zeros(K)
     if not ro.exact and form == "normalized":
-        draws = max(budget // K, 1)
+        draws = max(sample_size(sub.sizes, budget) // K, 1)
         bias = (np.count_nonzero(core_bel > 0, axis=1) - 1).clip(0) / (2 * draws)
     factors = [core_bel]
     rollouts, classes, unclassified = ro.count, cls.count, cls.unclassified

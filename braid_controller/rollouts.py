@@ -168,6 +168,14 @@ def fits_budget(sizes: Sequence[int], budget: int) -> bool:
     return rollouts <= budget and rollouts * max(n * (n - 1) // 2, 1) <= budget * PAIRS_AT_BUDGET
 
 
+def sample_size(sizes: Sequence[int], budget: int) -> int:
+    """Rollouts a sampled decision over options ``sizes`` builds at most within
+    ``budget``: the budget, fewer when the strands have more pairs than
+    :data:`PAIRS_AT_BUDGET` (the same bound as :func:`fits_budget`)."""
+    n = len(sizes)
+    return max(min(budget, budget * PAIRS_AT_BUDGET // max(n * (n - 1) // 2, 1)), 1)
+
+
 def horizon_samples(agents: Sequence[AgentOptions], cap: float, dt: float) -> int:
     """Samples T: until every vehicle could have finished its path at its slowest
     option, capped at ``cap`` s."""
@@ -334,16 +342,16 @@ def rollouts_of(
 ) -> Rollouts:
     """The rollouts of option tables ``tab``.
 
-    While every combination of options fits ``budget`` (rollouts; None: no
-    limit) they are all enumerated, each weighted by the probability of the
-    others' options. Above it, ``budget // K_ego`` combinations are sampled per
-    ego option, the others' options drawn independently from their
-    probabilities (with ``rng``), each sample weighted 1 / count: an unbiased
-    estimate of the same belief, with a standard error that falls as
-    1/sqrt(count) (``Rollouts.exact`` says which).
+    While every combination of options fits ``budget`` (:func:`fits_budget`;
+    None: no limit) they are all enumerated, each weighted by the probability
+    of the others' options. Above it, :func:`sample_size` ``// K_ego``
+    combinations of the others' options are drawn by their probabilities (with
+    ``rng``; :func:`sample_options`): an unbiased estimate of the same belief's
+    masses, with a standard error that falls as 1/sqrt(draws)
+    (``Rollouts.exact`` says which).
     """
     sizes, ego, n = list(tab.sizes), tab.ego, len(tab.sizes)
-    exact = budget is None or math.prod(sizes) <= budget
+    exact = budget is None or fits_budget(sizes, budget)
     if exact:
         option = np.indices(sizes).reshape(n, -1).T  # (R, n)
         weight = np.ones(len(option))
@@ -351,7 +359,7 @@ def rollouts_of(
             if j != ego:
                 weight *= tab.weights[j][option[:, j]]
     else:
-        option, weight = sample_options(sizes, ego, tab.weights, budget, rng)
+        option, weight = sample_options(sizes, ego, tab.weights, sample_size(sizes, budget), rng)
     # A pair's distance depends only on the two vehicles' options: compute it for
     # every (pair, option pair) at once, then take the minimum over pairs.
     d_min = np.full(len(option), np.inf)
