@@ -95,7 +95,7 @@ CONDITIONS = tuple(BRAID_CONDITIONS)
 ENTROPY_FORMS = ("normalized", "unnormalized")
 INTERACTION_MODES = ("never", "above_budget", "always")
 #: How a decision above the rollout budget is made (BraidConfig.approximation).
-APPROXIMATIONS = ("factored", "sample")
+APPROXIMATIONS = ("sample", "factored")
 
 
 @dataclass(frozen=True)
@@ -136,11 +136,14 @@ class BraidConfig:
         above it the decision is approximated within it (``approximation``).
         2592 = k = 5 exact (BENCHMARKS.md: about 8-12 ms a decision), so the
         paper's scenarios (k <= 4) are always exact.
-    approximation: above the budget, "factored" (an exact core of the most
+    approximation: above the budget, "sample" (the default: combinations of
+        everyone's options drawn by their probabilities, the same for both ego
+        speeds, as many as the budget allows for the strands' pairs, with a
+        bias-corrected entropy) or "factored" (an exact core of the most
         relevant vehicles that fits the budget, every other vehicle through its
-        pair with the ego: braid_controller.factored) or "sample" (that many
-        rollouts sampled by the options' probabilities). Agreement of both with
-        exact enumeration: EXPERIMENTS.md.
+        pair with the ego: braid_controller.factored). Both cost about the same;
+        sampling agreed more often with exact enumeration on recorded flow
+        states up to eight cars, the two alike beyond (EXPERIMENTS.md).
     risk_weight: lambda of an explicit collision-risk term, J(u) = w C_d(u) +
         (1 - w) H_u + lambda P_c(u) with P_c(u) the option's collision mass (0: the
         paper's objective, where collisions only lower the entropy's mass).
@@ -159,13 +162,11 @@ class BraidConfig:
         cars waiting for each other do not wait for good; (1, 5) s gave a mean
         delay of 16.9 s at 150 veh/h per approach, (0.2, 1) s 6.6 s).
     interaction: when the interaction set (braid_controller.interaction) is
-        applied: "never" (the default: everyone is modelled; above the budget the
-        factored approximation takes the least relevant vehicles at the cost of
-        their pair with the ego, and dropping them cost agreement with exact
-        enumeration, EXPERIMENTS.md), "above_budget" (only to decisions whose
-        enumeration would exceed ``rollout_budget``: the first step's rule, with
-        ``approximation="sample"``) or "always" (then also the rule that drops
-        cars that cannot arrive before the ego has passed).
+        applied: "never" (the default: everyone is modelled, since dropping
+        cars cost agreement with exact enumeration, EXPERIMENTS.md),
+        "above_budget" (only to decisions whose enumeration would exceed
+        ``rollout_budget``: the first step's rule) or "always" (then also the
+        rule that drops cars that cannot arrive before the ego has passed).
     """
 
     v_low_ratio: float = 0.5
@@ -191,7 +192,7 @@ class BraidConfig:
     interaction: str = "never"
     stop_risk: float = 1.0
     stop_patience: tuple[float, float] = (0.2, 1.0)
-    approximation: str = "factored"
+    approximation: str = "sample"
 
     def __post_init__(self) -> None:
         checks = [

@@ -470,7 +470,7 @@ def test_factored_decision_reports_itself_and_is_reproducible(caplog, monkeypatc
     exact = BraidController(8.0, 0.7)
     exact.choose(o)
     assert exact.last.exact and exact.last.modelled == 5
-    cfg = BraidConfig(rollout_budget=432)
+    cfg = BraidConfig(rollout_budget=432, approximation="factored")
     fac = BraidController(8.0, 0.7, cfg)
     fac.choose(o)
     assert not fac.last.exact and fac.counts.approximate == 1 and fac.last.belief is None
