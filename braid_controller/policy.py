@@ -60,7 +60,7 @@ class DecisionStats:
     rollouts: int = 0
     unclassified: int = 0
     chose_low: int = 0
-    approximate: int = 0  # decisions whose rollouts were sampled (over the budget)
+    approximate: int = 0  # decisions approximated (over the budget: braid_controller.factored)
     modelled_sum: int = 0  # vehicles modelled, summed over decisions
     modelled_max: int = 0  # the most vehicles one decision modelled
 
@@ -75,7 +75,7 @@ class Decision:
     choice: float
     rollouts: int = 0
     classes: int = 0
-    #: bel[u, b] of an exact or sampled decision (None when factored: see mass)
+    #: bel[u, b] of an exact decision (None when approximated: see mass)
     belief: np.ndarray | None = field(default=None, repr=False)
     #: collision-free mass of each option (1 - its collision mass)
     mass: np.ndarray | None = field(default=None, repr=False)
@@ -337,7 +337,7 @@ class BraidController:
             h = (entropy(bel[0], cfg.entropy), entropy(bel[1], cfg.entropy))
             mass = bel.sum(axis=1)
             exact, count, classes, unclassified = True, ro.count, cls.count, cls.unclassified
-        else:  # over the budget: braid_controller.factored
+        else:  # over the budget: sampled or factored (braid_controller.factored)
             if cfg.approximation == "factored":
                 core = choose_core(tab.sizes, k, relevance_order(tab), cfg.rollout_budget)
             else:  # "sample": everyone in a sampled core
