@@ -1,14 +1,16 @@
-"""Sampled decisions against exact enumeration (issue: bounded decisions).
+"""Approximate decisions against exact enumeration (issue: bounded decisions).
 
 Records the decision states of braid cars in a continuous-flow run (the paper's
-junction, turning flows), then, per number k of vehicles modelled, decides each
-state exactly (every option combination) and by sampling with each budget, and
-reports how often the approximate decision (``--approximations``: factored,
-sampled) picks the same speed, the mean absolute
-error of the two entropies, and the median decision time.
+junction, turning flows, under ``--condition``), then, per number k of vehicles
+an exact decision would enumerate, decides states that the smallest budget
+approximates both exactly (every option combination) and with each budget and
+approximation (``--approximations``: sample, factored), and reports how often
+the approximate decision picks the same speed, the mean absolute error of the
+two entropies, and the median decision times.
 
 Run:  .venv/bin/python tools/approx_agreement.py [--rate 300] [--duration 120]
-      [--budgets 432 1296 2592] [--states 60] [--max-k 6]
+      [--condition C2] [--budgets 432 1296 2592] [--approximations sample factored]
+      [--states 60] [--max-k 12] [--max-exact 100000]
 """
 
 from __future__ import annotations
