@@ -295,7 +295,9 @@ def option_tables(
     sizes = [len(ag.paths) * len(ag.speeds) for ag in agents]
     # one row per (vehicle, path, speed) option, path-major within a vehicle
     path_obj = [p for ag in agents for p, _ in ag.paths for _ in ag.speeds]
-    arc = np.array([ag.s0 + v * times for ag in agents for _ in ag.paths for v, _ in ag.speeds])
+    s0 = np.array([ag.s0 for ag in agents for _ in ag.paths for _ in ag.speeds])
+    v = np.array([v for ag in agents for _ in ag.paths for v, _ in ag.speeds])
+    arc = s0[:, None] + v[:, None] * times  # (options, T) m, one array op
     if any(ag.leader is not None for ag in agents):
         arc = follow_leaders(agents, sizes, arc)
     w_rows = [
