@@ -88,6 +88,22 @@ def relevance_order(tab: OptionTables, reach: float = REACH) -> list[int]:
     return [j for *_, j in sorted(key)]
 
 
+#: The "sample" approximation samples the ego and at most this many - 1 others,
+#: the most relevant; the rest enter through their pair factors. Sampling everyone
+#: kept the draws within the bound but not the pair tables, which grow with the
+#: square of the cars (a C6 run at 600 veh/h, about 19 cars modelled, ran at
+#: half the speed of the factored approximation); on recorded C2 states with 9-11
+#: cars this cap agreed with exact enumeration as often as sampling everyone,
+#: within the sampling noise (EXPERIMENTS.md).
+SAMPLED_VEHICLES = 8
+
+
+def sampled_core(order: Sequence[int], ego: int, limit: int = SAMPLED_VEHICLES) -> list[int]:
+    """The core the "sample" approximation samples: the ego and the ``limit - 1``
+    most relevant others of ``order``, in increasing index order."""
+    return sorted([ego, *list(order)[: limit - 1]])
+
+
 def choose_core(sizes: Sequence[int], ego: int, order: Sequence[int], budget: int) -> list[int]:
     """The ego and, in ``order`` (most relevant first), every vehicle whose
     options still fit: the core's enumeration stays within ``budget``

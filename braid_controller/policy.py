@@ -33,6 +33,7 @@ from .factored import (
     factored_belief,
     pair_beliefs,
     relevance_order,
+    sampled_core,
 )
 from .geometry import shared_for_paths
 from .interaction import conflict_zones, interaction_set
@@ -338,10 +339,11 @@ class BraidController:
             mass = bel.sum(axis=1)
             exact, count, classes, unclassified = True, ro.count, cls.count, cls.unclassified
         else:  # over the budget: sampled or factored (braid_controller.factored)
+            order = relevance_order(tab)
             if cfg.approximation == "factored":
-                core = choose_core(tab.sizes, k, relevance_order(tab), cfg.rollout_budget)
-            else:  # "sample": everyone in a sampled core
-                core = list(range(len(agents)))
+                core = choose_core(tab.sizes, k, order, cfg.rollout_budget)
+            else:  # "sample": the most relevant cars in a sampled core
+                core = sampled_core(order, k)
             rng = np.random.default_rng([zlib.crc32(obs.ego_id.encode()), self.counts.decisions])
             fb = factored_belief(
                 tab,

@@ -460,6 +460,10 @@ def test_factored_core_fits_the_budget_and_takes_the_most_relevant_first():
     assert choose_core((2, 1, 6, 1), 0, [2, 1, 3], 4) == [0, 1, 3]  # 6 skipped, 1s fit
     # one-option cars cost strand pairs: 2 rollouts x 55 pairs (11 strands) <= 12 x 10
     assert choose_core((2,) + (1,) * 20, 0, range(1, 21), 12) == list(range(11))
+    from braid_controller.factored import sampled_core
+
+    # sampling takes the ego and the seven most relevant, in index order
+    assert sampled_core([9, 3, 1, 7, 2, 8, 6, 5, 4], 0) == [0, 1, 2, 3, 6, 7, 8, 9]
 
 
 def test_factored_decision_reports_itself_and_is_reproducible(caplog, monkeypatch):
