@@ -137,9 +137,10 @@ class BraidConfig:
         2592 = k = 5 exact (BENCHMARKS.md: about 8-12 ms a decision), so the
         paper's scenarios (k <= 4) are always exact.
     approximation: above the budget, "sample" (the default: combinations of
-        everyone's options drawn by their probabilities, the same for both ego
-        speeds, as many as the budget allows for the strands' pairs, with a
-        bias-corrected entropy) or "factored" (an exact core of the most
+        the options of the ego and the seven most relevant others drawn by
+        their probabilities, the same for both ego speeds, as many as the budget
+        allows for the strands' pairs, with a bias-corrected entropy; any
+        further vehicle through its pair with the ego) or "factored" (an exact core of the most
         relevant vehicles that fits the budget, every other vehicle through its
         pair with the ego: braid_controller.factored). Both cost about the same;
         sampling agreed more often with exact enumeration on recorded flow

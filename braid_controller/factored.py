@@ -4,9 +4,10 @@ a core (enumerated or sampled) and pairwise factors for everyone else.
 Enumerating every option combination costs 2 x 6^(k-1) rollouts for k
 vehicles. Above the budget (:func:`~braid_controller.rollouts.fits_budget`) a
 decision is made on a *core* of vehicles and, for the vehicles outside it, on
-their pairs with the ego. The "sample" approximation puts everyone in the core
-and samples it (:func:`~braid_controller.rollouts.sample_options`, with the
-Miller-Madow correction below). The "factored" one keeps the vehicles that
+their pairs with the ego. The "sample" approximation puts the ego and the seven
+most relevant others in the core (:func:`sampled_core`) and samples it
+(:func:`~braid_controller.rollouts.sample_options`, with the Miller-Madow
+correction below). The "factored" one keeps the vehicles that
 matter most to the ego (:func:`relevance_order`: the soonest to come close to
 it under some option) in a core enumerated exactly, as many as fit the budget,
 and models each remaining vehicle j only through its pair with the ego:
