@@ -44,6 +44,7 @@ import numpy as np
 
 from .belief import beliefs, collision_probability, rollout_classes
 from .braids.product import PairEvents
+from .interaction import DEFAULT_REACH
 from .rollouts import OptionTables, fits_budget, rollouts_of, sample_size, segment_min
 
 
@@ -64,17 +65,13 @@ class FactoredBelief:
     core_belief: np.ndarray
 
 
-#: Centres closer than this (m) count as a close approach for the relevance order
-#: (the interaction set's conflict reach).
-REACH = 5.0
-
-
-def relevance_order(tab: OptionTables, reach: float = REACH) -> list[int]:
+def relevance_order(tab: OptionTables, reach: float = DEFAULT_REACH) -> list[int]:
     """The vehicles other than the ego, most relevant first: by the first sample
     at which, under some pair of options, its footprint centre comes within
-    ``reach`` m of the ego's (never: last), then by the closest such approach,
-    then by index. Computed on the option tables, so it needs nothing of the
-    junction's geometry but the paths already sampled."""
+    ``reach`` m of the ego's (the interaction set's conflict reach; never:
+    last), then by the closest such approach, then by index. Computed on the
+    option tables, so it needs nothing of the junction's geometry but the paths
+    already sampled."""
     e = tab.rows(tab.ego)
     ego_c = tab.C[e]  # (K_ego, T)
     T = ego_c.shape[1]
