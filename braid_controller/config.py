@@ -132,19 +132,21 @@ class BraidConfig:
     decision_period: decide every this many calls (simulation steps), holding the
         speed in between (1: every 0.1 s step, the prototype's choice).
     rollout_budget: every combination of the others' options is enumerated
-        while they fit this many rollouts (2 x 6^(k-1) for k vehicles, exact);
-        above it the decision is approximated within it (``approximation``).
-        2592 = k = 5 exact (BENCHMARKS.md: about 8-12 ms a decision), so the
-        paper's scenarios (k <= 4) are always exact.
-    approximation: above the budget, "sample" (the default: combinations of
-        the options of the ego and the seven most relevant others drawn by
-        their probabilities, the same for both ego speeds, as many as the budget
-        allows for the strands' pairs, with a bias-corrected entropy; any
-        further vehicle through its pair with the ego) or "factored" (an exact core of the most
-        relevant vehicles that fits the budget, every other vehicle through its
-        pair with the ego: braid_controller.factored). Both cost about the same;
-        sampling agreed more often with exact enumeration on recorded flow
-        states up to eight cars, the two alike beyond (EXPERIMENTS.md).
+        while they fit this many rollouts (2 x 6^(k-1) for k vehicles, exact)
+        and the rollouts times strand pairs fit ten times it (what five cars
+        cost: braid_controller.rollouts.fits_budget); above it the decision is
+        approximated within that bound (``approximation``). 2592 = k = 5 exact
+        (BENCHMARKS.md: about 7-10 ms a decision), so the paper's scenarios
+        (k <= 4) are always exact.
+    approximation: above the budget, "sample" (the default: combinations of the
+        options of the ego and the seven most relevant others drawn by their
+        probabilities, the same for both ego speeds, as many as the bound allows,
+        with a bias-corrected entropy; any further vehicle through its pair with
+        the ego) or "factored" (an exact core of the most relevant vehicles that
+        fits the bound, every other vehicle through its pair with the ego); see
+        braid_controller.factored. Both cost about the same; sampling agreed more
+        often with exact enumeration on recorded flow states up to eight cars,
+        the two alike beyond (EXPERIMENTS.md).
     risk_weight: lambda of an explicit collision-risk term, J(u) = w C_d(u) +
         (1 - w) H_u + lambda P_c(u) with P_c(u) the option's collision mass (0: the
         paper's objective, where collisions only lower the entropy's mass).

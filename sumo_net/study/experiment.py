@@ -227,9 +227,9 @@ DECISION_COLUMNS = ["vehicle", "time", "wall_ms", "vehicles_modelled", "rollouts
 def decision_table(drivers: list) -> pd.DataFrame:
     """One row per braid decision of the run: the deciding vehicle, the
     simulation time (s), its wall time (ms), the vehicles it modelled (the ego
-    included), the rollouts it built (with the factored approximation: the
-    core's rollouts plus the pair factors' option pairs) and whether every
-    option combination was enumerated."""
+    included), the rollouts it built (when approximated: the core's rollouts
+    plus the pair factors' option pairs) and whether every option combination
+    was enumerated."""
     rows = [
         (s.get("vehicle", ""), *entry)
         for s in (d.stats() for d in drivers if isinstance(d, ReportsStats))
