@@ -148,7 +148,8 @@ def factored_belief(
         bias = (np.count_nonzero(core_bel > 0, axis=1) - 1).clip(0) / (2 * draws)
     factors = [core_bel]
     rollouts, classes, unclassified = ro.count, cls.count, cls.unclassified
-    rest = [j for j in range(len(tab.sizes)) if j not in set(core)]
+    in_core = set(core)
+    rest = [j for j in range(len(tab.sizes)) if j not in in_core]
     if rest:
         pair_bel, n_cls, n_bad, n_pairs = pair_beliefs(tab, rest, a, delta, clustering)
         factors += pair_bel

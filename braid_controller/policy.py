@@ -26,9 +26,10 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from .belief import beliefs, collision_probability, entropy, rollout_classes
+from .belief import entropy
 from .config import BraidConfig
 from .factored import (
+    SAMPLED_VEHICLES,
     choose_core,
     factored_belief,
     pair_beliefs,
@@ -46,7 +47,6 @@ from .rollouts import (
     link_followers,
     option_count,
     option_tables,
-    rollouts_of,
 )
 
 log = logging.getLogger(__name__)
@@ -290,7 +290,10 @@ class BraidController:
         self.decision_log.append((obs.time, ms, d.modelled, d.rollouts, d.exact))
         return choice
 
-    def _decision(self, obs: Observation) -> float:
+    def modelled_agents(self, obs: Observation) -> tuple[list[AgentOptions], int]:
+        """The agents a decision models (:meth:`agents`, then the interaction set
+        where the configuration applies it, then car-following links) and the
+        ego's index among them."""
         cfg = self.config
         agents, k = self.agents(obs)
         if cfg.interaction == "always" or (
@@ -307,6 +310,11 @@ class BraidController:
             )
         if cfg.follow_in_rollouts:
             agents = link_followers(agents, cfg.vehicle_length)
+        return agents, k
+
+    def _decision(self, obs: Observation) -> float:
+        cfg = self.config
+        agents, k = self.modelled_agents(obs)
         self.counts.modelled_sum += len(agents)
         self.counts.modelled_max = max(self.counts.modelled_max, len(agents))
         if len(agents) == 1:
@@ -330,21 +338,16 @@ class BraidController:
             )
             h = (entropy(bel[0], cfg.entropy), entropy(bel[1], cfg.entropy))
             mass, exact = bel.sum(axis=1), True
-        elif fits_budget(tab.sizes, cfg.rollout_budget):
-            ro = rollouts_of(tab)
-            cls = rollout_classes(ro, clustering=cfg.clustering)
-            pnc = 1.0 - collision_probability(ro.d_min, cfg.a, cfg.delta)
-            bel = beliefs(cls.ids, cls.count, ro.weight, pnc, ro.ego_speed, 2)
-            h = (entropy(bel[0], cfg.entropy), entropy(bel[1], cfg.entropy))
-            mass = bel.sum(axis=1)
-            exact, count, classes, unclassified = True, ro.count, cls.count, cls.unclassified
-        else:  # over the budget: sampled or factored (braid_controller.factored)
-            order = relevance_order(tab)
-            if cfg.approximation == "factored":
-                core = choose_core(tab.sizes, k, order, cfg.rollout_budget)
-            else:  # "sample": the most relevant cars in a sampled core
-                core = sampled_core(order, k)
-            rng = np.random.default_rng([zlib.crc32(obs.ego_id.encode()), self.counts.decisions])
+        else:
+            exact = fits_budget(tab.sizes, cfg.rollout_budget)
+            core, rng = list(range(len(agents))), None
+            if not exact:  # over the budget: sampled or factored (braid_controller.factored)
+                if cfg.approximation == "factored":
+                    core = choose_core(tab.sizes, k, relevance_order(tab), cfg.rollout_budget)
+                elif len(agents) > SAMPLED_VEHICLES:  # "sample": the most relevant cars
+                    core = sampled_core(relevance_order(tab), k)
+                seed = [zlib.crc32(obs.ego_id.encode()), self.counts.decisions]
+                rng = np.random.default_rng(seed)
             fb = factored_belief(
                 tab,
                 core,
@@ -355,8 +358,9 @@ class BraidController:
                 budget=cfg.rollout_budget,
                 rng=rng,
             )
-            h, mass, bel = fb.entropy, fb.mass, None
-            exact, count, classes, unclassified = False, fb.rollouts, fb.classes, fb.unclassified
+            h, mass = fb.entropy, fb.mass
+            bel = fb.core_belief if exact else None
+            count, classes, unclassified = fb.rollouts, fb.classes, fb.unclassified
         if not exact:
             self.counts.approximate += 1
             _warn_budget(len(agents), cfg.rollout_budget, cfg.approximation)

@@ -163,17 +163,20 @@ def fits_budget(sizes: Sequence[int], budget: int) -> bool:
     """Whether enumerating options ``sizes`` (per vehicle) fits a budget of
     ``budget`` rollouts: at most that many rollouts, and at most
     ``budget * PAIRS_AT_BUDGET`` rollouts times strand pairs."""
-    n = len(sizes)
     rollouts = math.prod(sizes)
-    return rollouts <= budget and rollouts * max(n * (n - 1) // 2, 1) <= budget * PAIRS_AT_BUDGET
+    return rollouts <= budget and rollouts * _pairs(len(sizes)) <= budget * PAIRS_AT_BUDGET
 
 
 def sample_size(sizes: Sequence[int], budget: int) -> int:
     """Rollouts a sampled decision over options ``sizes`` builds at most within
     ``budget``: the budget, fewer when the strands have more pairs than
     :data:`PAIRS_AT_BUDGET` (the same bound as :func:`fits_budget`)."""
-    n = len(sizes)
-    return max(min(budget, budget * PAIRS_AT_BUDGET // max(n * (n - 1) // 2, 1)), 1)
+    return max(min(budget, budget * PAIRS_AT_BUDGET // _pairs(len(sizes))), 1)
+
+
+def _pairs(n: int) -> int:
+    """Strand pairs of n strands (at least 1, so that a lone strand costs its rollouts)."""
+    return max(n * (n - 1) // 2, 1)
 
 
 def horizon_samples(agents: Sequence[AgentOptions], cap: float, dt: float) -> int:
@@ -247,15 +250,17 @@ class OptionTables:
     ego: int
     ego_speeds: int  # the ego's speed options (its option index mod this)
 
+    def __post_init__(self) -> None:
+        self._starts = np.concatenate(([0], np.cumsum(self.sizes))).tolist()
+
     def rows(self, j: int) -> slice:
-        start = sum(self.sizes[:j])
-        return slice(start, start + self.sizes[j])
+        return slice(self._starts[j], self._starts[j + 1])
 
     def subset(self, keep: Sequence[int]) -> OptionTables:
         """The tables of vehicles ``keep`` (increasing indices, the ego among them),
         in that order."""
         keep = list(keep)
-        idx = np.concatenate([np.arange(self.rows(j).start, self.rows(j).stop) for j in keep])
+        idx = np.concatenate([np.arange(self._starts[j], self._starts[j + 1]) for j in keep])
         return OptionTables(
             self.X[idx],
             self.Y[idx],

@@ -23,7 +23,6 @@ from pathlib import Path
 
 import numpy as np
 
-from braid_controller.interaction import conflict_zones, interaction_set
 from braid_controller.observation import NEGOTIATION
 from braid_controller.policy import BraidController
 from braid_controller.rollouts import fits_budget, option_count
@@ -56,18 +55,8 @@ def record(rate: int, duration: float, condition: str = "C2") -> list:
 
 
 def modelled(ctl: BraidController, obs) -> list:
-    """The agents an exact decision enumerates (after the interaction set, when
-    the condition always applies it)."""
-    agents, k = ctl.agents(obs)
-    if ctl.config.interaction == "always":
-        agents, k = interaction_set(
-            agents,
-            k,
-            conflict_zones(obs.movements),
-            horizon=ctl.config.horizon,
-            length=ctl.config.vehicle_length,
-        )
-    return agents
+    """The agents an exact decision enumerates."""
+    return ctl.modelled_agents(obs)[0]
 
 
 def fits(agents: list, budget: int) -> bool:

@@ -57,7 +57,7 @@ def main() -> None:
     ap.add_argument("--k", type=int, nargs="+", default=[2, 4, 6, 8, 12])
     ap.add_argument("--states", type=int, default=30)
     ap.add_argument("--condition", default="C2")
-    ap.add_argument("--approximation", default="factored", help="BraidConfig.approximation")
+    ap.add_argument("--approximation", default=BraidConfig().approximation, help="sample, factored")
     args = ap.parse_args()
     j = load_junction(build_four_way())
     rng = np.random.default_rng(0)
