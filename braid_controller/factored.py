@@ -2,15 +2,15 @@
 a core (enumerated or sampled) and pairwise factors for everyone else.
 
 Enumerating every option combination costs 2 x 6^(k-1) rollouts for k
-vehicles. Above the budget (:func:`~braid_controller.rollouts.fits_budget`) a
-decision is made on a *core* of vehicles and, for the vehicles outside it, on
-their pairs with the ego. The "sample" approximation puts the ego and the seven
-most relevant others in the core (:func:`sampled_core`) and samples it
+vehicles. Above the budget (:mod:`braid_controller.budget`, which chooses the
+core) a decision is made on a *core* of vehicles and, for the vehicles outside
+it, on their pairs with the ego. The "sample" approximation puts the ego and
+the seven most relevant others in the core and samples it
 (:func:`~braid_controller.rollouts.sample_options`, with the Miller-Madow
-correction below). The "factored" one keeps the vehicles that
-matter most to the ego (:func:`relevance_order`: the soonest to come close to
-it under some option) in a core enumerated exactly, as many as fit the budget,
-and models each remaining vehicle j only through its pair with the ego:
+correction below). The "factored" one keeps the vehicles that matter most to
+the ego (the soonest to come close to it under some option) in a core
+enumerated exactly, as many as fit the budget, and models each remaining
+vehicle j only through its pair with the ego:
 
 * the core's belief over braids of the core's strands, per ego option, as in
   the exact computation;
@@ -44,8 +44,7 @@ import numpy as np
 
 from .belief import beliefs, collision_probability, rollout_classes
 from .braids.product import PairEvents
-from .interaction import DEFAULT_REACH
-from .rollouts import OptionTables, fits_budget, rollouts_of, sample_size, segment_min
+from .rollouts import OptionTables, rollouts_of, segment_min
 
 
 @dataclass
@@ -65,69 +64,20 @@ class FactoredBelief:
     core_belief: np.ndarray
 
 
-def relevance_order(tab: OptionTables, reach: float = DEFAULT_REACH) -> list[int]:
-    """The vehicles other than the ego, most relevant first: by the first sample
-    at which, under some pair of options, its footprint centre comes within
-    ``reach`` m of the ego's (the interaction set's conflict reach; never:
-    last), then by the closest such approach, then by index. Computed on the
-    option tables, so it needs nothing of the junction's geometry but the paths
-    already sampled."""
-    e = tab.rows(tab.ego)
-    ego_c = tab.C[e]  # (K_ego, T)
-    T = ego_c.shape[1]
-    key = []
-    for j in range(len(tab.sizes)):
-        if j == tab.ego:
-            continue
-        d = np.abs(ego_c[:, None, :] - tab.C[tab.rows(j)][None])  # (K_ego, K_j, T)
-        close = (d < reach).reshape(-1, T)
-        first = int(np.argmax(close, axis=1)[close.any(axis=1)].min()) if close.any() else T
-        key.append((first, float(d.min()), j))
-    return [j for *_, j in sorted(key)]
-
-
-#: The "sample" approximation samples the ego and at most this many - 1 others,
-#: the most relevant; the rest enter through their pair factors. Sampling everyone
-#: kept the draws within the bound but not the pair tables, which grow with the
-#: square of the cars (a C6 run at 600 veh/h, about 19 cars modelled, ran at
-#: half the speed of the factored approximation); on recorded C2 states with 9-11
-#: cars this cap agreed with exact enumeration as often as sampling everyone,
-#: within the sampling noise (EXPERIMENTS.md).
-SAMPLED_VEHICLES = 8
-
-
-def sampled_core(order: Sequence[int], ego: int, limit: int = SAMPLED_VEHICLES) -> list[int]:
-    """The core the "sample" approximation samples: the ego and the ``limit - 1``
-    most relevant others of ``order``, in increasing index order."""
-    return sorted([ego, *list(order)[: limit - 1]])
-
-
-def choose_core(sizes: Sequence[int], ego: int, order: Sequence[int], budget: int) -> list[int]:
-    """The ego and, in ``order`` (most relevant first), every vehicle whose
-    options still fit: the core's enumeration stays within ``budget``
-    (:func:`~braid_controller.rollouts.fits_budget`: rollouts, and rollouts
-    times strand pairs; a vehicle that does not fit is skipped, a later smaller
-    one may still fit). Returned in increasing index order."""
-    core = [ego]
-    for j in order:
-        if j != ego and fits_budget([sizes[i] for i in (*core, j)], budget):
-            core.append(j)
-    return sorted(core)
-
-
 def factored_belief(
     tab: OptionTables,
     core: Sequence[int],
+    *,
     a: float,
     delta: float,
     clustering: bool = True,
     form: str = "normalized",
-    budget: int | None = None,
+    draws: int | None = None,
     rng: np.random.Generator | None = None,
 ) -> FactoredBelief:
     """The factored belief of tables ``tab`` with ``core`` (indices, the ego
-    among them) enumerated exactly, or, when its combinations exceed ``budget``,
-    sampled (:func:`~braid_controller.rollouts.sample_options` with ``rng``); the
+    among them) enumerated exactly, or, with ``draws`` rollouts, sampled
+    (:func:`~braid_controller.rollouts.sample_options` with ``rng``); the
     collision sigmoid's ``a`` (1/m) and ``delta`` (m); ``clustering`` False makes
     every option pair its own outcome (C4, C5); ``form``: the entropy form (see
     :func:`~braid_controller.belief.entropy`).
@@ -138,14 +88,14 @@ def factored_belief(
     enumeration on recorded flow states: EXPERIMENTS.md)."""
     K = tab.ego_speeds
     sub = tab.subset(core)
-    ro = rollouts_of(sub, budget, rng)
+    ro = rollouts_of(sub, draws, rng)
     cls = rollout_classes(ro, clustering=clustering)
     pnc = 1.0 - collision_probability(ro.d_min, a, delta)
     core_bel = beliefs(cls.ids, cls.count, ro.weight, pnc, ro.ego_speed, K)
     bias = np.zeros(K)
     if not ro.exact and form == "normalized":
-        draws = max(sample_size(sub.sizes, budget) // K, 1)
-        bias = (np.count_nonzero(core_bel > 0, axis=1) - 1).clip(0) / (2 * draws)
+        per_option = max(draws // K, 1)
+        bias = (np.count_nonzero(core_bel > 0, axis=1) - 1).clip(0) / (2 * per_option)
     factors = [core_bel]
     rollouts, classes, unclassified = ro.count, cls.count, cls.unclassified
     in_core = set(core)

@@ -49,6 +49,9 @@ class Scene:
     known_movement: np.ndarray  # (n,) int, -1 where unknown
     movements: tuple[PathGeometry, ...]  # the junction's paths, movements[k].index == k
     step_length: float = 0.1  # s
+    #: what every controller's decision of this step shares, made on first use
+    #: (braid_controller.step_work.step_work); None until then
+    work: object | None = None
 
 
 @dataclass(slots=True, kw_only=True)

@@ -151,34 +151,6 @@ def option_count(agents: Sequence[AgentOptions]) -> int:
     return math.prod(len(a.paths) * len(a.speeds) for a in agents)
 
 
-#: A rollout's braid and distance cost grows with its strand pairs: a budget of
-#: R rollouts allows R x this many (rollout, strand pair) evaluations, what five
-#: vehicles cost at the budget. Without it a 2,592-rollout decision with 12
-#: strands (most of them cars in the box, one option each) cost 30 ms, three
-#: times a five-car one (a C2 flow run at 600 veh/h per approach).
-PAIRS_AT_BUDGET = 10
-
-
-def fits_budget(sizes: Sequence[int], budget: int) -> bool:
-    """Whether enumerating options ``sizes`` (per vehicle) fits a budget of
-    ``budget`` rollouts: at most that many rollouts, and at most
-    ``budget * PAIRS_AT_BUDGET`` rollouts times strand pairs."""
-    rollouts = math.prod(sizes)
-    return rollouts <= budget and rollouts * _pairs(len(sizes)) <= budget * PAIRS_AT_BUDGET
-
-
-def sample_size(sizes: Sequence[int], budget: int) -> int:
-    """Rollouts a sampled decision over options ``sizes`` builds at most within
-    ``budget``: the budget, fewer when the strands have more pairs than
-    :data:`PAIRS_AT_BUDGET` (the same bound as :func:`fits_budget`)."""
-    return max(min(budget, budget * PAIRS_AT_BUDGET // _pairs(len(sizes))), 1)
-
-
-def _pairs(n: int) -> int:
-    """Strand pairs of n strands (at least 1, so that a lone strand costs its rollouts)."""
-    return max(n * (n - 1) // 2, 1)
-
-
 def horizon_samples(agents: Sequence[AgentOptions], cap: float, dt: float) -> int:
     """Samples T: until every vehicle could have finished its path at its slowest
     option, capped at ``cap`` s."""
@@ -277,6 +249,7 @@ def option_tables(
     agents: Sequence[AgentOptions],
     ego: int,
     angle: float,
+    *,
     horizon: float,
     dt: float,
     vehicle_length: float = 4.7,
@@ -330,35 +303,45 @@ def build_rollouts(
     agents: Sequence[AgentOptions],
     ego: int,
     angle: float,
+    *,
     horizon: float,
     dt: float,
     vehicle_length: float = 4.7,
     after_end: str = "extend",
     atlas: PathAtlas | None = None,
-    budget: int | None = None,
+    draws: int | None = None,
     rng: np.random.Generator | None = None,
 ) -> Rollouts:
     """All rollouts of ``agents`` projected on the axis at ``angle`` (rad)
     (:func:`option_tables`, then :func:`rollouts_of`)."""
-    tab = option_tables(agents, ego, angle, horizon, dt, vehicle_length, after_end, atlas)
-    return rollouts_of(tab, budget, rng)
+    tab = option_tables(
+        agents,
+        ego,
+        angle,
+        horizon=horizon,
+        dt=dt,
+        vehicle_length=vehicle_length,
+        after_end=after_end,
+        atlas=atlas,
+    )
+    return rollouts_of(tab, draws, rng)
 
 
 def rollouts_of(
-    tab: OptionTables, budget: int | None = None, rng: np.random.Generator | None = None
+    tab: OptionTables, draws: int | None = None, rng: np.random.Generator | None = None
 ) -> Rollouts:
     """The rollouts of option tables ``tab``.
 
-    While every combination of options fits ``budget`` (:func:`fits_budget`;
-    None: no limit) they are all enumerated, each weighted by the probability
-    of the others' options. Above it, :func:`sample_size` ``// K_ego``
-    combinations of the others' options are drawn by their probabilities (with
-    ``rng``; :func:`sample_options`): an unbiased estimate of the same belief's
-    masses, with a standard error that falls as 1/sqrt(draws)
-    (``Rollouts.exact`` says which).
+    With ``draws`` None every combination of options is enumerated, each
+    weighted by the probability of the others' options. Otherwise ``draws //
+    K_ego`` combinations of the others' options are drawn by their
+    probabilities (with ``rng``; :func:`sample_options`): an unbiased estimate
+    of the same belief's masses, with a standard error that falls as
+    1/sqrt(draws) (``Rollouts.exact`` says which). How many to draw is the
+    budget's choice (:func:`braid_controller.budget.draws_for`).
     """
     sizes, ego, n = list(tab.sizes), tab.ego, len(tab.sizes)
-    exact = budget is None or fits_budget(sizes, budget)
+    exact = draws is None
     if exact:
         option = np.indices(sizes).reshape(n, -1).T  # (R, n)
         weight = np.ones(len(option))
@@ -366,7 +349,7 @@ def rollouts_of(
             if j != ego:
                 weight *= tab.weights[j][option[:, j]]
     else:
-        option, weight = sample_options(sizes, ego, tab.weights, sample_size(sizes, budget), rng)
+        option, weight = sample_options(sizes, ego, tab.weights, draws, rng)
     # A pair's distance depends only on the two vehicles' options: compute it for
     # every (pair, option pair) at once, then take the minimum over pairs.
     d_min = np.full(len(option), np.inf)
@@ -382,10 +365,10 @@ def sample_options(
     sizes: Sequence[int],
     ego: int,
     w_rows: Sequence[np.ndarray],
-    budget: int,
+    draws: int,
     rng: np.random.Generator | None,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """``budget // sizes[ego]`` combinations of the others' options, drawn
+    """``draws // sizes[ego]`` combinations of the others' options, drawn
     independently by their probabilities ``w_rows[j]``, and the same combinations
     for every ego option (common random numbers: the two options' beliefs, whose
     difference decides, are estimated on the same futures of the others).
@@ -393,7 +376,7 @@ def sample_options(
     each ego option's weights sum to 1, as exactly."""
     rng = rng if rng is not None else np.random.default_rng(0)
     k_ego = sizes[ego]
-    m = max(budget // k_ego, 1)
+    m = max(draws // k_ego, 1)
     others = np.empty((m, len(sizes)), dtype=np.intp)
     others[:, ego] = 0
     for j, k in enumerate(sizes):

@@ -399,11 +399,9 @@ def test_a_lane_picks_the_approach_lane_or_is_refused(tmp_path, paper_junction):
 
 
 def test_scenario_parameters_survive_the_condition_that_sets_them():
-    from braid_controller.config import BraidConfig
     from sumo_net.study.conditions import VehicleContext, condition
 
-    cfg = BraidConfig(stop_risk=0.9)
-    ctx = VehicleContext(8.0, False, 0, 1, cfg, explicit=("stop_risk",))
-    assert condition("C6").make(ctx).config.stop_risk == 0.9
-    plain = VehicleContext(8.0, False, 0, 1, cfg)  # not set by the scenario: C6's value
-    assert condition("C6").make(plain).config.stop_risk == 0.6
+    ctx = VehicleContext(8.0, False, 0, 1, {"stop_risk": 0.9})
+    assert condition("C6").make(ctx).recipe.filters[0].stop_risk == 0.9
+    plain = VehicleContext(8.0, False, 0, 1)  # not set by the scenario: C6's value
+    assert condition("C6").make(plain).recipe.filters[0].stop_risk == 0.6

@@ -23,9 +23,10 @@ from pathlib import Path
 
 import numpy as np
 
+from braid_controller.budget import Budget, fits_budget
 from braid_controller.observation import NEGOTIATION
 from braid_controller.policy import BraidController
-from braid_controller.rollouts import fits_budget, option_count
+from braid_controller.rollouts import option_count
 from sumo_net.study.experiment import run_experiment
 from sumo_net.study.scenario import load_scenario
 
@@ -67,7 +68,7 @@ def fits(agents: list, budget: int) -> bool:
 def decide(
     ctl: BraidController, obs, budget: int, approximation: str = "factored"
 ) -> tuple[float, tuple, int, float]:
-    ctl.config = replace(ctl.config, rollout_budget=budget, approximation=approximation)
+    ctl.recipe = replace(ctl.recipe, budget=Budget(budget, approximation))
     t0 = time.perf_counter()
     u = ctl.choose(obs)
     dt = time.perf_counter() - t0

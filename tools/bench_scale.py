@@ -18,7 +18,7 @@ import time
 
 import numpy as np
 
-from braid_controller.config import BraidConfig
+from braid_controller.budget import Budget
 from braid_controller.observation import NEGOTIATION, Observation, Scene
 from braid_controller.policy import make_controller
 from sumo_net import build_four_way, load_junction
@@ -57,7 +57,7 @@ def main() -> None:
     ap.add_argument("--k", type=int, nargs="+", default=[2, 4, 6, 8, 12])
     ap.add_argument("--states", type=int, default=30)
     ap.add_argument("--condition", default="C2")
-    ap.add_argument("--approximation", default=BraidConfig().approximation, help="sample, factored")
+    ap.add_argument("--approximation", default=Budget().approximation, help="sample, factored")
     args = ap.parse_args()
     j = load_junction(build_four_way())
     rng = np.random.default_rng(0)
@@ -66,8 +66,8 @@ def main() -> None:
     for k in args.k:
         times, rollouts, exact, modelled = [], [], [], []
         for _ in range(args.states):
-            cfg = BraidConfig(approximation=args.approximation)
-            ctl = make_controller(args.condition, 8.0, 0.7, cfg)
+            params = {"approximation": args.approximation}
+            ctl = make_controller(args.condition, 8.0, 0.7, params)
             o = state(j, k, rng)
             t0 = time.perf_counter()
             ctl.choose(o)

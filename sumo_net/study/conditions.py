@@ -3,20 +3,22 @@
 One entry per condition, and nothing else to touch when one is added: the
 scenario validator, the command line (``--condition``, ``braid-junctions
 conditions``), the experiment runner and the report all read this registry.
-Braid conditions come from :data:`braid_controller.config.BRAID_CONDITIONS`
-(one entry there); SUMO's own right-of-way models are registered here, each
+Braid conditions come from :data:`braid_controller.recipes.BRAID_CONDITIONS`
+(one recipe there); SUMO's own right-of-way models are registered here, each
 rebuilding the scenario's junction with its type.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from dataclasses import dataclass
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
 from functools import partial
+from typing import Any
 
-from braid_controller.config import BRAID_CONDITIONS, BraidConfig, draw_p_high
+from braid_controller.config import draw_p_high
 from braid_controller.observation import Controller
-from braid_controller.policy import make_controller
+from braid_controller.policy import BraidController
+from braid_controller.recipes import BRAID_CONDITIONS, recipe
 
 from ..vehicles import SumoNative
 
@@ -25,16 +27,16 @@ from ..vehicles import SumoNative
 class VehicleContext:
     """What a condition needs to build one vehicle's controller: its desired
     speed ``v_high`` (m/s), whether it is inattentive, its index among the
-    scenario's vehicles, the experiment's seed and the controller parameters;
-    ``explicit``: the parameters the scenario set itself, which keep their values
-    under a condition that sets them too."""
+    scenario's vehicles, the experiment's seed and the controller parameters
+    the scenario set (``controller.params``: flat names, see
+    :func:`braid_controller.recipes.parameter_fields`), which win over the
+    condition's own values."""
 
     v_high: float
     inattentive: bool
     index: int
     seed: int
-    config: BraidConfig
-    explicit: tuple[str, ...] = ()
+    params: Mapping[str, Any] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -75,10 +77,9 @@ def names() -> tuple[str, ...]:
 
 
 def _braid(name: str, ctx: VehicleContext) -> Controller:
-    p = draw_p_high(ctx.seed, ctx.index, ctx.config.p_high_range)
-    return make_controller(
-        name, ctx.v_high, p, ctx.config, inattentive=ctx.inattentive, keep=ctx.explicit
-    )
+    cfg, rec = recipe(name).configured(ctx.params)
+    p = draw_p_high(ctx.seed, ctx.index, cfg.p_high_range)
+    return BraidController(ctx.v_high, p, cfg, rec, inattentive=ctx.inattentive)
 
 
 def _sumo(ctx: VehicleContext) -> SumoNative:

@@ -84,10 +84,9 @@ def build_vehicles(exp: Experiment, condition_name: str) -> tuple[list[VehicleSp
     cond = condition(condition_name)
     j = experiment_junction(exp, condition_name)
     vtype = sumo_type(exp.setup.vtypes["car"])
-    cfg = exp.scenario.braid_config(exp.params)
     specs, drivers = [], []
     for k, v in enumerate(exp.vehicles):
-        d = cond.make(VehicleContext(v.speed, v.inattentive, k, exp.seed, cfg, tuple(exp.params)))
+        d = cond.make(VehicleContext(v.speed, v.inattentive, k, exp.seed, exp.params))
         drivers.append(d)
         specs.append(
             VehicleSpec(
@@ -158,7 +157,6 @@ class DemandDrivers:
 
     def __init__(self, exp: Experiment, cond: Condition, ours: dict[str, DemandVehicle]) -> None:
         self.exp, self.cond, self.ours = exp, cond, ours
-        self.cfg = exp.scenario.braid_config(exp.params)
         self.native = cond.junction_type is not None
         self.drivers: list = []
         #: vehicle id -> "braid:<condition>" or "sumo:<model>"
@@ -181,9 +179,7 @@ class DemandDrivers:
             if v is None:
                 return None  # the user's own traffic stays exactly as their files say
             return SumoNative(speed)  # ours: SUMO's driver, at most its drawn speed
-        ctx = VehicleContext(
-            speed, False, self._count, self.exp.seed, self.cfg, tuple(self.exp.params)
-        )
+        ctx = VehicleContext(speed, False, self._count, self.exp.seed, self.exp.params)
         self._count += 1
         d = self.cond.make(ctx)
         self.drivers.append(d)

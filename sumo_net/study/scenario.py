@@ -22,13 +22,13 @@ import hashlib
 import itertools
 import math
 import tomllib
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from braid_controller.config import BraidConfig
+from braid_controller.recipes import check_params, parameter_fields
 
 from ..build import JUNCTION_TYPES
 from ..errors import NetworkError
@@ -236,9 +236,6 @@ class Scenario:
         seed = experiment_seed(self.name, self.seed, index)
         return Experiment(self, index, setup, seed, values)
 
-    def braid_config(self, params: dict | None = None) -> BraidConfig:
-        return BraidConfig(**(self.params if params is None else params))
-
 
 @dataclass(frozen=True)
 class Experiment:
@@ -303,9 +300,7 @@ _FLOW = {"id", "from", "to", "turns", "rate", "arrivals", "begin", "end", "speed
 _CONTROLLER = {"condition", "params", "share", "vtypes"}
 _RUN = {"seed", "time_limit", "step_length", "warmup", "duration", "repeats"}
 _OUTPUTS = {"trajectories", "fcd", "tripinfo", "ssm", "parquet"}
-_PARAMS = {f.name: f for f in fields(BraidConfig)}
-_PARAMS.pop("clustering")
-_PARAMS.pop("true_paths")
+_PARAMS = {name: f for name, (_, f) in parameter_fields().items()}
 
 
 class Validator:
@@ -652,7 +647,7 @@ def _flows(v: Validator, data: dict, vtypes: dict) -> tuple[FlowEntry, ...]:
 
 
 def _param(v: Validator, name: str, value: Any) -> Any:
-    """One BraidConfig parameter, type-checked against its field (so that a type
+    """One controller parameter, type-checked against its field (so that a type
     error names the key instead of surfacing from inside the controller)."""
     key = f"controller.params.{name}"
     kind = _PARAMS[name].type
@@ -664,7 +659,7 @@ def _param(v: Validator, name: str, value: Any) -> Any:
         return v.boolean({"x": value}, "x", key, False)
     if kind in ("str", str):
         return v.string({"x": value}, "x", key)
-    if name in ("p_high_range", "stop_patience"):
+    if str(kind).startswith("tuple"):
         if not (isinstance(value, list | tuple) and len(value) == 2):
             raise v.fail(key, f"must be [low, high], got {value!r}")
         return tuple(v.number({"x": x}, "x", f"{key}[{i}]", None) for i, x in enumerate(value))
@@ -672,13 +667,13 @@ def _param(v: Validator, name: str, value: Any) -> Any:
 
 
 def _controller(v: Validator, data: dict) -> tuple[str, dict, float, tuple[str, ...]]:
-    """The [controller] table: condition, BraidConfig parameters, penetration."""
+    """The [controller] table: condition, controller parameters, penetration."""
     ctl = v.table(data.get("controller", {}), "controller", _CONTROLLER)
     condition = v.string(ctl, "condition", "controller.condition", "C2", conditions.names())
     raw = v.table(ctl.get("params", {}), "controller.params", set(_PARAMS))
     params = {name: _param(v, name, value) for name, value in raw.items()}
     try:
-        BraidConfig(**params)
+        check_params(params)
     except (TypeError, ValueError) as exc:
         raise v.fail("controller.params", str(exc)) from exc
     share = v.number(ctl, "share", "controller.share", 1.0, 0.0, 1.0)

@@ -1,0 +1,82 @@
+"""The safe following speed: a command filter that never lets a vehicle drive
+faster than it can stop behind the nearest body ahead on its own path.
+
+Units: m, s, m/s, rad.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .config import BraidConfig
+from .decision import Decision
+from .observation import Observation
+from .rollouts import FOLLOW_GAP
+
+#: Braking (m/s^2) of the safe following speed (its margin: FOLLOW_GAP).
+FOLLOW_DECEL = 4.5
+#: A point of another car's body this close (m) to the own path, laterally, is on
+#: it: two half widths (1.8 m cars) so that a body that would touch the ego counts.
+ON_PATH = 1.8
+#: Where along a car's length (fractions, front to rear) its body is checked.
+BODY_POINTS = np.array([0.0, 0.5, 1.0])
+
+
+def follow_speed(obs: Observation, length: float, horizon: float = 60.0) -> float:
+    """The highest speed (m/s) from which the ego can still stop behind the
+    nearest part of another car's body ahead of it on its own path, if that car
+    braked at the same rate: gap g from the ego's front to that point, the car's
+    speed along the path v_l, ``sqrt(v_l^2 + 2 b (g - margin - v_l dt))`` (inf
+    when nothing is ahead within ``horizon`` m). Everything comes from the
+    observation: front, middle and rear of every car (from its heading and the
+    vehicle ``length``) projected on the ego's own path.
+
+    A car crossing the path ahead counts too (an obstacle to stop behind, with
+    its speed along the path, about 0): with its front alone a crossing car
+    stopped counting once its front had passed, while its rear still blocked
+    the path, and the ego drove into its side. Requiring cars to head along the
+    path removed C6's timeouts but raised its collisions everywhere
+    (EXPERIMENTS.md); the price is that two cars can block each other."""
+    path = obs.movements[obs.own_movement].polyline
+    me = obs.ego
+    h = obs.heading
+    back = np.stack((np.cos(h), np.sin(h)), axis=1)[:, None, :] * (BODY_POINTS * length)[:, None]
+    body = obs.position[:, None, :] - back  # (n, 3, 2)
+    s = path.project(body)  # (n, 3) arc length on the ego's path
+    s_me = float(path.project(obs.position[me]))
+    near = np.hypot(*np.moveaxis(body - path.point_at(s), -1, 0)) < ON_PATH
+    ahead = near & (s > s_me) & (s - s_me < horizon)
+    ahead[me] = False
+    if not ahead.any():
+        return math.inf
+    flat = np.flatnonzero(ahead)[np.argmin(s[ahead])]
+    j, k = divmod(int(flat), len(BODY_POINTS))
+    gap = float(s[j, k]) - s_me
+    along = math.cos(float(h[j]) - float(path.heading_at(s[j, k])))
+    vl = max(float(obs.speed[j]) * along, 0.0)
+    room = gap - FOLLOW_GAP - vl * obs.step_length
+    return math.sqrt(max(vl * vl + 2.0 * FOLLOW_DECEL * room, 0.0)) if room > 0 else 0.0
+
+
+@dataclass(frozen=True)
+class FollowCap:
+    """Never command more than :func:`follow_speed` behind the car ahead on the
+    own path (stopping distance at FOLLOW_DECEL with FOLLOW_GAP of margin). No
+    parameters; stateless."""
+
+    def build(self, config: BraidConfig) -> _FollowCapFilter:
+        return _FollowCapFilter(config.vehicle_length)
+
+
+class _FollowCapFilter:
+    def __init__(self, length: float) -> None:
+        self.length = length
+
+    def __call__(self, obs: Observation, u: float, last: Decision | None) -> float:
+        if obs.n < 2:
+            return u
+        v = follow_speed(obs, self.length)
+        return u if v >= u else v

@@ -1,0 +1,124 @@
+"""Who a decision models and what it assumes of them.
+
+:func:`hypotheses` gives every vehicle's path and speed options as the ego
+models them; :class:`Modelling` then keeps the ones the ego negotiates with
+(the interaction set, :mod:`braid_controller.interaction`) and links
+followers to their leaders in the rollouts.
+
+Modelling choices where the paper is silent:
+
+* others' speed options: their v_high is the highest speed seen of them so far
+  (everyone starts at v_high), v_low = v_low_ratio * v_high; a vehicle in the
+  execution zone holds its current speed (one option);
+* others' paths: known once they execute (or always, under C3 / C5); otherwise
+  each movement from their approach lane with probability 1/m;
+* the ego assumes its own P(v_high) for everyone.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+from .budget import Budget
+from .interaction import conflict_zones, interaction_set
+from .observation import EXECUTION, Observation
+from .rollouts import AgentOptions, link_followers, option_count
+
+INTERACTION_MODES = ("never", "above_budget", "always")
+
+
+def hypotheses(
+    obs: Observation,
+    *,
+    speeds: tuple[float, float],
+    p_high: float,
+    v_seen: Mapping[str, float],
+    v_low_ratio: float,
+    true_paths: bool = False,
+) -> tuple[list[AgentOptions], int]:
+    """Path and speed options of every vehicle as the ego models them, and the
+    ego's index in that list: the ego's own ``speeds`` (v_low, v_high) m/s with
+    P(v_high) = ``p_high``; the others' from ``v_seen`` (the highest speed seen
+    of each, m/s); with ``true_paths`` the observation's true movements.
+
+    Vehicles with no movement through the junction (SUMO-driven traffic on
+    other roads: no approach lane, arc length NaN) are left out."""
+    k = obs.ego
+    ego_at = 0
+    known = obs.known()
+    truth = obs.true_movement if true_paths else None
+    p = p_high
+    out = []
+    for j in range(obs.n):
+        s0 = float(obs.s[j])
+        if j != k and (not math.isfinite(s0) or not obs.movements_from(obs.approach[j])):
+            continue
+        if j == k:
+            ego_at = len(out)
+        if truth is not None and truth[j] >= 0:
+            paths = ((obs.movements[int(truth[j])], 1.0),)
+        elif known[j] >= 0:
+            paths = ((obs.movements[int(known[j])], 1.0),)
+        else:
+            cands = obs.movements_from(obs.approach[j])
+            paths = tuple((obs.movements[m], 1.0 / len(cands)) for m in cands)
+        if j == k:
+            opts = ((speeds[0], 1.0 - p), (speeds[1], p))
+        elif obs.zone[j] >= EXECUTION:
+            opts = ((float(obs.speed[j]), 1.0),)
+        else:
+            vh = v_seen.get(obs.ids[j], float(obs.speed[j]))
+            opts = ((v_low_ratio * vh, 1.0 - p), (vh, p))
+        out.append(AgentOptions(paths, opts, s0))
+    return out, ego_at
+
+
+@dataclass(frozen=True)
+class Modelling:
+    """interaction: when the interaction set is applied: "never" (C2-C5: everyone
+        is modelled, since dropping cars cost agreement with exact enumeration,
+        EXPERIMENTS.md), "above_budget" (only to decisions whose enumeration
+        would exceed the rollout budget: the first step's rule) or "always"
+        (C6; then also the rule that drops cars that cannot arrive before the
+        ego has passed).
+    follow_in_rollouts: in the rollouts, a vehicle behind another on its
+        approach lane follows it (:func:`braid_controller.rollouts.follow_leaders`)
+        instead of driving through it at its own constant speed (C6).
+    """
+
+    interaction: str = "never"
+    follow_in_rollouts: bool = False
+
+    def __post_init__(self) -> None:
+        if self.interaction not in INTERACTION_MODES:
+            raise ValueError(f"Modelling: interaction must be one of {INTERACTION_MODES}")
+
+    def select(
+        self,
+        obs: Observation,
+        agents: list[AgentOptions],
+        ego: int,
+        *,
+        budget: Budget,
+        horizon: float,
+        length: float,
+    ) -> tuple[list[AgentOptions], int]:
+        """The agents the decision models (the interaction set where this
+        applies it, then car-following links) and the ego's index among them;
+        ``horizon`` (s) and ``length`` (m) as the rollouts'."""
+        mode = self.interaction
+        if mode == "always" or (mode == "above_budget" and budget.over(option_count(agents))):
+            # "above_budget" keeps small scenes (the paper's) as they were
+            reach = mode == "always"  # C2-C5 keep the original two rules
+            agents, ego = interaction_set(
+                agents,
+                ego,
+                conflict_zones(obs.movements),
+                horizon=horizon if reach else math.inf,
+                length=length,
+            )
+        if self.follow_in_rollouts:
+            agents = link_followers(agents, length)
+        return agents, ego

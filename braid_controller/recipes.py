@@ -1,0 +1,199 @@
+"""The braid conditions as recipes: which parts a decision is made of, with
+which parameters.
+
+A decision is a short pipeline (docs/design.md, "The decision as a pipeline"):
+
+1. :class:`~braid_controller.schedule.Schedule`: whether to decide now or keep
+   the command;
+2. :class:`~braid_controller.modelling.Modelling`: who is modelled;
+3. :class:`~braid_controller.budget.Budget`: how the belief is formed within
+   the cost bound (:mod:`braid_controller.inference` forms it);
+4. the objective's terms (:mod:`braid_controller.objective`), added;
+5. command filters, applied in order (:mod:`braid_controller.stop_line`,
+   :mod:`braid_controller.following`).
+
+A :class:`Recipe` names the parts and their parameters, plus what defines the
+paper's conditions in :class:`~braid_controller.config.BraidConfig` (``w``,
+``clustering``, ``true_paths``). Adding a condition is one entry in
+:data:`BRAID_CONDITIONS`; adding a mechanism is one module with a part class
+(listed in :data:`PART_TYPES` if it has parameters) and its use in a recipe.
+
+Parameters are one flat namespace (``controller.params.<name>`` in a scenario
+file): every field of BraidConfig and of every part type has a unique name,
+and :meth:`Recipe.configured` routes each to the part that owns it.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Mapping
+from dataclasses import Field, dataclass, fields, replace
+from typing import Any
+
+from .budget import Budget
+from .config import BraidConfig
+from .following import FollowCap
+from .modelling import Modelling
+from .objective import PAPER_OBJECTIVE, CollisionRisk, Term
+from .schedule import Schedule
+from .stop_line import StopLine
+
+log = logging.getLogger(__name__)
+
+#: Every part type that has parameters (their field names are the flat
+#: namespace beside BraidConfig's).
+PART_TYPES: tuple[type, ...] = (Schedule, Modelling, Budget, CollisionRisk, StopLine, FollowCap)
+#: BraidConfig fields that define the paper's conditions (set by the recipe, never by a user).
+DEFINITIONAL = ("clustering", "true_paths")
+
+
+@dataclass(frozen=True)
+class Recipe:
+    """One braid condition: its one-line ``description`` (the command line and
+    the report show it), whether it is one of the ``paper``'s, what it sets of
+    the paper's method (``w``: None keeps the configured weight; ``clustering``;
+    ``true_paths``) and its parts."""
+
+    description: str
+    paper: bool = False
+    w: float | None = None
+    clustering: bool = True
+    true_paths: bool = False
+    schedule: Schedule = Schedule()
+    modelling: Modelling = Modelling()
+    budget: Budget = Budget()
+    terms: tuple[Term, ...] = PAPER_OBJECTIVE
+    #: command filters, applied in this order (each has ``build(config)``)
+    filters: tuple[Any, ...] = ()
+
+    def parts(self) -> tuple[Any, ...]:
+        """Every part, in pipeline order."""
+        return (self.schedule, self.modelling, self.budget, *self.terms, *self.filters)
+
+    def configured(self, params: Mapping[str, Any] | None = None) -> tuple[BraidConfig, Recipe]:
+        """The method's configuration and this recipe with a user's ``params``
+        (flat names, see :func:`parameter_fields`) put where they belong: a
+        user's value wins over the recipe's, except ``w`` under a condition that
+        sets it (C1) and ``clustering`` / ``true_paths``, which are what C1-C5
+        are. A parameter of a part this recipe does not use is logged (once
+        per process and name) and has no effect."""
+        params = dict(params or {})
+        check_params(params)
+        own = {f.name for f in fields(BraidConfig)}
+        cfg = BraidConfig(**{k: v for k, v in params.items() if k in own})
+        w = cfg.w if self.w is None else self.w
+        cfg = replace(cfg, w=w, clustering=self.clustering, true_paths=self.true_paths)
+        rest = {k: v for k, v in params.items() if k not in own}
+        used: set[str] = set()
+
+        def fill(part):
+            mine = {f.name for f in fields(part)} & rest.keys()
+            used.update(mine)
+            return replace(part, **{k: rest[k] for k in mine}) if mine else part
+
+        recipe = replace(
+            self,
+            schedule=fill(self.schedule),
+            modelling=fill(self.modelling),
+            budget=fill(self.budget),
+            terms=tuple(fill(t) for t in self.terms),
+            filters=tuple(fill(f) for f in self.filters),
+        )
+        for name in sorted(rest.keys() - used):
+            _warn_unused(name, self.description)
+        return cfg, recipe
+
+
+def parameter_fields() -> dict[str, tuple[type, Field]]:
+    """Every parameter a user may set: name -> (the class that owns it, its
+    field). BraidConfig's definitional fields are not among them."""
+    out: dict[str, tuple[type, Field]] = {}
+    for cls in (BraidConfig, *PART_TYPES):
+        for f in fields(cls):
+            if f.name in out:
+                raise TypeError(f"parameter {f.name!r} of {cls.__name__} is not unique")
+            if not (cls is BraidConfig and f.name in DEFINITIONAL):
+                out[f.name] = (cls, f)
+    return out
+
+
+def check_params(params: Mapping[str, Any]) -> None:
+    """ValueError naming the parameter or its owner's rule when ``params`` has an
+    unknown name or a value its owner rejects (each owner built with its own)."""
+    known = parameter_fields()
+    bad = sorted(set(params) - known.keys())
+    if bad:
+        raise ValueError(f"unknown parameter(s) {bad}; allowed: {', '.join(sorted(known))}")
+    for cls in (BraidConfig, *PART_TYPES):
+        mine = {k: v for k, v in params.items() if known[k][0] is cls}
+        if mine:
+            cls(**mine)
+
+
+_WARNED: set[str] = set()
+
+
+def _warn_unused(name: str, description: str) -> None:
+    if name not in _WARNED:
+        _WARNED.add(name)
+        log.warning(
+            "controller.params.%s has no effect under this condition (%s): none of its "
+            "parts has that parameter",
+            name,
+            description,
+        )
+
+
+#: The paper's method, every part at the paper's settings (C2's parts).
+PAPER = Recipe("braid inference, the paper's full method: inferred paths, outcomes by braid")
+
+#: The braid controller's conditions, in the paper's order; adding a condition is
+#: one entry here (the study layer's registry picks every entry up).
+BRAID_CONDITIONS: dict[str, Recipe] = {
+    "C1": replace(
+        PAPER,
+        description="braid controller with w = 1 (the paper's C1): its desired speed, "
+        "others ignored",
+        w=1.0,
+        paper=True,
+    ),
+    "C2": replace(PAPER, paper=True),
+    "C3": replace(
+        PAPER,
+        description="braid inference as C2, with the others' true paths known",
+        true_paths=True,
+        paper=True,
+    ),
+    "C4": replace(
+        PAPER,
+        description="braid inference as C2 without clustering: every rollout its own outcome",
+        clustering=False,
+        paper=True,
+    ),
+    "C5": replace(
+        PAPER,
+        description="braid inference as C4, with the others' true paths known",
+        clustering=False,
+        true_paths=True,
+        paper=True,
+    ),
+    "C6": replace(
+        PAPER,
+        description="braid inference as C2 for real traffic (not in the paper): car-following "
+        "rollouts, a collision-risk term, a stop line when both speeds are risky, "
+        "re-deciding inside the junction, never above a safe following speed",
+        schedule=Schedule(decide_in_box=True),
+        modelling=Modelling(interaction="always", follow_in_rollouts=True),
+        terms=(*PAPER_OBJECTIVE, CollisionRisk(risk_weight=1.0)),
+        filters=(StopLine(stop_risk=0.6), FollowCap()),
+    ),
+}
+CONDITIONS = tuple(BRAID_CONDITIONS)
+
+
+def recipe(condition: str) -> Recipe:
+    """The recipe of a braid condition (ValueError listing the names if none)."""
+    r = BRAID_CONDITIONS.get(condition)
+    if r is None:
+        raise ValueError(f"unknown condition {condition!r}; allowed: {', '.join(CONDITIONS)}")
+    return r

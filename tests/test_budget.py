@@ -1,0 +1,33 @@
+"""The cost bound and the plan of a decision (braid_controller.budget)."""
+
+from __future__ import annotations
+
+import math
+
+from scenes import five_cars, tables
+
+from braid_controller.policy import BraidController
+
+
+def test_factored_core_fits_the_budget_and_takes_the_most_relevant_first():
+    from braid_controller.budget import choose_core, relevance_order
+
+    _, o = five_cars()
+    ctl = BraidController(8.0, 0.7)
+    agents, k, tab = tables(o, ctl)
+    order = relevance_order(tab)
+    # the ego at s = 30 on S; 28 / 20 m on E, 33 / 25 m on N (57 m to the entry):
+    # the first car of each approach before the one behind it
+    assert sorted(order) == [1, 2, 3, 4]
+    assert order.index(1) < order.index(2) and order.index(3) < order.index(4)
+    for budget in (2, 12, 72, 432):
+        core = choose_core(tab.sizes, k, order, budget)
+        assert k in core and math.prod(tab.sizes[j] for j in core) <= budget
+        assert core == sorted([k, *order[: len(core) - 1]])  # a prefix: all sizes are 6
+    assert choose_core((2, 1, 6, 1), 0, [2, 1, 3], 4) == [0, 1, 3]  # 6 skipped, 1s fit
+    # one-option cars cost strand pairs: 2 rollouts x 55 pairs (11 strands) <= 12 x 10
+    assert choose_core((2,) + (1,) * 20, 0, range(1, 21), 12) == list(range(11))
+    from braid_controller.budget import sampled_core
+
+    # sampling takes the ego and the seven most relevant, in index order
+    assert sampled_core([9, 3, 1, 7, 2, 8, 6, 5, 4], 0) == [0, 1, 2, 3, 6, 7, 8, 9]

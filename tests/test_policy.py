@@ -1,0 +1,119 @@
+"""The controller composed from its recipe (braid_controller.policy)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scenes import Line, five_cars, obs_for
+
+from braid_controller.observation import EXECUTION, NEGOTIATION
+from braid_controller.policy import BraidController, make_controller
+from braid_controller.schedule import Schedule
+
+
+def test_execution_zone_holds_entry_speed():
+    mv = [Line(0, (1.8, -50), (0, 1), lane="S"), Line(1, (50, 1.8), (-1, 0), lane="E")]
+    ctl = BraidController(8.0, 0.7)
+    ctl.command = 4.0  # it slowed down before the junction
+    o = obs_for(0, [50.5, 10], [4, 8], [EXECUTION, NEGOTIATION], mv, ["S", "E"], [0, -1])
+    assert ctl.decide(o) == 4.0
+    assert ctl.stats()["decisions"] == 0
+
+
+def test_farther_vehicle_yields_in_a_synthetic_conflict():
+    """Two straight crossing paths meeting at (0, 0); the ego is farther from it.
+    Going on at v_high would meet the other there; the entropy favours slowing."""
+    ego_path = Line(0, (0, -60), (0, 1), length=120, entry=57, lane="S")
+    other = Line(1, (60, 0), (-1, 0), length=120, entry=57, lane="E")
+    ctl = BraidController(8.0, 0.7)
+    o = obs_for(
+        0, [24.0, 28.0], [8, 8], [NEGOTIATION, NEGOTIATION], [ego_path, other], ["S", "E"], [0, -1]
+    )
+    u = ctl.decide(o)
+    assert ctl.last is not None and ctl.last.rollouts == 4
+    assert u == ctl.v_low
+    assert ctl.last.entropy[0] < ctl.last.entropy[1]
+
+
+def test_co_simulation_c2_farther_vehicle_yields_c1_collides(paper_junction):
+    from sumo_net.runtime import VehicleSpec, run
+
+    # equal speeds; b starts 6 m further back, so it is clearly the farther one
+    def specs(cond):
+        ctl_a = make_controller(cond, 8.0, 0.7)
+        ctl_b = make_controller(cond, 8.0, 0.7)
+        return (
+            ctl_a,
+            ctl_b,
+            [
+                VehicleSpec("a", ("S2C", "C2N"), ctl_a, 8.0, depart_pos=6.0),
+                VehicleSpec("b", ("E2C", "C2W"), ctl_b, 8.0, depart_pos=0.0),
+            ],
+        )
+
+    _, ctl_b, sp = specs("C2")
+    r = run(paper_junction, sp)
+    assert r.collisions == [] and r.sumo_collisions == []
+    assert ctl_b.stats()["chose_low"] >= 1
+    # C1 with equal arrival times at the conflict collides
+    _, _, sp1 = specs("C1")
+    sp1[0].depart_pos = 0.0
+    r1 = run(paper_junction, sp1)
+    assert len(r1.collisions) == 1
+
+
+def test_decision_period_holds_between_decisions():
+    ego_path = Line(0, (0, -60), (0, 1), length=120, entry=57, lane="S")
+    other = Line(1, (60, 0), (-1, 0), length=120, entry=57, lane="E")
+    ctl = make_controller("C2", 8.0, 0.7, {"decision_period": 3})
+    o = obs_for(
+        0, [24.0, 28.0], [8, 8], [NEGOTIATION, NEGOTIATION], [ego_path, other], ["S", "E"], [0, -1]
+    )
+    for _ in range(7):
+        ctl.decide(o)
+    assert ctl.stats()["decisions"] == 3  # calls 1, 4, 7
+    with pytest.raises(ValueError, match="decision_period"):
+        Schedule(decision_period=0)
+
+
+def test_factored_decision_reports_itself_and_is_reproducible(caplog, monkeypatch):
+    import braid_controller.policy as policy
+
+    monkeypatch.setattr(policy, "_WARNED", [False])
+    _, o = five_cars()
+    exact = BraidController(8.0, 0.7)
+    exact.choose(o)
+    assert exact.last.exact and exact.last.modelled == 5
+    cfg = {"rollout_budget": 432, "approximation": "factored"}
+    fac = make_controller("C2", 8.0, 0.7, cfg)
+    fac.choose(o)
+    assert not fac.last.exact and fac.counts.approximate == 1 and fac.last.belief is None
+    # a core of four (432 rollouts) and the fifth car's 2 x 6 option pairs
+    assert fac.last.rollouts == 432 + 12
+    assert fac.last.choice == exact.last.choice
+    # the factored entropy leaves out the order in which the ego meets the fifth car
+    assert np.all(np.asarray(fac.last.entropy) <= np.asarray(exact.last.entropy) + 1e-9)
+    again = make_controller("C2", 8.0, 0.7, cfg)
+    again.choose(o)
+    assert again.last.entropy == fac.last.entropy and np.array_equal(again.last.mass, fac.last.mass)
+    # the log says so once per process, not per decision
+    said = [r for r in caplog.records if "exceeds the rollout budget" in r.getMessage()]
+    assert len(said) == 1 and said[0].levelname == "WARNING"
+
+
+def test_two_left_turners_with_equal_arrival_times_c6_safe_c1_collides(paper_junction):
+    """S->W and E->S both turn left, same speed, same distance: the symmetric case
+    where both braid cars used to keep v_high into the box."""
+    from sumo_net.runtime import VehicleSpec, run
+
+    def specs(cond):
+        return [
+            VehicleSpec("a", ("S2C", "C2W"), make_controller(cond, 8.0, 0.7), 8.0),
+            VehicleSpec("b", ("E2C", "C2S"), make_controller(cond, 8.0, 0.7), 8.0),
+        ]
+
+    r1 = run(paper_junction, specs("C1"))
+    assert r1.collisions or r1.sumo_collisions
+    r6 = run(paper_junction, specs("C6"))
+    assert r6.collisions == [] and r6.sumo_collisions == []
+    assert set(r6.arrival_time) == {"a", "b"}  # nobody waits for good

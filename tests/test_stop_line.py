@@ -1,0 +1,38 @@
+"""The stop line state machine (braid_controller.stop_line)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+from scenes import Line, obs_for
+
+from braid_controller.observation import NEGOTIATION
+from braid_controller.policy import BraidController
+from braid_controller.recipes import PAPER
+
+
+def test_stop_line_holds_a_car_whose_options_are_both_risky_then_patience_releases_it():
+    from braid_controller.stop_line import STOP_MARGIN, StopLine
+
+    north = Line(0, (1.8, -60), (0, 1), length=120, entry=57, lane="S")
+    west = Line(1, (60, 1.8), (-1, 0), length=120, entry=57, lane="E")
+
+    def obs(t, speeds):
+        o = obs_for(0, [50.0, 50.0], speeds, [NEGOTIATION] * 2, [north, west], ["S", "E"], [0, -1])
+        o.scene.time = t
+        o.scene.position = np.array([north.point_at(50.0), west.point_at(50.0)])
+        o.scene.heading = np.array([math.pi / 2, math.pi])
+        return o
+
+    line = StopLine(stop_risk=0.1, stop_patience=(2.0, 2.0))
+    ctl = BraidController(8.0, 0.7, recipe=replace(PAPER, filters=(line,)))
+    u = ctl.decide(obs(0.0, [8.0, 8.0]))  # both 7 m from the conflict at 8 m/s
+    chosen = 0 if ctl.last.choice == ctl.v_low else 1
+    assert 1.0 - ctl.last.belief[chosen].sum() > 0.1  # the chosen option's collision mass
+    assert u <= math.sqrt(2 * 4.5 * (57.0 - 50.0 - STOP_MARGIN)) + 1e-9
+    assert ctl.decide(obs(0.1, [0.0, 0.0])) < 8.0  # standing: waits (patience 2 s)
+    assert ctl.decide(obs(1.0, [0.0, 8.0])) < 8.0  # the other moves: waits
+    assert ctl.decide(obs(2.5, [0.0, 0.0])) in (4.0, 8.0)  # waited 2.4 s, nobody moves: goes
+    assert ctl.decide(obs(2.6, [0.0, 8.0])) in (4.0, 8.0)  # and does not stop again
