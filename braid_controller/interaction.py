@@ -104,15 +104,18 @@ def interaction_set(
             continue  # a follower on the ego's approach lane
         if all(ag.s0 > zones.last[own.index, p.index] for p, _ in ag.paths):
             continue  # past every place where it could meet the ego's path
-        if math.isfinite(horizon) and not _can_meet(ag, me, own, v_me, zones, horizon, length):
+        if math.isfinite(horizon) and not _can_meet(
+            ag, me, zones, v_me=v_me, horizon=horizon, length=length
+        ):
             continue
         kept.append(ag)
     return kept, at
 
 
-def _can_meet(ag, me, own, v_me: float, zones: ConflictZones, horizon: float, length: float):
-    """Whether ``ag`` can reach its conflict zone with the ego's path ``own``
+def _can_meet(ag, me, zones: ConflictZones, *, v_me: float, horizon: float, length: float):
+    """Whether ``ag`` can reach its conflict zone with the ego's path (its first)
     within the horizon and before the ego (at ``v_me``) has passed it."""
+    (own, _), *_ = me.paths
     v = max(v for v, _ in ag.speeds)
     for p, _ in ag.paths:
         ahead = zones.first[own.index, p.index] - ag.s0  # m to the zone on its path

@@ -24,7 +24,7 @@ import numpy as np
 
 from .errors import NetworkError
 from .junction import Junction, Movement
-from .vehicles import VehicleType
+from .specs import VehicleType
 
 
 @dataclass(frozen=True)

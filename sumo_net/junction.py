@@ -393,6 +393,46 @@ def _build_movement(index: int, net, conn) -> Movement:
     )
 
 
+def _junction_id(net, source: Path, junction_id: str | None, vclass: str) -> str:
+    """The junction to load: ``junction_id`` if the network has it, else the only
+    junction with at least two incoming roads for ``vclass`` (NetworkError
+    listing the candidates otherwise)."""
+    candidates = junction_candidates(net, vclass)
+    if junction_id is None:
+        if len(candidates) != 1:
+            raise NetworkError(
+                f"{source}: give a junction id; junctions with >= 2 incoming edges: "
+                f"{', '.join(candidates) if candidates else 'none'}"
+            )
+        return candidates[0]
+    if not net.hasNode(junction_id) or net.getNode(junction_id).getType() == "internal":
+        raise NetworkError(
+            f"{source}: no junction {junction_id!r}; junctions with >= 2 incoming edges: "
+            f"{', '.join(candidates) if candidates else 'none'}"
+        )
+    return junction_id
+
+
+def _movements_of(net, node, vclass: str) -> list[Movement]:
+    """Every movement a vehicle of ``vclass`` may drive through ``node``: from a
+    lane that allows it to a lane that allows it, on normal roads, no
+    turnarounds; in order of incoming edge id, lane and connection."""
+    movements: list[Movement] = []
+    for edge in sorted(_road_incoming(node, vclass), key=lambda e: e.getID()):
+        for lane in edge.getLanes():
+            if not lane.allows(vclass):
+                continue
+            for conn in lane.getOutgoing():
+                if (
+                    conn.getDirection() == "t"
+                    or conn.getTo().getFunction() != ""
+                    or not conn.getToLane().allows(vclass)
+                ):
+                    continue
+                movements.append(_build_movement(len(movements), net, conn))
+    return movements
+
+
 def load_junction(
     net_path: str | Path,
     junction_id: str | None = None,
@@ -417,38 +457,14 @@ def load_junction(
 
     source = Path(net_path)
     net = read_net(source)
-    candidates = junction_candidates(net, vclass)
-    if junction_id is None:
-        if len(candidates) != 1:
-            raise NetworkError(
-                f"{source}: give a junction id; junctions with >= 2 incoming edges: "
-                f"{', '.join(candidates) if candidates else 'none'}"
-            )
-        junction_id = candidates[0]
-    if not net.hasNode(junction_id) or net.getNode(junction_id).getType() == "internal":
-        raise NetworkError(
-            f"{source}: no junction {junction_id!r}; junctions with >= 2 incoming edges: "
-            f"{', '.join(candidates) if candidates else 'none'}"
-        )
+    junction_id = _junction_id(net, source, junction_id, vclass)
     path = source
     if unsignalize:
         jtype = "priority" if unsignalize is True else str(unsignalize)
         path = unsignalize_net(source, junction_id, junction_type=jtype)
         net = read_net(path)
     node = net.getNode(junction_id)
-    movements: list[Movement] = []
-    for edge in sorted(_road_incoming(node, vclass), key=lambda e: e.getID()):
-        for lane in edge.getLanes():
-            if not lane.allows(vclass):
-                continue
-            for conn in lane.getOutgoing():
-                if (
-                    conn.getDirection() == "t"
-                    or conn.getTo().getFunction() != ""
-                    or not conn.getToLane().allows(vclass)
-                ):
-                    continue
-                movements.append(_build_movement(len(movements), net, conn))
+    movements = _movements_of(net, node, vclass)
     if len({m.from_edge for m in movements}) < 2:
         raise NetworkError(
             f"{source}: junction {junction_id!r} has no crossing movements for vehicle "

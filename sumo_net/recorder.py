@@ -43,15 +43,17 @@ class Recorder:
         self,
         t: float,
         codes: np.ndarray,
+        command: list[float],
+        *,
         pos: np.ndarray,
         heading: np.ndarray,
         speed: np.ndarray,
         s: np.ndarray,
         zone: np.ndarray,
-        command: list[float],
     ) -> None:
         """One step's rows: run time ``t`` (s) and the vehicles' states (arrays in
-        roster order: codes from :meth:`codes`, m, rad, m/s, m, zone, m/s)."""
+        roster order: codes from :meth:`codes`, commands m/s, positions m,
+        headings rad, speeds m/s, arc lengths m, zones)."""
         if self.enabled:
             self._steps.append((t, codes, pos, heading, speed, s, zone, command))
 

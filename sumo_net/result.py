@@ -11,7 +11,7 @@ import pandas as pd
 from .collisions import Collision
 
 
-@dataclass(eq=False)
+@dataclass(eq=False, kw_only=True)
 class RunResult:
     """Everything a run produced; equal inputs give equal results (``wall_time``
     and ``timing`` aside: ``==`` compares everything else, bit for bit)."""

@@ -1,7 +1,7 @@
 """The co-simulation loop: SUMO steps the vehicles, each vehicle's controller
 decides its speed.
 
-Each step (after SUMO's step): the :class:`~sumo_net.vehicles.Fleet` attaches
+Each step (after SUMO's step): the :class:`~sumo_net.fleet.Fleet` attaches
 controllers to departed vehicles (from their :class:`VehicleSpec`, else from
 ``controller_factory``) and detaches arrived ones; all states are read from
 subscriptions into arrays; the footprint test counts collisions; every
@@ -28,19 +28,12 @@ import numpy as np
 from braid_controller.observation import Observation, Scene
 
 from .collisions import Collision, CollisionLog
+from .fleet import Fleet, LiveVehicle, Roster
 from .junction import Junction, arc_lengths
 from .recorder import Recorder
 from .result import RunResult
 from .session import SessionOptions, SumoSession
-from .vehicles import (
-    ControllerFactory,
-    Fleet,
-    LiveVehicle,
-    Roster,
-    SumoNative,
-    VehicleSpec,
-    VehicleType,
-)
+from .specs import ControllerFactory, SumoNative, VehicleSpec, VehicleType
 
 #: progress(run time s, vehicles in the network, vehicles arrived)
 Progress = Callable[[float, int, int], None]
@@ -87,18 +80,18 @@ def run(
         fleet.insert(ses)
         t, timeout = loop.run(ses, fleet, cfg)
     return RunResult(
-        loop.recorder.table(),
-        fleet.depart_time,
-        fleet.arrival_time,
-        loop.collisions.ours,
-        loop.collisions.sumo,
-        timeout,
-        loop.faults,
-        _inputs(junction, cfg, fleet),
-        t,
-        time.perf_counter() - wall0,
-        loop.recorder.timing(),
-        fleet.movement_of,
+        trajectories=loop.recorder.table(),
+        depart_time=fleet.depart_time,
+        arrival_time=fleet.arrival_time,
+        collisions=loop.collisions.ours,
+        sumo_collisions=loop.collisions.sumo,
+        timeout=timeout,
+        faults=loop.faults,
+        inputs=_inputs(junction, cfg, fleet),
+        end_time=t,
+        wall_time=time.perf_counter() - wall0,
+        timing=loop.recorder.timing(),
+        movement_of=fleet.movement_of,
     )
 
 
@@ -183,12 +176,31 @@ class _Loop:
             self.collisions.add_sumo(sumo_now, ids, pos, t, self._kind(roster, s, t))
         spent = 0.0
         if roster.driven:
-            revealed = roster.revealed(executing)  # paths are known in the box
-            spent = self._decide(ses, roster, t, pos, heading, speed, s, zone, revealed)
+            scene = Scene(
+                time=t,
+                ids=ids,
+                position=pos,
+                heading=heading,
+                speed=speed,
+                s=s,
+                zone=zone,
+                approach=roster.approach,
+                known_movement=roster.revealed(executing),  # paths are known in the box
+                movements=self.movements,
+                step_length=self.dt,
+            )
+            spent = self._decide(ses, roster, scene)
         for k, x in roster.native:
             x.command = float(speed[k])
         self.recorder.record(
-            t, codes, pos, heading, speed, s, zone, [x.command for x in roster.vehicles]
+            t,
+            codes,
+            [x.command for x in roster.vehicles],
+            pos=pos,
+            heading=heading,
+            speed=speed,
+            s=s,
+            zone=zone,
         )
         return spent
 
@@ -213,22 +225,11 @@ class _Loop:
 
         return kind
 
-    def _decide(self, ses, roster, t, pos, heading, speed, s, zone, revealed) -> float:
-        """Ask every controller for its speed; returns the time spent in ``decide``."""
+    def _decide(self, ses: SumoSession, roster: Roster, scene: Scene) -> float:
+        """Ask every controller for its speed in the step's ``scene``; returns the
+        time spent in ``decide``."""
         true_mv = roster.true_movement
-        scene = Scene(
-            time=t,
-            ids=roster.ids,
-            position=pos,
-            heading=heading,
-            speed=speed,
-            s=s,
-            zone=zone,
-            approach=roster.approach,
-            known_movement=revealed,
-            movements=self.movements,
-            step_length=self.dt,
-        )
+        t = scene.time
         spent = 0.0
         clock = time.perf_counter
         for k, x, controller, limit, sees_true_paths, movement_index in roster.driven:

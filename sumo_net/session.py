@@ -21,8 +21,8 @@ import numpy as np
 import traci.constants as tc  # plain data, shared by libsumo and traci
 
 from .errors import NetworkError
+from .specs import VehicleType
 from .sumo_home import sumo_binary
-from .vehicles import VehicleType
 
 SUBSCRIBED = (tc.VAR_POSITION, tc.VAR_ANGLE, tc.VAR_SPEED, tc.VAR_LANE_ID, tc.VAR_LANEPOSITION)
 _POS, _ANGLE, _SPEED = tc.VAR_POSITION, tc.VAR_ANGLE, tc.VAR_SPEED

@@ -108,3 +108,76 @@ def test_no_private_attributes_read_across_modules():
             if isinstance(n.value, ast.Name) and n.value.id in ("self", "cls"):
                 continue
             raise AssertionError(f"{p.relative_to(ROOT)}:{n.lineno} reads {ast.unparse(n)}")
+
+
+def _module_name(path: Path) -> str:
+    rel = path.relative_to(ROOT).with_suffix("")
+    parts = list(rel.parts)
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def _project_imports(path: Path) -> set[str]:
+    """The project modules a file imports at module level (TYPE_CHECKING blocks
+    and imports inside functions are not cycles at import time)."""
+    me = _module_name(path)
+    package = me if path.name == "__init__.py" else me.rpartition(".")[0]
+    out = set()
+    for node in ast.parse(path.read_text()).body:
+        if isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package.split(".")[: len(package.split(".")) - node.level + 1]
+                mod = ".".join([*base, node.module] if node.module else base)
+            else:
+                mod = node.module or ""
+            names = [f"{mod}.{a.name}" for a in node.names]
+            out.update(n for n in (mod, *names) if n.split(".")[0] in PACKAGES)
+        elif isinstance(node, ast.Import):
+            out.update(a.name for a in node.names if a.name.split(".")[0] in PACKAGES)
+    return out
+
+
+PACKAGES = ("braid_controller", "sumo_net")
+
+
+def test_no_import_cycles_between_modules():
+    files = [p for d in PACKAGES for p in (ROOT / d).rglob("*.py")]
+    mods = {_module_name(p): p for p in files}
+    graph = {
+        m: {x for x in _project_imports(p) if x in mods and x != m and not m.startswith(x + ".")}
+        for m, p in mods.items()
+    }
+    state: dict[str, int] = {}
+
+    def visit(m: str, trail: list[str]) -> None:
+        state[m] = 1
+        for x in sorted(graph[m]):
+            if state.get(x) == 1:
+                cycle = [*trail[trail.index(x) :], x] if x in trail else [m, x]
+                raise AssertionError(f"import cycle: {' -> '.join(cycle)}")
+            if x not in state:
+                visit(x, [*trail, x])
+        state[m] = 2
+
+    for m in sorted(graph):
+        if m not in state:
+            visit(m, [m])
+
+
+#: The house rules of the packages: functions short enough to read at once, and
+#: keyword-only data beyond a few positional parameters.
+MAX_LINES, MAX_POSITIONAL = 60, 6
+
+
+def test_functions_are_short_and_take_few_positional_parameters():
+    bad = []
+    for d in PACKAGES:
+        for p in sorted((ROOT / d).rglob("*.py")):
+            for n in ast.walk(ast.parse(p.read_text())):
+                if not isinstance(n, ast.FunctionDef | ast.AsyncFunctionDef):
+                    continue
+                lines = n.end_lineno - n.lineno + 1
+                pos = [a for a in n.args.posonlyargs + n.args.args if a.arg not in ("self", "cls")]
+                if lines > MAX_LINES or len(pos) > MAX_POSITIONAL:
+                    where = f"{p.relative_to(ROOT)}:{n.lineno} {n.name}"
+                    bad.append(f"{where}: {lines} lines, {len(pos)} positional")
+    assert not bad, "\n".join(bad)

@@ -97,9 +97,10 @@ class PairEvents:
         sg = d > 0
         combo, k = np.divmod(np.flatnonzero(sg[:, 1:] != sg[:, :-1]), T - 1)
         ra, rb = ga[combo], gb[combo]
-        X1k, X1k1, X2k, X2k1 = X[ra, k], X[ra, k + 1], X[rb, k], X[rb, k + 1]
-        Y1k, Y1k1, Y2k, Y2k1 = Y[ra, k], Y[ra, k + 1], Y[rb, k], Y[rb, k + 1]
-        tc, dY = interpolate_crossings(k, X1k, X1k1, X2k, X2k1, Y1k, Y1k1, Y2k, Y2k1)
+        X1k, X2k = X[ra, k], X[rb, k]
+        x = (X1k, X[ra, k + 1], X2k, X[rb, k + 1])
+        y = (Y[ra, k], Y[ra, k + 1], Y[rb, k], Y[rb, k + 1])
+        tc, dY = interpolate_crossings(k, x, y)
         a_left = X1k < X2k
         self.ambiguous = np.zeros(combos, dtype=bool)
         self.amb_sample = np.full(combos, -1)
@@ -174,35 +175,13 @@ def stacked_crossing_words(
     # some option pair has a crossing: in dense scenes half the rollouts fail and
     # most pairs never cross, and the sort below dominates otherwise.
     good = np.flatnonzero(~bad)
-    live = ev.live_columns(lay.offset)  # (P * E,) flat (pair, slot) indices
-    cg = combo[good]
-    col_pair, col_slot = np.divmod(live, ev.E)
-    picked = cg[:, col_pair]  # (G, C) combo of each live column
-    tc = ev.tc[picked, col_slot]  # inf where no event
-    direction = ev.direction[picked, col_slot]
-    a_left = ev.a_left[picked, col_slot]
-    la = rank[good][:, lay.pa[col_pair]]
-    lb = rank[good][:, lay.pb[col_pair]]
-    left = np.where(a_left, la, lb)
-    right = np.where(a_left, lb, la)
-    # sort key per rollout: (time, sign with - first, left label, right label)
-    tie = ((direction + 1) * n + left) * n + right
-    g_idx = np.arange(len(good))[:, None]
-    srt = np.lexsort((tie, tc), axis=-1)
-    tc, direction = tc[g_idx, srt], direction[g_idx, srt]
-    left, right = left[g_idx, srt], right[g_idx, srt]
-    counts = np.count_nonzero(tc < np.inf, axis=1)
-    width = int(counts.max()) if len(good) else 0
+    rows = _sorted_events(ev, lay, combo[good], rank[good], n)
     words = apply_crossings(
         n,
-        tc[:, :width],
-        direction[:, :width],
-        left[:, :width],
-        right[:, :width],
-        counts,
-        np.zeros(len(good), dtype=bool),
-        order[good],
-        _Sub(errors, good),
+        *rows,
+        bad=np.zeros(len(good), dtype=bool),
+        order=order[good],
+        errors=_Sub(errors, good),
     )
     gens = np.zeros((R, words.gens.shape[1]), np.int64)
     gens[good] = words.gens
@@ -213,6 +192,31 @@ def stacked_crossing_words(
         times = np.full((R, words.times.shape[1]), np.inf)
         times[good] = words.times
     return CrossingWords(gens, lengths, errors, n, times)
+
+
+def _sorted_events(ev: PairEvents, lay, cg: np.ndarray, rank: np.ndarray, n: int) -> tuple:
+    """The crossings of rollouts with option-pair combos ``cg`` (G, P) and
+    labels ``rank`` (G, n), a row per rollout sorted by (time, sign with -
+    first, left label, right label): (tc, direction, left, right, counts), the
+    first four (G, width), padded with tc = inf."""
+    live = ev.live_columns(lay.offset)  # (P * E,) flat (pair, slot) indices
+    col_pair, col_slot = np.divmod(live, ev.E)
+    picked = cg[:, col_pair]  # (G, C) combo of each live column
+    tc = ev.tc[picked, col_slot]  # inf where no event
+    direction = ev.direction[picked, col_slot]
+    a_left = ev.a_left[picked, col_slot]
+    la = rank[:, lay.pa[col_pair]]
+    lb = rank[:, lay.pb[col_pair]]
+    left = np.where(a_left, la, lb)
+    right = np.where(a_left, lb, la)
+    tie = ((direction + 1) * n + left) * n + right
+    g_idx = np.arange(len(cg))[:, None]
+    srt = np.lexsort((tie, tc), axis=-1)
+    tc, direction = tc[g_idx, srt], direction[g_idx, srt]
+    left, right = left[g_idx, srt], right[g_idx, srt]
+    counts = np.count_nonzero(tc < np.inf, axis=1)
+    width = int(counts.max()) if len(cg) else 0
+    return tc[:, :width], direction[:, :width], left[:, :width], right[:, :width], counts
 
 
 class _Sub:

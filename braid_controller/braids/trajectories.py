@@ -19,6 +19,7 @@ Conventions (identical to braidlab):
 from __future__ import annotations
 
 import threading
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -210,22 +211,17 @@ def _crossing_words(xy: np.ndarray, angle: float, tol: float) -> CrossingWords:
 
 
 def interpolate_crossings(
-    k: np.ndarray,
-    X1k: np.ndarray,
-    X1k1: np.ndarray,
-    X2k: np.ndarray,
-    X2k1: np.ndarray,
-    Y1k: np.ndarray,
-    Y1k1: np.ndarray,
-    Y2k: np.ndarray,
-    Y2k1: np.ndarray,
+    k: np.ndarray, x: Sequence[np.ndarray], y: Sequence[np.ndarray]
 ) -> tuple[np.ndarray, np.ndarray]:
     """braidlab's crossing interpolation (its ``interpcross``), vectorised over
     crossings: strands 1 and 2 swap their order in x' between samples ``k`` and
-    ``k + 1`` (0-based); ``X1k`` is x' of strand 1 at sample k, ``X1k1`` at k + 1,
-    and so on. Returns the crossing time in braidlab's sample units (samples at
-    times 1..T, so ``k + 1 + fraction``) and the sign of y'_1 - y'_2 at that time
-    (0: the crossing's sign cannot be resolved)."""
+    ``k + 1`` (0-based); ``x`` is (X1k, X1k1, X2k, X2k1): x' of strand 1 at sample
+    k, at k + 1, of strand 2 at k, at k + 1, and ``y`` the same of y'. Returns
+    the crossing time in braidlab's sample units (samples at times 1..T, so
+    ``k + 1 + fraction``) and the sign of y'_1 - y'_2 at that time (0: the
+    crossing's sign cannot be resolved)."""
+    X1k, X1k1, X2k, X2k1 = x
+    Y1k, Y1k1, Y2k, Y2k1 = y
     dtc = -(X2k - X1k) / ((X2k1 - X2k) - (X1k1 - X1k))
     tc = (k + 1.0) + dtc
     dY = np.sign((Y1k + dtc * (Y1k1 - Y1k)) - (Y2k + dtc * (Y2k1 - Y2k)))
@@ -281,7 +277,7 @@ def _words(xp, ws, y_first, y_at, y_all, tol) -> CrossingWords:
     flat = np.flatnonzero(np.not_equal(sg[:, :, 1:], sg[:, :, :-1], out=ws.change))
     if len(flat) == 0:
         if bad.any():
-            _collect_errors(errors, bad, order, xp, y_all, amb_at, tol)
+            _collect_errors(errors, bad, order, xp, y_all=y_all, amb_at=amb_at, tol=tol)
         gens = np.zeros((R, 0), np.int64)
         return CrossingWords(gens, np.zeros(R, np.int64), errors, n)
     p_i, rk = np.divmod(flat, R * (T - 1))
@@ -292,10 +288,9 @@ def _words(xp, ws, y_first, y_at, y_all, tol) -> CrossingWords:
     rr = np.tile(r_i, 4)
     kk = np.concatenate((k_i, k_i + 1, k_i, k_i + 1))
     ss = np.concatenate((A, A, B, B))
-    X1k, X1k1, X2k, X2k1 = xp.reshape(-1).take((ss * R + rr) * T + kk).reshape(4, C)
-    Y1k, Y1k1, Y2k, Y2k1 = y_at(ss, rr, kk).reshape(4, C)
-    tc, dY = interpolate_crossings(k_i, X1k, X1k1, X2k, X2k1, Y1k, Y1k1, Y2k, Y2k1)
-    a_left = X1k < X2k
+    X = xp.reshape(-1).take((ss * R + rr) * T + kk).reshape(4, C)
+    tc, dY = interpolate_crossings(k_i, X, y_at(ss, rr, kk).reshape(4, C))
+    a_left = X[0] < X[2]
     direction = np.where(a_left, dY, -dY).astype(np.int64)
     la, lb = rank[r_i, A], rank[r_i, B]
     left = np.where(a_left, la, lb)
@@ -310,9 +305,17 @@ def _words(xp, ws, y_first, y_at, y_all, tol) -> CrossingWords:
             first[pair] = min(first.get(pair, int(k_i[q])), int(k_i[q]))
             bad[r] = True
     if bad.any():
-        _collect_errors(errors, bad, order, xp, y_all, amb_at, tol)
+        _collect_errors(errors, bad, order, xp, y_all=y_all, amb_at=amb_at, tol=tol)
+    rows = _rows_of_events(R, n, r_i, tc, direction, (left, right))
+    return apply_crossings(n, *rows, bad=bad, order=order, errors=errors)
 
-    # sort key (rollout, time, sign with - first, left label, right label)
+
+def _rows_of_events(R: int, n: int, r_i, tc, direction, labels) -> tuple:
+    """Crossing events (rollout ``r_i``, time ``tc``, ``direction``, ``labels``
+    (left, right)) as one row per rollout sorted by (time, sign with - first,
+    left label, right label), padded with tc = inf: (tc, direction, left,
+    right, counts), the first four (R, E)."""
+    left, right = labels
     tie = ((direction + 1) * n + left) * n + right
     srt = np.argsort(tie, kind="stable")
     srt = srt[np.argsort(tc[srt], kind="stable")]
@@ -322,8 +325,6 @@ def _words(xp, ws, y_first, y_at, y_all, tol) -> CrossingWords:
     counts = np.bincount(r_s, minlength=R)
     starts = np.concatenate(([0], np.cumsum(counts)[:-1]))
     cmax = int(counts.max())
-
-    # one row of events per rollout, in order; padding has tc = inf
     slot = np.arange(len(r_s)) - starts[r_s]
     tc2 = np.full((R, cmax), np.inf)
     dir2 = np.zeros((R, cmax), np.int64)
@@ -331,7 +332,7 @@ def _words(xp, ws, y_first, y_at, y_all, tol) -> CrossingWords:
     right2 = np.zeros((R, cmax), np.int64)
     tc2[r_s, slot], dir2[r_s, slot] = tc_s, dir_s
     left2[r_s, slot], right2[r_s, slot] = left_s, right_s
-    return apply_crossings(n, tc2, dir2, left2, right2, counts, bad, order, errors)
+    return tc2, dir2, left2, right2, counts
 
 
 def apply_crossings(
@@ -341,6 +342,7 @@ def apply_crossings(
     left: np.ndarray,
     right: np.ndarray,
     counts: np.ndarray,
+    *,
     bad: np.ndarray,
     order: np.ndarray,
     errors: list,
@@ -377,31 +379,34 @@ def apply_crossings(
     lengths = np.where(bad, 0, counts)
     for r in np.flatnonzero(fallback):
         m = counts[r]
-        try:
-            word = _sequential(
-                n,
-                tc[r, :m].tolist(),
-                direction[r, :m].tolist(),
-                left[r, :m].tolist(),
-                right[r, :m].tolist(),
-                int(r),
-                order[r],
-            )
-        except InconsistentCrossingError as exc:
-            errors[r] = exc
-            lengths[r] = 0
-            continue
-        gens[r, : len(word)] = word
+        rows = zip(
+            tc[r, :m].tolist(),
+            direction[r, :m].tolist(),
+            left[r, :m].tolist(),
+            right[r, :m].tolist(),
+            strict=True,
+        )
+        _finish_sequentially(gens, lengths, errors, r=int(r), rows=list(rows), order=order[r])
     gens[bad] = 0
     # braidlab's times are 1..T; same-time swaps keep the times in order
     return CrossingWords(gens, lengths, errors, n, tc[:, :cmax] - 1.0)
 
 
-def _sequential(
-    n: int, tc: list, dirs: list, lefts: list, rights: list, r: int, order: np.ndarray
-) -> list[int]:
-    """braidlab's running permutation, with its swap for simultaneous crossings."""
-    rows = list(zip(tc, dirs, lefts, rights, strict=True))
+def _finish_sequentially(gens, lengths, errors, *, r: int, rows: list, order) -> None:
+    """Rollout r's word by :func:`_sequential` into ``gens`` (or its error into
+    ``errors``, with length 0)."""
+    try:
+        word = _sequential(len(order), rows, r, order)
+    except InconsistentCrossingError as exc:
+        errors[r] = exc
+        lengths[r] = 0
+        return
+    gens[r, : len(word)] = word
+
+
+def _sequential(n: int, rows: list, r: int, order: np.ndarray) -> list[int]:
+    """braidlab's running permutation, with its swap for simultaneous crossings;
+    ``rows``: (time, sign, left label, right label) of rollout r's crossings."""
     perm = list(range(n))  # position -> label
     word: list[int] = []
     for i in range(len(rows)):
@@ -433,7 +438,7 @@ def _sequential(
     return word
 
 
-def _collect_errors(errors, bad, order, xp, y_all, amb_at, tol) -> None:
+def _collect_errors(errors, bad, order, xp, *, y_all, amb_at, tol) -> None:
     """Fill ``errors`` for the rollouts flagged ``bad`` (expanded arrays)."""
     yp = y_all()  # (n, R, T), only on this rare path
 

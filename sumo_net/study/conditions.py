@@ -20,7 +20,7 @@ from braid_controller.observation import Controller
 from braid_controller.policy import BraidController
 from braid_controller.recipes import BRAID_CONDITIONS, recipe
 
-from ..vehicles import SumoNative
+from ..specs import SumoNative
 
 
 @dataclass(frozen=True)

@@ -32,11 +32,12 @@ from ..junction import Junction
 from ..result import RunResult
 from ..runtime import Progress, RunConfig, run
 from ..session import SessionOptions
-from ..vehicles import SumoNative, VehicleSpec, VehicleType
+from ..specs import SumoNative, VehicleSpec, VehicleType
 from .conditions import Condition, VehicleContext, condition
-from .measures import Window, measures, read_ssm, read_tripinfo
+from .measures import RunRecord, Window, measures, read_ssm, read_tripinfo
 from .networks import junction_of
-from .scenario import Experiment, Scenario, Setup, VehicleTypeSpec
+from .scenario import Experiment
+from .scenario_types import Setup, VehicleTypeSpec
 
 #: Controller statistics summed over an experiment's vehicles, and their row column.
 SUMMED_STATS = {
@@ -285,7 +286,15 @@ def run_experiment(
     t0 = time.perf_counter()
     try:
         with tempfile.TemporaryDirectory(prefix="bj-run-") as work:
-            _run(exp, condition_name, Path(work), out, keep_result, gui, progress)
+            _run(
+                exp,
+                condition_name,
+                Path(work),
+                out,
+                keep_result=keep_result,
+                gui=gui,
+                progress=progress,
+            )
             if out_dir is not None:
                 _keep_outputs(exp.setup, Path(work), Path(out_dir))
     except Exception as exc:  # recorded, the sweep goes on
@@ -314,21 +323,63 @@ def _run(
     condition_name: str,
     work: Path,
     out: Outcome,
+    *,
     keep_result: bool,
     gui: bool,
     progress: Progress | None,
 ) -> None:
-    sc: Scenario = exp.scenario
     setup = exp.setup
     cond = condition(condition_name)
     j = experiment_junction(exp, condition_name)
     specs, drivers = build_vehicles(exp, condition_name)
     flows = flows_of(setup, j)
     ours = [v for f in flows for v in draw_flow(f, exp.seed)]
+    factory = DemandDrivers(exp, cond, {v.id: v for v in ours})
+    cfg = _run_config(exp, j, work, ours, gui=gui, progress=progress)
+    res = run(j, specs, cfg, controller_factory=factory)
+    res.inputs["vehicle_length"] = setup.vtypes["car"].length
+    window_end = setup.warmup + setup.duration if setup.duration is not None else None
+    window = Window(setup.warmup, window_end if window_end is not None else res.end_time)
+    labels = {v.id: _label(cond, d) for v, d in zip(exp.vehicles, drivers, strict=True)}
+    labels.update(factory.labels)
+    tripinfo = read_tripinfo(work / OUTPUT_FILES["tripinfo"])
+    ssm = cfg.options.ssm_output
+    conflicts = read_ssm(work / OUTPUT_FILES["ssm"]) if ssm else None
+    every = drivers + factory.drivers
+    cols, times = controller_columns(every)
+    record = RunRecord(
+        result=res,
+        junction=j,
+        window=window,
+        tripinfo=tripinfo,
+        ssm=conflicts,
+        drivers=labels,
+        demand_veh_h=demand_offered(flows, window),
+        approaches=len({f.origin for f in setup.flows}),
+        decision_times_ms=times,
+        decisions=cols["decisions"],
+        due=[(v.id, v.depart) for v in ours],
+    )
+    m = measures(record)
+    out.row.update(_row_of(exp, res, j, cols))
+    out.row.update(m)
+    out.measures = m
+    if exp.scenario.trajectories:  # stored beside the row by the sweep (outputs.trajectories)
+        out.trajectories = res.trajectories
+    if keep_result:
+        out.result, out.junction, out.drivers = res, j, labels
+        out.tables = _tables(tripinfo, conflicts, labels, every)
+
+
+def _run_config(
+    exp: Experiment, j: Junction, work: Path, ours: list, *, gui: bool, progress: Progress | None
+) -> RunConfig:
+    """The co-simulation's settings for one experiment: SUMO's options (our
+    flows' route file written into ``work`` beside the user's routes), the time
+    limit and the end of the measurement window."""
+    setup = exp.setup
     routes = [write_routes(work / "flows.rou.xml", ours)] if ours else []
     routes += [Path(r) for r in setup.network.routes]
-    factory = DemandDrivers(exp, cond, {v.id: v for v in ours})
-    ssm = setup.has_demand or setup.outputs["ssm"]
     opts = SessionOptions(
         step_length=setup.step_length,
         seed=exp.seed,
@@ -336,74 +387,57 @@ def _run(
         gui=gui,
         fcd_output=setup.outputs["fcd"],
         tripinfo_output=True,
-        ssm_output=ssm,
+        ssm_output=setup.has_demand or setup.outputs["ssm"],
         insertion_checks=setup.has_demand,
         route_files=routes,
         configuration=Path(setup.network.sumocfg) if setup.network.sumocfg else None,
     )
     window_end = setup.warmup + setup.duration if setup.duration is not None else None
-    cfg = RunConfig(
+    return RunConfig(
         time_limit=time_limit(setup, j),
         options=opts,
         record_trajectories=True,
         end_time=window_end if setup.has_demand else None,
         progress=progress,
     )
-    res = run(j, specs, cfg, controller_factory=factory)
-    res.inputs["vehicle_length"] = setup.vtypes["car"].length
-    window = Window(setup.warmup, window_end if window_end is not None else res.end_time)
-    labels = {v.id: _label(cond, d) for v, d in zip(exp.vehicles, drivers, strict=True)}
-    labels.update(factory.labels)
-    tripinfo = read_tripinfo(work / OUTPUT_FILES["tripinfo"])
-    conflicts = read_ssm(work / OUTPUT_FILES["ssm"]) if ssm else None
-    cols, times = controller_columns(drivers + factory.drivers)
-    m = measures(
-        res,
-        j,
-        window,
-        tripinfo,
-        conflicts,
-        labels,
-        demand_offered(flows, window),
-        len({f.origin for f in setup.flows}),
-        times,
-        cols["decisions"],
-        [(v.id, v.depart) for v in ours],
-    )
+
+
+def _row_of(exp: Experiment, res: RunResult, j: Junction, cols: dict) -> dict:
+    """The experiment's row beside its measures: collisions, times, faults, the
+    executed braid from the first vehicle's view and the controller columns."""
     ego = exp.vehicles[0].id if exp.vehicles else ""
-    out.row.update(
-        {
-            "collided": bool(res.collisions),
-            "collisions": len(res.collisions),
-            "sumo_collisions": len(res.sumo_collisions),
-            "sumo_agrees": res.sumo_agrees,
-            "max_time_to_destination": res.max_time_to_destination,
-            "timeout": res.timeout,
-            "faults": len(res.faults),
-            "braid": executed_braid(res, j, ego) if ego else "",
-            **cols,
-            "error": "",
-        }
-    )
+    row = {
+        "collided": bool(res.collisions),
+        "collisions": len(res.collisions),
+        "sumo_collisions": len(res.sumo_collisions),
+        "sumo_agrees": res.sumo_agrees,
+        "max_time_to_destination": res.max_time_to_destination,
+        "timeout": res.timeout,
+        "faults": len(res.faults),
+        "braid": executed_braid(res, j, ego) if ego else "",
+        **cols,
+        "error": "",
+    }
     for vid in (v.id for v in exp.vehicles):
-        out.row[f"ttd_{vid}"] = res.time_to_destination.get(vid, math.nan)
-    out.row.update(m)
-    out.measures = m
-    if sc.trajectories:  # stored beside the row by the sweep (outputs.trajectories)
-        out.trajectories = res.trajectories
-    if keep_result:
-        out.result, out.junction, out.drivers = res, j, labels
-        out.tables = {
-            "tripinfo": tripinfo.assign(controller=tripinfo.id.map(labels).fillna("sumo:driver")),
-        }
-        decisions = decision_table(drivers + factory.drivers)
-        if len(decisions):
-            out.tables["decisions"] = decisions
-        if conflicts is not None:
-            out.tables["ssm"] = conflicts.assign(
-                ego_controller=conflicts.ego.map(labels).fillna("sumo:driver"),
-                foe_controller=conflicts.foe.map(labels).fillna("sumo:driver"),
-            )
+        row[f"ttd_{vid}"] = res.time_to_destination.get(vid, math.nan)
+    return row
+
+
+def _tables(tripinfo: pd.DataFrame, conflicts, labels: dict, drivers: list) -> dict:
+    """The per-vehicle tables ``run`` writes: tripinfo and SSM conflicts with the
+    controller that drove each vehicle, and every braid decision."""
+    tables = {
+        "tripinfo": tripinfo.assign(controller=tripinfo.id.map(labels).fillna("sumo:driver")),
+    }
+    decisions = decision_table(drivers)
+    if len(decisions):
+        tables["decisions"] = decisions
+    if conflicts is not None:
+        tables["ssm"] = conflicts.assign(
+            ego_controller=conflicts.ego.map(labels).fillna("sumo:driver"),
+            foe_controller=conflicts.foe.map(labels).fillna("sumo:driver"),
+        )
+    return tables
 
 
 def _label(cond: Condition, driver) -> str:

@@ -159,34 +159,42 @@ def junction_exit_times(result: RunResult, junction: Junction) -> dict[str, floa
     return out
 
 
-def measures(
-    result: RunResult,
-    junction: Junction,
-    window: Window,
-    tripinfo: pd.DataFrame,
-    ssm: pd.DataFrame | None,
-    drivers: Mapping[str, str],
-    demand_veh_h: float,
-    approaches: int,
-    decision_times_ms: Iterable[float],
-    decisions: int,
-    due: Iterable[tuple[str, float]] = (),
-) -> dict:
-    """Every measure of one run (the names are the sweep's result columns).
+@dataclass(frozen=True, kw_only=True)
+class RunRecord:
+    """What the measures of one run are computed from: the run's ``result`` at
+    its ``junction``, the measurement ``window``, SUMO's ``tripinfo`` and
+    ``ssm`` tables (None when the SSM device was not on), ``drivers`` (vehicle
+    id -> "braid:<condition>" or "sumo:<model>"), the ``demand_veh_h`` offered
+    during the window over ``approaches`` approach edges, the braid decisions'
+    wall times (ms) and count, and ``due``: (id, due time s) of the demand
+    vehicles we drew, to count those still waiting to enter at the end."""
 
-    ``drivers`` maps vehicle ids to what drove them ("braid:<condition>" or
-    "sumo:<model>"); ``demand_veh_h`` is the demand offered during the window
-    over ``approaches`` approach edges; ``ssm`` is None when the SSM device was
-    not on; ``due`` lists (id, due time s) of the demand vehicles we drew, to count
-    those still waiting to enter at the end."""
+    result: RunResult
+    junction: Junction
+    window: Window
+    tripinfo: pd.DataFrame
+    ssm: pd.DataFrame | None
+    drivers: Mapping[str, str]
+    demand_veh_h: float
+    approaches: int
+    decision_times_ms: Iterable[float] = ()
+    decisions: int = 0
+    due: Iterable[tuple[str, float]] = ()
+
+
+def measures(rec: RunRecord) -> dict:
+    """Every measure of one run (the names are the sweep's result columns)."""
+    result, window = rec.result, rec.window
     entered = [v for v, t in result.depart_time.items() if window.holds(t)]
     arrived = [v for v, t in result.arrival_time.items() if window.holds(t)]
     n = len(entered)
     out: dict = {
         "window_start_s": window.start,
         "window_end_s": window.end,
-        "demand_veh_h": demand_veh_h,
-        "demand_veh_h_per_approach": demand_veh_h / approaches if approaches else math.nan,
+        "demand_veh_h": rec.demand_veh_h,
+        "demand_veh_h_per_approach": rec.demand_veh_h / rec.approaches
+        if rec.approaches
+        else math.nan,
         "vehicles_entered": n,
         "vehicles_arrived": len(arrived),
         "throughput_veh_h": 3600.0 * len(arrived) / window.duration
@@ -194,6 +202,27 @@ def measures(
         else math.nan,
         "in_network_end": len(result.depart_time) - len(result.arrival_time),
     }
+    out.update(_delays(rec.tripinfo, arrived))
+    out["waiting_to_enter_end"] = sum(
+        1 for vid, t in rec.due if t <= result.end_time and vid not in result.depart_time
+    )
+    for e, q in queue_max(result, rec.junction, window).items():
+        out[f"queue_max.{e}"] = q
+    out.update(_safety(rec, n))
+    kinds = [rec.drivers.get(v, "sumo") for v in result.depart_time]
+    out["braid_vehicles"] = sum(k.startswith("braid") for k in kinds)
+    out["sumo_vehicles"] = len(kinds) - out["braid_vehicles"]
+    out.update(_decision_measures(rec))
+    exits = [x for x in junction_exit_times(result, rec.junction).values()]
+    out["max_time_to_junction_exit"] = (
+        float(max(exits)) if exits and not any(math.isnan(x) for x in exits) else math.nan
+    )
+    return out
+
+
+def _delays(tripinfo: pd.DataFrame, arrived: list[str]) -> dict:
+    """Delay measures of the vehicles that arrived in the window."""
+    out: dict = {}
     loss = tripinfo.timeLoss[tripinfo.id.isin(arrived)].to_numpy(dtype=float)
     out["delay_mean_s"] = float(loss.mean()) if len(loss) else math.nan
     out["delay_p95_s"] = float(np.percentile(loss, 95)) if len(loss) else math.nan
@@ -206,14 +235,17 @@ def measures(
     both = loss + wait if len(wait) == len(loss) else loss
     out["control_delay_mean_s"] = float(both.mean()) if len(both) else math.nan
     out["los_control"] = level_of_service(out["control_delay_mean_s"])
-    out["waiting_to_enter_end"] = sum(
-        1 for vid, t in due if t <= result.end_time and vid not in result.depart_time
-    )
-    for e, q in queue_max(result, junction, window).items():
-        out[f"queue_max.{e}"] = q
+    return out
+
+
+def _safety(rec: RunRecord, n: int) -> dict:
+    """Collisions by kind (ours and SUMO's) and SSM conflicts, per 1,000 of the
+    ``n`` vehicles that entered in the window."""
+    out: dict = {}
+    window, ssm = rec.window, rec.ssm
     for label, found in (
-        ("collisions_per_1000", result.collisions),
-        ("sumo_collisions_per_1000", result.sumo_collisions),
+        ("collisions_per_1000", rec.result.collisions),
+        ("sumo_collisions_per_1000", rec.result.sumo_collisions),
     ):
         inside = [c for c in found if window.holds(c.time)]
         for kind in KINDS:
@@ -226,17 +258,16 @@ def measures(
         out["ssm_pet_per_1000"] = _per_1000(_pairs(ssm, w & (ssm.pet < SSM_THRESHOLDS["PET"])), n)
     else:
         out["ssm_ttc_per_1000"] = out["ssm_pet_per_1000"] = 0.0 if ssm is not None else math.nan
-    kinds = [drivers.get(v, "sumo") for v in result.depart_time]
-    out["braid_vehicles"] = sum(k.startswith("braid") for k in kinds)
-    out["sumo_vehicles"] = len(kinds) - out["braid_vehicles"]
-    sim = result.end_time
-    out["decisions_per_s"] = decisions / sim if sim > 0 else math.nan
-    dt = np.asarray(list(decision_times_ms), dtype=float)
+    return out
+
+
+def _decision_measures(rec: RunRecord) -> dict:
+    """Decisions per simulated second and the decision wall-time quantiles (ms)."""
+    out: dict = {}
+    sim = rec.result.end_time
+    out["decisions_per_s"] = rec.decisions / sim if sim > 0 else math.nan
+    dt = np.asarray(list(rec.decision_times_ms), dtype=float)
     for q, name in ((50, "p50"), (99, "p99")):
         out[f"decision_time_ms.{name}"] = float(np.percentile(dt, q)) if len(dt) else math.nan
     out["decision_time_ms.max"] = float(dt.max()) if len(dt) else math.nan
-    exits = [x for x in junction_exit_times(result, junction).values()]
-    out["max_time_to_junction_exit"] = (
-        float(max(exits)) if exits and not any(math.isnan(x) for x in exits) else math.nan
-    )
     return out

@@ -7,7 +7,10 @@ from ..build import build_four_way, build_junction
 from ..demand import flow_movements
 from ..errors import NetworkError
 from ..junction import Junction, load_junction
-from .scenario import Scenario, ScenarioError, Validator, swept_values
+from .scenario import Scenario
+from .scenario_types import ScenarioError
+from .sweep_spec import swept_values
+from .validation import Validator
 
 # Process-local cache keyed by (scenario file, network spec, junction type): a
 # Junction is read-only once loaded, and the nets behind it are cached on disk

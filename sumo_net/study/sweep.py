@@ -68,18 +68,7 @@ def run_tasks(
     ``out``. Existing rows are kept and skipped with ``resume``; without it, a
     store that already has rows for these tasks is refused (nothing is lost)."""
     out = Path(out)
-    todo: list[tuple[str, Task]] = []
-    existing = 0
-    for name, path, cond, idx in tasks:
-        if row_path(out, name, cond, idx).is_file():
-            existing += 1
-            continue
-        todo.append((name, (str(path), cond, idx)))
-    if existing and not resume:
-        raise FileExistsError(
-            f"{out} already holds {existing} of these results; rerun with --resume to "
-            "finish the sweep, or choose another --out"
-        )
+    todo, existing = _pending(tasks, out, resume)
     log.info(
         "%d tasks: %d already stored, %d to run (%s, jobs=%d)",
         len(tasks),
@@ -91,26 +80,10 @@ def run_tasks(
     failed = 0
     bar = _progress(len(todo), out.name) if progress and todo else None
     try:
-        for outcome in _execute([t for _, t in todo], jobs, executor, scheduler):
+        for outcome in _execute(todo, jobs, executor, scheduler):
             store_outcome(out, outcome)
-            row = outcome.row
             failed += outcome.failed
-            if row.get("error"):
-                log.warning(
-                    "%s %s #%d failed: %s",
-                    row["scenario"],
-                    row["condition"],
-                    row["index"],
-                    row["error"],
-                )
-            else:
-                log.debug(
-                    "%s %s #%d done in %.2f s",
-                    row["scenario"],
-                    row["condition"],
-                    row["index"],
-                    row["wall_time"],
-                )
+            _log_outcome(outcome.row)
             if bar is not None:
                 bar.update(1)
                 bar.set_postfix(failed=failed, refresh=False)
@@ -119,6 +92,42 @@ def run_tasks(
             bar.close()
         consolidate(out)
     return SweepSummary(len(todo), existing, failed, len(tasks))
+
+
+def _pending(
+    tasks: Sequence[tuple[str, str, str, int]], out: Path, resume: bool
+) -> tuple[list[Task], int]:
+    """The tasks not yet stored in ``out`` and how many are; a store that already
+    has rows for these tasks is refused unless ``resume`` (nothing is lost)."""
+    todo: list[Task] = []
+    existing = 0
+    for name, path, cond, idx in tasks:
+        if row_path(out, name, cond, idx).is_file():
+            existing += 1
+            continue
+        todo.append((str(path), cond, idx))
+    if existing and not resume:
+        raise FileExistsError(
+            f"{out} already holds {existing} of these results; rerun with --resume to "
+            "finish the sweep, or choose another --out"
+        )
+    return todo, existing
+
+
+def _log_outcome(row: dict) -> None:
+    """A failed experiment as a warning (the sweep goes on), a finished one at debug."""
+    if row.get("error"):
+        log.warning(
+            "%s %s #%d failed: %s", row["scenario"], row["condition"], row["index"], row["error"]
+        )
+    else:
+        log.debug(
+            "%s %s #%d done in %.2f s",
+            row["scenario"],
+            row["condition"],
+            row["index"],
+            row["wall_time"],
+        )
 
 
 def _execute(

@@ -1,0 +1,341 @@
+"""Every section of a scenario file but the sweep, each read and validated by
+its own function (the allowed keys of each beside it)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from braid_controller.recipes import check_params, parameter_fields
+
+from ..build import JUNCTION_TYPES
+from . import conditions
+from .scenario_types import (
+    ARRIVALS,
+    VCLASSES,
+    FlowEntry,
+    NetworkSpec,
+    Setup,
+    VehicleEntry,
+    VehicleTypeSpec,
+)
+from .validation import Validator
+
+TOP = {
+    "name",
+    "description",
+    "network",
+    "vehicle_type",
+    "vehicle_types",
+    "vehicles",
+    "flows",
+    "controller",
+    "sweep",
+    "run",
+    "outputs",
+}
+
+
+_NETWORK = {
+    "kind",
+    "approach_length",
+    "lane_width",
+    "junction_type",
+    "arms",
+    "path",
+    "junction",
+    "unsignalize",
+    "routes",
+    "sumocfg",
+}
+
+
+_VTYPE = {"length", "width", "vclass"}
+
+
+_VEHICLE = {"id", "from", "to", "start", "speed", "inattentive", "lane"}
+
+
+_FLOW = {"id", "from", "to", "turns", "rate", "arrivals", "begin", "end", "speed", "vtype", "lane"}
+
+
+_CONTROLLER = {"condition", "params", "share", "vtypes"}
+
+
+_RUN = {"seed", "time_limit", "step_length", "warmup", "duration", "repeats"}
+
+
+_OUTPUTS = {"trajectories", "fcd", "tripinfo", "ssm", "parquet"}
+
+
+PARAMETERS = {name: f for name, (_, f) in parameter_fields().items()}
+
+
+def setup_of(v: Validator, data: dict) -> Setup:
+    """Every section but the sweep."""
+    network = _network(v, data)
+    vtypes = _vtypes(v, data)
+    vehicles = _vehicles(
+        v, data, bool(data.get("flows")) or bool(network.routes or network.sumocfg)
+    )
+    flows = _flows(v, data, vtypes)
+    condition, params, share, control_vtypes = _controller(v, data)
+    run = v.table(data.get("run", {}), "run", _RUN)
+    demand = bool(flows or network.routes or network.sumocfg)
+    warmup = v.number(run, "warmup", "run.warmup", 0.0, 0, 86_400)
+    duration = v.optional_number(run, "duration", "run.duration", lo=0, hi=86_400, lo_open=True)
+    if duration is None and demand:
+        raise v.fail("run.duration", "a scenario with demand (flows or route files) needs one (s)")
+    out = v.table(data.get("outputs", {}), "outputs", _OUTPUTS)
+    return Setup(
+        network=network,
+        vtypes=vtypes,
+        vehicles=vehicles,
+        flows=flows,
+        condition=condition,
+        params=params,
+        share=share,
+        control_vtypes=control_vtypes,
+        seed=v.integer(run, "seed", "run.seed", 0),
+        time_limit=v.optional_number(
+            run, "time_limit", "run.time_limit", lo=0, hi=86_400, lo_open=True
+        ),
+        warmup=warmup,
+        duration=duration,
+        step_length=v.number(run, "step_length", "run.step_length", 0.1, 0.001, 1.0),
+        outputs={k: v.boolean(out, k, f"outputs.{k}", False) for k in sorted(_OUTPUTS)},
+    )
+
+
+def _network(v: Validator, data: dict) -> NetworkSpec:
+    """The [network] table."""
+    net = v.table(data.get("network", {}), "network", _NETWORK)
+    kind = v.string(net, "kind", "network.kind", "four_way", ("four_way", "junction", "file"))
+    arms: tuple = ()
+    if kind == "junction":
+        raw = net.get("arms")
+        if (
+            not isinstance(raw, list)
+            or len(raw) < 3
+            or not all(
+                isinstance(a, list)
+                and len(a) == 2
+                and all(isinstance(x, int | float) and not isinstance(x, bool) for x in a)
+                for a in raw
+            )
+        ):
+            raise v.fail(
+                "network.arms",
+                f"must be a list of at least 3 [heading_deg, length_m] pairs, got {raw!r}",
+            )
+        arms = tuple((float(a), float(b)) for a, b in raw)
+    sumocfg = ""
+    if "sumocfg" in net:
+        sumocfg = v.file(v.string(net, "sumocfg", "network.sumocfg"), "network.sumocfg")
+    net_path = ""
+    if kind == "file":
+        if "path" in net or not sumocfg:
+            net_path = v.file(v.string(net, "path", "network.path"), "network.path")
+        else:
+            net_path = _sumocfg_net(v, sumocfg)
+    elif sumocfg:
+        raise v.fail("network.sumocfg", "needs kind = 'file' (the configuration's own network)")
+    routes = tuple(
+        v.file(r, f"network.routes[{k}]")
+        for k, r in enumerate(v.strings(net, "routes", "network.routes"))
+    )
+    return NetworkSpec(
+        kind=kind,
+        approach_length=v.number(
+            net, "approach_length", "network.approach_length", 50.0, 0, 10_000, lo_open=True
+        ),
+        lane_width=v.number(net, "lane_width", "network.lane_width", 3.6, 0, 20, lo_open=True),
+        junction_type=v.string(
+            net, "junction_type", "network.junction_type", "priority", JUNCTION_TYPES
+        ),
+        arms=arms,
+        path=net_path,
+        junction=v.string(net, "junction", "network.junction", ""),
+        unsignalize=v.boolean(net, "unsignalize", "network.unsignalize", False),
+        routes=routes,
+        sumocfg=sumocfg,
+    )
+
+
+def _sumocfg_net(v: Validator, sumocfg: str) -> str:
+    """The net-file a SUMO configuration names (resolved against its folder)."""
+    import xml.etree.ElementTree as ET
+
+    try:
+        root = ET.parse(sumocfg).getroot()
+    except ET.ParseError as exc:
+        raise v.fail("network.sumocfg", f"{sumocfg} is not valid XML: {exc}") from exc
+    node = root.find("./input/net-file")
+    value = node.get("value") if node is not None else None
+    if not value:
+        raise v.fail("network.sumocfg", f"{sumocfg} names no <net-file>; give network.path")
+    p = Path(sumocfg).parent / value.split(",")[0].strip()
+    if not p.is_file():
+        raise v.fail("network.sumocfg", f"its net-file {p} not found")
+    return str(p)
+
+
+def _vtype(v: Validator, t: Any, key: str, tid: str) -> VehicleTypeSpec:
+    v.table(t, key, _VTYPE)
+    return VehicleTypeSpec(
+        id=tid,
+        length=v.number(t, "length", f"{key}.length", 4.7, 0, 30, lo_open=True),
+        width=v.number(t, "width", f"{key}.width", 1.7, 0, 5, lo_open=True),
+        vclass=v.string(t, "vclass", f"{key}.vclass", "passenger", VCLASSES),
+    )
+
+
+def _vtypes(v: Validator, data: dict) -> dict[str, VehicleTypeSpec]:
+    """[vehicle_type] (the default, id "car") and [vehicle_types.<id>]."""
+    out = {"car": _vtype(v, data.get("vehicle_type", {}), "vehicle_type", "car")}
+    more = v.table(data.get("vehicle_types", {}), "vehicle_types", None)
+    for tid, t in more.items():
+        if tid == "car":
+            raise v.fail("vehicle_types.car", "'car' is [vehicle_type]; choose another id")
+        out[tid] = _vtype(v, t, f"vehicle_types.{tid}", tid)
+    return out
+
+
+def _lane(v: Validator, d: dict, key: str) -> int | None:
+    return None if "lane" not in d else v.integer(d, "lane", f"{key}.lane", 0, lo=0)
+
+
+def _vehicles(v: Validator, data: dict, optional: bool) -> tuple[VehicleEntry, ...]:
+    """The [[vehicles]] tables (may be absent when the scenario has demand)."""
+    raw_vehicles = data.get("vehicles", [] if optional else None)
+    if not isinstance(raw_vehicles, list) or (not raw_vehicles and not optional):
+        raise v.fail(
+            "vehicles", "must be a non-empty array of tables ([[vehicles]]), or give [[flows]]"
+        )
+    vehicles = []
+    for k, rv in enumerate(raw_vehicles):
+        key = f"vehicles[{k}]"
+        v.table(rv, key, _VEHICLE)
+        vid = v.string(rv, "id", f"{key}.id", f"v{k + 1}")
+        vehicles.append(
+            VehicleEntry(
+                id=vid,
+                origin=v.string(rv, "from", f"{key}.from"),
+                destination=v.string(rv, "to", f"{key}.to"),
+                start=v.number(rv, "start", f"{key}.start", 0.0, 0.0),
+                speed=v.number(rv, "speed", f"{key}.speed", 8.0, 0, 50, lo_open=True),
+                inattentive=v.boolean(rv, "inattentive", f"{key}.inattentive", False),
+                lane=_lane(v, rv, key),
+            )
+        )
+    ids = [x.id for x in vehicles]
+    if len(set(ids)) != len(ids):
+        raise v.fail("vehicles", f"vehicle ids must be unique, got {ids}")
+    return tuple(vehicles)
+
+
+def _flows(v: Validator, data: dict, vtypes: dict) -> tuple[FlowEntry, ...]:
+    """The [[flows]] tables."""
+    raw = data.get("flows", [])
+    if not isinstance(raw, list):
+        raise v.fail("flows", "must be an array of tables ([[flows]])")
+    flows = [_flow(v, rf, f"flows[{k}]", k, vtypes) for k, rf in enumerate(raw)]
+    ids = [f.id for f in flows]
+    if len(set(ids)) != len(ids):
+        raise v.fail("flows", f"flow ids must be unique, got {ids}")
+    return tuple(flows)
+
+
+def _flow(v: Validator, rf: Any, key: str, k: int, vtypes: dict) -> FlowEntry:
+    """One [[flows]] table (the ``k``-th, at ``key``)."""
+    v.table(rf, key, _FLOW)
+    fid = v.string(rf, "id", f"{key}.id", f"f{k + 1}")
+    if not fid.replace("_", "").replace("-", "").isalnum():
+        raise v.fail(f"{key}.id", f"{fid!r}: use letters, digits, '_' and '-' only")
+    has_to, has_turns = "to" in rf, "turns" in rf
+    if has_to == has_turns:
+        raise v.fail(key, "give either 'to' (one exit edge) or 'turns' (shares)")
+    vtype = v.string(rf, "vtype", f"{key}.vtype", "car")
+    if vtype not in vtypes:
+        raise v.fail(f"{key}.vtype", f"{vtype!r} is not a vehicle type; have: {', '.join(vtypes)}")
+    begin = v.number(rf, "begin", f"{key}.begin", 0.0, 0, 86_400)
+    end = v.optional_number(rf, "end", f"{key}.end", lo=0, hi=86_400)
+    if end is not None and end <= begin:
+        raise v.fail(f"{key}.end", f"{end:g} s is not after begin {begin:g} s")
+    return FlowEntry(
+        id=fid,
+        origin=v.string(rf, "from", f"{key}.from"),
+        to=v.string(rf, "to", f"{key}.to") if has_to else None,
+        turns=_turns(v, rf, key) if has_turns else (),
+        rate=v.number(rf, "rate", f"{key}.rate", None, 0, 20_000),
+        arrivals=v.string(rf, "arrivals", f"{key}.arrivals", "poisson", ARRIVALS),
+        begin=begin,
+        end=end,
+        speed=_flow_speed(v, rf, key),
+        vtype=vtype,
+        lane=_lane(v, rf, key),
+    )
+
+
+def _turns(v: Validator, rf: dict, key: str) -> tuple[tuple[str, float], ...]:
+    """A flow's turn shares (name -> share), at least one and a positive sum."""
+    t = v.table(rf["turns"], f"{key}.turns", None)
+    if not t:
+        raise v.fail(f"{key}.turns", "must name at least one turn or exit edge")
+    turns = tuple((name, v.number(t, name, f"{key}.turns.{name}", 0.0, 0.0, 1e9)) for name in t)
+    if sum(x for _, x in turns) <= 0:
+        raise v.fail(f"{key}.turns", "the shares add up to 0; give positive shares")
+    return turns
+
+
+def _flow_speed(v: Validator, rf: dict, key: str) -> tuple[float, float] | None:
+    """A flow's desired speeds (lo, hi) m/s: one number or a [low, high] range
+    (None: the lanes' limits)."""
+    if "speed" not in rf:
+        return None
+    sp = rf["speed"]
+    if not isinstance(sp, list):
+        x = v.number(rf, "speed", f"{key}.speed", None, 0, 50, lo_open=True)
+        return (x, x)
+    if len(sp) != 2:
+        raise v.fail(f"{key}.speed", f"a range is [low, high], got {sp!r}")
+    lo = v.number({"x": sp[0]}, "x", f"{key}.speed[0]", None, 0, 50, lo_open=True)
+    hi = v.number({"x": sp[1]}, "x", f"{key}.speed[1]", None, 0, 50, lo_open=True)
+    if hi < lo:
+        raise v.fail(f"{key}.speed", f"low {lo:g} is above high {hi:g}")
+    return (lo, hi)
+
+
+def _param(v: Validator, name: str, value: Any) -> Any:
+    """One controller parameter, type-checked against its field (so that a type
+    error names the key instead of surfacing from inside the controller)."""
+    key = f"controller.params.{name}"
+    kind = PARAMETERS[name].type
+    if kind in ("float", float):
+        return v.number({"x": value}, "x", key, None)
+    if kind in ("int", int):
+        return v.integer({"x": value}, "x", key, 0, lo=-(10**9))
+    if kind in ("bool", bool):
+        return v.boolean({"x": value}, "x", key, False)
+    if kind in ("str", str):
+        return v.string({"x": value}, "x", key)
+    if str(kind).startswith("tuple"):
+        if not (isinstance(value, list | tuple) and len(value) == 2):
+            raise v.fail(key, f"must be [low, high], got {value!r}")
+        return tuple(v.number({"x": x}, "x", f"{key}[{i}]", None) for i, x in enumerate(value))
+    return value
+
+
+def _controller(v: Validator, data: dict) -> tuple[str, dict, float, tuple[str, ...]]:
+    """The [controller] table: condition, controller parameters, penetration."""
+    ctl = v.table(data.get("controller", {}), "controller", _CONTROLLER)
+    condition = v.string(ctl, "condition", "controller.condition", "C2", conditions.names())
+    raw = v.table(ctl.get("params", {}), "controller.params", set(PARAMETERS))
+    params = {name: _param(v, name, value) for name, value in raw.items()}
+    try:
+        check_params(params)
+    except (TypeError, ValueError) as exc:
+        raise v.fail("controller.params", str(exc)) from exc
+    share = v.number(ctl, "share", "controller.share", 1.0, 0.0, 1.0)
+    vtypes = v.strings(ctl, "vtypes", "controller.vtypes")
+    return condition, params, share, vtypes

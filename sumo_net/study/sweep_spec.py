@@ -1,0 +1,130 @@
+"""The [sweep] table of a scenario: which fields a sweep may set, their values,
+and putting one value into a copy of the file's data (validated like the field
+it replaces)."""
+
+from __future__ import annotations
+
+import copy
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from .scenario_types import ScenarioError, Setup
+from .sections import PARAMETERS, setup_of
+from .validation import Validator
+
+if TYPE_CHECKING:
+    from .scenario import Scenario
+
+#: Sweepable fields: a pattern per kind, checked against the base setup.
+_SWEEP_HELP = (
+    "sweep fields are 'vehicles.<id>.speed|start|to', 'flows.<id>.rate|begin|end', "
+    "'flows.<id>.turns.<name>', 'controller.share' or 'controller.params.<name>'"
+)
+
+
+def sweep_of(v: Validator, data: dict, base: Setup) -> tuple:
+    """The [sweep] table: (field, values) pairs in file order."""
+    sweep = []
+    raw_sweep = data.get("sweep", {})
+    if not isinstance(raw_sweep, dict):
+        raise v.fail("sweep", "must be a table of field = values")
+    ids = [x.id for x in base.vehicles]
+    flows = {f.id: f for f in base.flows}
+    for key, spec in raw_sweep.items():
+        full = f"sweep.{key!r}" if "." in key else f"sweep.{key}"
+        parts = key.split(".")
+        if parts[0] == "vehicles":
+            if len(parts) != 3 or parts[1] not in ids or parts[2] not in ("speed", "start", "to"):
+                raise v.fail(
+                    full,
+                    "a vehicle field must be 'vehicles.<id>.speed', 'vehicles.<id>.start' "
+                    f"or 'vehicles.<id>.to' (its exit edge) with id in {ids}",
+                )
+        elif parts[0] == "flows":
+            ok = len(parts) >= 3 and (parts[1] in flows or (parts[1] == "*" and flows))
+            if ok and parts[1] == "*":  # every flow at once (e.g. one demand level)
+                ok = len(parts) == 3 and parts[2] in ("rate", "begin", "end")
+            if ok and parts[2] == "turns":
+                ok = len(parts) == 4 and parts[3] in dict(flows[parts[1]].turns)
+            elif ok:
+                ok = len(parts) == 3 and parts[2] in ("rate", "begin", "end")
+            if not ok:
+                raise v.fail(
+                    full,
+                    "a flow field must be 'flows.<id>.rate|begin|end' ('flows.*.rate' for "
+                    "every flow) or 'flows.<id>.turns.<name>' (a turn the flow names) with "
+                    f"id in {list(flows)}",
+                )
+        elif parts[0] == "controller":
+            ok = key == "controller.share" or (
+                len(parts) == 3 and parts[1] == "params" and parts[2] in PARAMETERS
+            )
+            if not ok:
+                raise v.fail(
+                    full,
+                    "a controller field must be 'controller.share' or "
+                    f"'controller.params.<name>' with name in {sorted(PARAMETERS)}",
+                )
+        else:
+            raise v.fail(full, _SWEEP_HELP)
+        sweep.append((key, _sweep_values(v, full, spec)))
+    return tuple(sweep)
+
+
+def _sweep_values(v: Validator, full: str, spec: Any) -> tuple:
+    if isinstance(spec, list):
+        if not spec:
+            raise v.fail(full, "the list of values is empty")
+        return tuple(spec)
+    if isinstance(spec, dict):
+        v.table(spec, full, {"start", "stop", "count"})
+        missing = sorted({"start", "stop", "count"} - set(spec))
+        if missing:
+            raise v.fail(f"{full}.{missing[0]}", "missing; a range needs start, stop and count")
+        start = v.number(spec, "start", f"{full}.start", 0.0)
+        stop = v.number(spec, "stop", f"{full}.stop", 0.0)
+        count = v.integer(spec, "count", f"{full}.count", 0, lo=1)
+        return tuple(float(x) for x in np.linspace(start, stop, count))
+    raise v.fail(full, "must be a list of values or {start, stop, count}")
+
+
+def substitute(data: dict, key: str, value: Any) -> None:
+    """Put a sweep value into the raw file data at field ``key``."""
+    parts = key.split(".")
+    if parts[:2] == ["flows", "*"]:
+        for table in data["flows"]:
+            table[parts[2]] = value
+        return
+    if parts[0] in ("vehicles", "flows"):
+        default = "v" if parts[0] == "vehicles" else "f"
+        table = next(
+            t for k, t in enumerate(data[parts[0]]) if t.get("id", f"{default}{k + 1}") == parts[1]
+        )
+        for p in parts[2:-1]:
+            table = table[p]
+        table[parts[-1]] = value
+        return
+    node = data.setdefault("controller", {})
+    for p in parts[1:-1]:
+        node = node.setdefault(p, {})
+    node[parts[-1]] = value
+
+
+def check_sweep_values(v: Validator, data: dict, sweep: tuple) -> None:
+    """Every value a sweep substitutes, validated like the field it replaces
+    (type, finiteness, range), one at a time on the file's other values."""
+    for key, values in sweep:
+        full = f"sweep.{key!r}" if "." in key else f"sweep.{key}"
+        for i, val in enumerate(values):
+            trial = copy.deepcopy(data)
+            substitute(trial, key, val)
+            try:
+                setup_of(v, trial)
+            except ScenarioError as exc:
+                raise v.fail(f"{full}[{i}]", f"value {val!r}: {exc.key}: {exc.reason}") from exc
+
+
+def swept_values(sc: Scenario, key: str) -> tuple[Any, ...]:
+    """The values a sweep gives field ``key`` (empty if it is not swept)."""
+    return next((vals for k, vals in sc.sweep if k == key), ())
