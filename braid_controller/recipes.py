@@ -189,6 +189,8 @@ BRAID_CONDITIONS: dict[str, Recipe] = {
     ),
 }
 CONDITIONS = tuple(BRAID_CONDITIONS)
+#: The condition a scenario or a tool uses when none is named: the paper's full method.
+DEFAULT_CONDITION = "C2"
 
 
 def recipe(condition: str) -> Recipe:

@@ -61,6 +61,34 @@ def test_conditions_command_lists_every_registered_condition(capsys):
     assert [c.name for c in braid] == ["C1", "C2", "C3", "C4", "C5", "C6"]
     assert [c.name for c in braid if c.paper] == ["C1", "C2", "C3", "C4", "C5"]
     assert all(c.description.startswith("braid") for c in braid)
+    assert [c.kind for c in braid] == ["braid"] * 6
+    assert {c.kind for c in conditions.REGISTRY.values() if c.junction_type} == {"sumo"}
+    assert conditions.paper_braid_names() == ("C1", "C2", "C3", "C4", "C5")
+    assert conditions.DEFAULT in conditions.names()
+
+
+def test_the_study_layer_names_no_condition_but_through_the_registry():
+    """Condition names appear in the code only where conditions are defined
+    (the recipes and the registry); the report, the command line, the scenario
+    reader and the tools ask the registry."""
+    import re
+
+    allowed = {"braid_controller/recipes.py", "sumo_net/study/conditions.py", "tools/why_c4.py"}
+    for p in SOURCES:
+        rel = str(p.relative_to(ROOT))
+        if rel in allowed:
+            continue
+        code = "\n".join(
+            ln for ln in p.read_text().splitlines() if not ln.lstrip().startswith(("#", '"'))
+        )
+        tree = ast.parse(p.read_text())
+        parts = {id(v) for n in ast.walk(tree) if isinstance(n, ast.JoinedStr) for v in n.values}
+        strings = [
+            n.value for n in ast.walk(tree) if isinstance(n, ast.Constant) and id(n) not in parts
+        ]
+        named = [s for s in strings if isinstance(s, str) and re.fullmatch(r"C\d|SUMO-[a-z_]+", s)]
+        assert not named, f"{rel} names conditions {named}"
+        assert 'startswith("SUMO' not in code, rel
 
 
 @pytest.mark.slow

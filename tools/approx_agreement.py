@@ -27,13 +27,14 @@ from braid_controller.budget import Budget, fits_budget
 from braid_controller.observation import NEGOTIATION
 from braid_controller.policy import BraidController
 from braid_controller.rollouts import option_count
+from sumo_net.study import conditions
 from sumo_net.study.experiment import run_experiment
 from sumo_net.study.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def record(rate: int, duration: float, condition: str = "C2") -> list:
+def record(rate: int, duration: float, condition: str = conditions.DEFAULT) -> list:
     """(controller, observation) of every decision state of a flow run."""
     sc = load_scenario(ROOT / "scenarios" / "demand" / f"turning_{rate}.toml")
     exp = sc.experiment(0)
@@ -78,7 +79,9 @@ def decide(
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--rate", type=int, default=300)
-    ap.add_argument("--condition", default="C2", help="the braid condition recorded and decided")
+    ap.add_argument(
+        "--condition", default=conditions.DEFAULT, help="the braid condition recorded and decided"
+    )
     ap.add_argument("--duration", type=float, default=120.0)
     ap.add_argument("--budgets", type=int, nargs="+", default=[432, 1296, 2592])
     ap.add_argument(

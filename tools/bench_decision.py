@@ -24,6 +24,7 @@ from braid_controller.observation import NEGOTIATION
 from braid_controller.policy import BraidController, make_controller
 from sumo_net import build_four_way, load_junction
 from sumo_net.runtime import RunConfig, VehicleSpec, run
+from sumo_net.study import conditions
 
 BASE = [
     ("S2C", "C2N", 7.5, 0.0),
@@ -49,7 +50,7 @@ class Recorder:
         return self.inner.decide(obs)
 
 
-def record(n: int, seed: int = 3, condition: str = "C2"):
+def record(n: int, seed: int = 3, condition: str = conditions.DEFAULT):
     j = load_junction(build_four_way())
     specs, rec = [], None
     for k in range(n):
@@ -91,7 +92,7 @@ def main() -> None:
     ap.add_argument("--decisions", type=int, default=200)
     ap.add_argument("--profile", type=int, default=0, help="print a profile for this n")
     ap.add_argument("--n", type=int, nargs="+", default=[2, 3, 4, 5, 6])
-    ap.add_argument("--condition", default="C2", help="a braid condition (C2..C6)")
+    ap.add_argument("--condition", default=conditions.DEFAULT, help="a braid condition (C2..C6)")
     args = ap.parse_args()
     for n in args.n:
         rec = record(n, condition=args.condition)

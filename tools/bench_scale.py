@@ -22,6 +22,7 @@ from braid_controller.budget import Budget
 from braid_controller.observation import NEGOTIATION, Observation, Scene
 from braid_controller.policy import make_controller
 from sumo_net import build_four_way, load_junction
+from sumo_net.study import conditions
 
 APPROACHES = ("S2C_0", "E2C_0", "N2C_0", "W2C_0")
 
@@ -56,7 +57,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--k", type=int, nargs="+", default=[2, 4, 6, 8, 12])
     ap.add_argument("--states", type=int, default=30)
-    ap.add_argument("--condition", default="C2")
+    ap.add_argument("--condition", default=conditions.DEFAULT)
     ap.add_argument("--approximation", default=Budget().approximation, help="sample, factored")
     args = ap.parse_args()
     j = load_junction(build_four_way())

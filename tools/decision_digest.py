@@ -19,6 +19,7 @@ import struct
 from dataclasses import replace
 
 from braid_controller.policy import BraidController
+from sumo_net.study import conditions
 from sumo_net.study.experiment import run_experiment
 from sumo_net.study.scenario import load_scenario
 
@@ -63,7 +64,7 @@ def digest(scenario: str, condition: str, indices: list[int], duration: float | 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("scenario")
-    ap.add_argument("--condition", default="C2")
+    ap.add_argument("--condition", default=conditions.DEFAULT)
     ap.add_argument("--indices", type=int, nargs="+", default=[0])
     ap.add_argument("--duration", type=float, default=None, help="s, flow scenarios")
     args = ap.parse_args()

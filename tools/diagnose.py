@@ -21,6 +21,7 @@ from pathlib import Path
 import pandas as pd
 
 from braid_controller.policy import BraidController
+from sumo_net.study import conditions
 from sumo_net.study.experiment import run_experiment
 from sumo_net.study.networks import check_network
 from sumo_net.study.scenario import load_scenario
@@ -69,7 +70,7 @@ def logged_run(exp, condition: str) -> tuple[pd.DataFrame, list]:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("scenario")
-    ap.add_argument("--condition", default="C2")
+    ap.add_argument("--condition", default=conditions.DEFAULT)
     ap.add_argument("--every", type=int, default=1, help="every k-th experiment")
     ap.add_argument("--csv", help="write every decision here")
     args = ap.parse_args()

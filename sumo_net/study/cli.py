@@ -294,8 +294,8 @@ def cmd_paper(args) -> int:
     folder = Path(args.scenarios)
     out = Path(args.out or ("out/paper-quick" if args.quick else "out/paper"))
     reg = conditions.REGISTRY.values()
-    braid = [c.name for c in reg if c.paper and c.junction_type is None]
-    native = [c.name for c in reg if c.paper and c.junction_type is not None]
+    braid = [c.name for c in reg if c.paper and c.kind == "braid"]
+    native = [c.name for c in reg if c.paper and c.kind == "sumo"]
     tasks = []
     for stem in PAPER:
         sc = _load(folder / f"{stem}.toml")

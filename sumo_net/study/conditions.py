@@ -18,7 +18,7 @@ from typing import Any
 from braid_controller.config import draw_p_high
 from braid_controller.observation import Controller
 from braid_controller.policy import BraidController
-from braid_controller.recipes import BRAID_CONDITIONS, recipe
+from braid_controller.recipes import BRAID_CONDITIONS, DEFAULT_CONDITION, recipe
 
 from ..specs import SumoNative
 
@@ -51,8 +51,16 @@ class Condition:
     junction_type: str | None = None
     paper: bool = False
 
+    @property
+    def kind(self) -> str:
+        """"sumo" for SUMO's own right-of-way models, else "braid" (any condition
+        that drives vehicles with a controller of ours)."""
+        return "sumo" if self.junction_type is not None else "braid"
+
 
 REGISTRY: dict[str, Condition] = {}
+#: The condition used when none is named (a scenario's controller.condition, the tools).
+DEFAULT = DEFAULT_CONDITION
 
 
 def register(condition: Condition) -> Condition:
@@ -74,6 +82,19 @@ def condition(name: str) -> Condition:
 def names() -> tuple[str, ...]:
     """Every registered condition, in registration order (the report's order)."""
     return tuple(REGISTRY)
+
+
+def kind_of(name: str) -> str:
+    """The kind of a condition by name ("braid" or "sumo"; "" when it is not
+    registered, e.g. a results file of a condition since removed)."""
+    c = REGISTRY.get(name)
+    return c.kind if c else ""
+
+
+def paper_braid_names() -> tuple[str, ...]:
+    """The paper's own conditions C1-C5, in the paper's order (the report's
+    claims are about them)."""
+    return tuple(c.name for c in REGISTRY.values() if c.paper and c.kind == "braid")
 
 
 def _braid(name: str, ctx: VehicleContext) -> Controller:

@@ -84,62 +84,73 @@ def claims(summary: pd.DataFrame) -> list[dict]:
     """The paper's claims (docs/design.md, "The paper's claims"), each with the
     measured numbers and whether it held. Inattentive scenarios are named <S>i
     (e.g. S2i)."""
+    paper = conditions.paper_braid_names()
+    if len(paper) != 5:
+        return []  # the claims are about the paper's five conditions
     out = []
     for s in ("S1", "S2", "S3"):
-        f = {c: _freq(summary, s, c) for c in ("C1", "C2", "C3", "C4", "C5")}
-        t = {c: _ttd(summary, s, c) for c in ("C1", "C2", "C3", "C4", "C5")}
-        if all(math.isnan(v) for v in f.values()):
-            continue
-        most = max(f, key=lambda c: -1 if math.isnan(f[c]) else f[c])
-        fastest = min(t, key=lambda c: math.inf if math.isnan(t[c]) else t[c])
-        out.append(
-            {
-                "claim": f"{s}: C1 collides most",
-                "held": most == "C1",
-                "numbers": ", ".join(f"{c} {v:.3f}" for c, v in f.items()),
-            }
-        )
-        out.append(
-            {
-                "claim": f"{s}: C1 is fastest",
-                "held": fastest == "C1",
-                "numbers": ", ".join(f"{c} {v:.1f} s" for c, v in t.items()),
-            }
-        )
-        target = {"S1": 0.95, "S2": 0.65, "S3": 0.66}[s]
-        red = 1 - f["C2"] / f["C4"] if f["C4"] > 0 else math.nan
-        out.append(
-            {
-                "claim": f"{s}: C2 has {target:.0%} fewer collisions than C4",
-                "held": bool(red >= target - 1e-9) if not math.isnan(red) else False,
-                "numbers": f"C2 {f['C2']:.3f}, C4 {f['C4']:.3f}: reduction {red:.0%}"
-                if not math.isnan(red)
-                else "C4 had no collision",
-            }
-        )
-        if s in ("S2", "S3"):
-            comparable = abs(t["C2"] - t["C4"]) <= 0.25 * t["C4"] if t["C4"] > 0 else False
-            out.append(
-                {
-                    "claim": f"{s}: C2's time is comparable to C4's (within 25 %)",
-                    "held": bool(comparable),
-                    "numbers": f"C2 {t['C2']:.1f} s, C4 {t['C4']:.1f} s",
-                }
-            )
+        out += _straight_claims(summary, s, paper)
     for s in ("S2", "S3"):
-        si = f"{s}i"
-        f = {c: _freq(summary, si, c) for c in ("C2", "C3", "C4", "C5")}
-        if all(math.isnan(v) for v in f.values()):
-            continue
-        held = max(f["C2"], f["C3"]) < 0.5 * min(f["C4"], f["C5"])
+        out += _inattentive_claims(summary, f"{s}i", paper)
+    return out
+
+
+def _straight_claims(summary: pd.DataFrame, s: str, paper: tuple[str, ...]) -> list[dict]:
+    """The claims of one of the straight scenarios S1-S3."""
+    c1, c2, _, c4, _ = paper
+    f = {c: _freq(summary, s, c) for c in paper}
+    t = {c: _ttd(summary, s, c) for c in paper}
+    if all(math.isnan(v) for v in f.values()):
+        return []
+    most = max(f, key=lambda c: -1 if math.isnan(f[c]) else f[c])
+    fastest = min(t, key=lambda c: math.inf if math.isnan(t[c]) else t[c])
+    target = {"S1": 0.95, "S2": 0.65, "S3": 0.66}[s]
+    red = 1 - f[c2] / f[c4] if f[c4] > 0 else math.nan
+    out = [
+        {
+            "claim": f"{s}: {c1} collides most",
+            "held": most == c1,
+            "numbers": ", ".join(f"{c} {v:.3f}" for c, v in f.items()),
+        },
+        {
+            "claim": f"{s}: {c1} is fastest",
+            "held": fastest == c1,
+            "numbers": ", ".join(f"{c} {v:.1f} s" for c, v in t.items()),
+        },
+        {
+            "claim": f"{s}: {c2} has {target:.0%} fewer collisions than {c4}",
+            "held": bool(red >= target - 1e-9) if not math.isnan(red) else False,
+            "numbers": f"{c2} {f[c2]:.3f}, {c4} {f[c4]:.3f}: reduction {red:.0%}"
+            if not math.isnan(red)
+            else f"{c4} had no collision",
+        },
+    ]
+    if s in ("S2", "S3"):
+        comparable = abs(t[c2] - t[c4]) <= 0.25 * t[c4] if t[c4] > 0 else False
         out.append(
             {
-                "claim": f"{si}: C2'/C3' below half of C4'/C5'",
-                "held": bool(held),
-                "numbers": ", ".join(f"{c}' {v:.3f}" for c, v in f.items()),
+                "claim": f"{s}: {c2}'s time is comparable to {c4}'s (within 25 %)",
+                "held": bool(comparable),
+                "numbers": f"{c2} {t[c2]:.1f} s, {c4} {t[c4]:.1f} s",
             }
         )
     return out
+
+
+def _inattentive_claims(summary: pd.DataFrame, si: str, paper: tuple[str, ...]) -> list[dict]:
+    """The claim of an inattentive scenario (S2i, S3i)."""
+    _, c2, c3, c4, c5 = paper
+    f = {c: _freq(summary, si, c) for c in (c2, c3, c4, c5)}
+    if all(math.isnan(v) for v in f.values()):
+        return []
+    held = max(f[c2], f[c3]) < 0.5 * min(f[c4], f[c5])
+    return [
+        {
+            "claim": f"{si}: {c2}'/{c3}' below half of {c4}'/{c5}'",
+            "held": bool(held),
+            "numbers": ", ".join(f"{c}' {v:.3f}" for c, v in f.items()),
+        }
+    ]
 
 
 def claims_markdown(rows: list[dict]) -> str:
@@ -320,7 +331,7 @@ def demand_figures(summary: pd.DataFrame, out: Path) -> list[Path]:
     fig, axes = plt.subplots(1, len(panels), figsize=(4 * len(panels), 3.4))
     for ax, (col, label) in zip(axes, panels, strict=True):
         for cond, g in summary.groupby("condition", sort=False):
-            style = "--" if cond.startswith("SUMO") else "-"
+            style = "--" if conditions.kind_of(cond) == "sumo" else "-"
             ax.plot(g.demand_veh_h_per_approach, g[col], style, marker="o", label=cond)
         ax.set_xlabel("demand (veh/h per approach)")
         ax.set_ylabel(label)

@@ -329,7 +329,9 @@ def _param(v: Validator, name: str, value: Any) -> Any:
 def _controller(v: Validator, data: dict) -> tuple[str, dict, float, tuple[str, ...]]:
     """The [controller] table: condition, controller parameters, penetration."""
     ctl = v.table(data.get("controller", {}), "controller", _CONTROLLER)
-    condition = v.string(ctl, "condition", "controller.condition", "C2", conditions.names())
+    condition = v.string(
+        ctl, "condition", "controller.condition", conditions.DEFAULT, conditions.names()
+    )
     raw = v.table(ctl.get("params", {}), "controller.params", set(PARAMETERS))
     params = {name: _param(v, name, value) for name, value in raw.items()}
     try:
