@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import pytest
 from scenes import five_cars, tables
 
 from braid_controller.policy import BraidController
@@ -31,3 +32,25 @@ def test_factored_core_fits_the_budget_and_takes_the_most_relevant_first():
 
     # sampling takes the ego and the seven most relevant, in index order
     assert sampled_core([9, 3, 1, 7, 2, 8, 6, 5, 4], 0) == [0, 1, 2, 3, 6, 7, 8, 9]
+
+
+def test_the_plan_says_how_each_decision_is_formed():
+    from braid_controller.budget import Budget, fits_budget, sample_size
+
+    _, o = five_cars()
+    ctl = BraidController(8.0, 0.7)
+    agents, k, tab = tables(o, ctl)
+    plan = Budget().plan(tab)  # 2 x 6^4 = 2,592 rollouts: exact at the default
+    assert plan.method == "exact" and plan.exact and plan.core == (0, 1, 2, 3, 4)
+    sampled = Budget(rollout_budget=1000).plan(tab)  # five cars <= eight: everyone sampled
+    assert sampled.method == "sample" and not sampled.exact
+    assert sampled.core == (0, 1, 2, 3, 4) and sampled.draws == sample_size(tab.sizes, 1000)
+    fac = Budget(rollout_budget=432, approximation="factored").plan(tab)
+    assert fac.method == "factored" and fac.draws is None and len(fac.core) == 4
+    assert fits_budget([tab.sizes[j] for j in fac.core], 432)
+    pair = Budget().plan(tab.subset([0, 1]))
+    assert pair.method == "pair" and pair.exact
+    with pytest.raises(ValueError, match="approximation"):
+        Budget(approximation="guess")
+    with pytest.raises(ValueError, match="rollout_budget"):
+        Budget(rollout_budget=1)
