@@ -31,6 +31,12 @@ class RunResult:
     timing: dict = field(default_factory=dict, compare=False, repr=False)
     #: every vehicle seen: its movement id ("" when its route does not cross the junction)
     movement_of: dict = field(default_factory=dict)
+    #: trips not finished at the end, in the network: vehicle -> (due time s, SUMO's
+    #: time loss so far s, wait to enter s, route edges)
+    unfinished: dict = field(default_factory=dict)
+    #: vehicles due but not inserted at the end: vehicle -> (due time s, wait so far s,
+    #: route edges)
+    waiting: dict = field(default_factory=dict)
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, RunResult):
@@ -45,6 +51,8 @@ class RunResult:
             "inputs",
             "end_time",
             "movement_of",
+            "unfinished",
+            "waiting",
         )
         return all(getattr(self, k) == getattr(other, k) for k in same) and (
             self.trajectories.equals(other.trajectories)

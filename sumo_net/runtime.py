@@ -79,6 +79,7 @@ def run(
     with SumoSession(junction.net_path, cfg.options) as ses:
         fleet.insert(ses)
         t, timeout = loop.run(ses, fleet, cfg)
+        unfinished, waiting = ses.unfinished()
     return RunResult(
         trajectories=loop.recorder.table(),
         depart_time=fleet.depart_time,
@@ -92,6 +93,8 @@ def run(
         wall_time=time.perf_counter() - wall0,
         timing=loop.recorder.timing(),
         movement_of=fleet.movement_of,
+        unfinished=unfinished,
+        waiting=waiting,
     )
 
 

@@ -319,6 +319,23 @@ class SumoSession:
         """Vehicles in the network plus those still waiting to be inserted."""
         return int(self._api.simulation.getMinExpectedNumber())
 
+    def unfinished(self) -> tuple[dict, dict]:
+        """The trips not finished now, as SUMO counts them: per vehicle in the
+        network (due time s, time loss so far s, wait to enter s, route edges),
+        and per vehicle due but still waiting to be inserted (due time s, wait
+        so far s, route edges). Due times are SUMO's intended departures."""
+        v, now = self._api.vehicle, float(self._api.simulation.getTime())
+        running = {}
+        for vid in v.getIDList():
+            wait = float(v.getDepartDelay(vid))
+            due = float(v.getDeparture(vid)) - wait
+            running[vid] = (due, float(v.getTimeLoss(vid)), wait, tuple(v.getRoute(vid)))
+        waiting = {}
+        for vid in self._api.simulation.getPendingVehicles():
+            wait = float(v.getDepartDelay(vid))
+            waiting[vid] = (now - wait, wait, tuple(v.getRoute(vid)))
+        return running, waiting
+
     def collisions(self) -> list[tuple[str, str]]:
         """SUMO's collision records of the last step as (collider, victim) ids
         (SUMO repeats a record every step an overlap lasts)."""

@@ -187,11 +187,7 @@ def _print_measures(m: dict, row: dict | None = None) -> None:
         f"  throughput             : {f('throughput_veh_h', '.0f')} veh/h "
         f"(demand {f('demand_veh_h', '.0f')} veh/h)"
     )
-    print(
-        f"  delay                  : mean {f('delay_mean_s')} s, p95 {f('delay_p95_s')} s, "
-        f"LOS {m.get('los') or 'n/a'}; with the wait to enter {f('control_delay_mean_s')} s, "
-        f"LOS {m.get('los_control') or 'n/a'}"
-    )
+    _print_delays(m, f)
     queues = ", ".join(
         f"{k.split('.', 1)[1]} {v:.0f}" for k, v in m.items() if k.startswith("queue_max.")
     )
@@ -226,6 +222,36 @@ def _print_measures(m: dict, row: dict | None = None) -> None:
             f"{row['vehicles_modelled_max']}; {row['approximate_decisions']} of "
             f"{row['decisions']} decisions approximate (over the rollout budget; "
             "per decision: decisions.csv)"
+        )
+
+
+def _print_delays(m: dict, f) -> None:
+    """SUMO's delay of the arrived, the control delay of every vehicle due,
+    per approach, and the saturation flag (``f`` formats a measure)."""
+    print(
+        f"  delay (SUMO timeLoss)  : the {m['vehicles_arrived']} arrived: mean "
+        f"{f('delay_mean_s')} s, p95 {f('delay_p95_s')} s, LOS {m.get('los') or 'n/a'}"
+    )
+    print(
+        f"  control delay          : all {m.get('vehicles_due', 0)} due in the window "
+        f"({m.get('vehicles_due_unfinished', 0)} not arrived, counted to the end): mean "
+        f"{f('control_delay_mean_s')} s, p95 {f('control_delay_p95_s')} s, "
+        f"LOS {m.get('los_control') or 'n/a'} (worst approach "
+        f"{m.get('worst_approach') or 'n/a'}: LOS {m.get('los_control_worst') or 'n/a'})"
+    )
+    for e in sorted({k.split(".")[1] for k in m if k.startswith("approach.")}):
+        p = f"approach.{e}."
+        print(
+            f"    {e:<20} : {f(p + 'demand_veh_h', '.0f')} veh/h due, "
+            f"{f(p + 'throughput_veh_h', '.0f')} served, delay {f(p + 'control_delay_mean_s')} s, "
+            f"LOS {m.get(p + 'los_control') or 'n/a'}, {m.get(p + 'waiting_end', 0)} waiting"
+            + (", SATURATED" if m.get(p + "saturated") else "")
+        )
+    if m.get("saturated"):
+        print(
+            f"  SATURATED              : vehicles due and not yet arrived grew by "
+            f"{f('backlog_growth_veh', '.0f')} over the window; the junction serves less "
+            "than the demand (its delays are lower bounds)"
         )
 
 

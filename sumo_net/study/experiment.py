@@ -34,10 +34,11 @@ from ..runtime import Progress, RunConfig, run
 from ..session import SessionOptions
 from ..specs import SumoNative, VehicleSpec, VehicleType
 from .conditions import Condition, VehicleContext, condition
-from .measures import RunRecord, Window, measures, read_ssm, read_tripinfo
+from .measures import RunRecord, measures, read_ssm, read_tripinfo
 from .networks import junction_of
 from .scenario import Experiment
 from .scenario_types import Setup, VehicleTypeSpec
+from .window import Window
 
 #: Controller statistics summed over an experiment's vehicles, and their row column.
 SUMMED_STATS = {
@@ -358,7 +359,6 @@ def _run(
         approaches=len({f.origin for f in setup.flows}),
         decision_times_ms=times,
         decisions=cols["decisions"],
-        due=[(v.id, v.depart) for v in ours],
     )
     m = measures(record)
     out.row.update(_row_of(exp, res, j, cols))

@@ -22,35 +22,11 @@ from ..collisions import KINDS
 from ..junction import Junction
 from ..result import RunResult
 from ..session import SSM_THRESHOLDS
+from .delays import approach_measures, delay_measures, trip_delays
+from .window import Window, level_of_service
 
-#: HCM level of service by control delay (s/veh): the upper bound of each letter.
-LOS_BOUNDS = (("A", 10.0), ("B", 15.0), ("C", 25.0), ("D", 35.0), ("E", 50.0))
 #: A vehicle slower than this (m/s) before the junction is queued.
 QUEUE_SPEED = 0.1
-
-
-def level_of_service(delay: float) -> str:
-    """HCM level of service of a control delay (s/veh): A <= 10, B <= 15,
-    C <= 25, D <= 35, E <= 50, F above; "" when the delay is unknown."""
-    if not math.isfinite(delay):
-        return ""
-    return next((letter for letter, hi in LOS_BOUNDS if delay <= hi), "F")
-
-
-@dataclass(frozen=True)
-class Window:
-    """The measurement window (``start``, ``end``] in s of run time; a window
-    that starts at 0 includes 0 (a one-shot experiment's whole run)."""
-
-    start: float
-    end: float
-
-    @property
-    def duration(self) -> float:
-        return self.end - self.start
-
-    def holds(self, t: float) -> bool:
-        return (self.start < t or t == self.start == 0.0) and t <= self.end
 
 
 def read_tripinfo(path: Path) -> pd.DataFrame:
@@ -166,8 +142,7 @@ class RunRecord:
     ``ssm`` tables (None when the SSM device was not on), ``drivers`` (vehicle
     id -> "braid:<condition>" or "sumo:<model>"), the ``demand_veh_h`` offered
     during the window over ``approaches`` approach edges, the braid decisions'
-    wall times (ms) and count, and ``due``: (id, due time s) of the demand
-    vehicles we drew, to count those still waiting to enter at the end."""
+    wall times (ms) and count."""
 
     result: RunResult
     junction: Junction
@@ -179,7 +154,6 @@ class RunRecord:
     approaches: int
     decision_times_ms: Iterable[float] = ()
     decisions: int = 0
-    due: Iterable[tuple[str, float]] = ()
 
 
 def measures(rec: RunRecord) -> dict:
@@ -203,11 +177,12 @@ def measures(rec: RunRecord) -> dict:
         "in_network_end": len(result.depart_time) - len(result.arrival_time),
     }
     out.update(_delays(rec.tripinfo, arrived))
-    out["waiting_to_enter_end"] = sum(
-        1 for vid, t in rec.due if t <= result.end_time and vid not in result.depart_time
-    )
+    trips = trip_delays(result, rec.junction, rec.tripinfo)
+    out.update(delay_measures(trips, window))
+    out["waiting_to_enter_end"] = len(result.waiting)
     for e, q in queue_max(result, rec.junction, window).items():
         out[f"queue_max.{e}"] = q
+    out.update(approach_measures(trips, rec.junction, window))
     out.update(_safety(rec, n))
     kinds = [rec.drivers.get(v, "sumo") for v in result.depart_time]
     out["braid_vehicles"] = sum(k.startswith("braid") for k in kinds)
@@ -221,7 +196,10 @@ def measures(rec: RunRecord) -> dict:
 
 
 def _delays(tripinfo: pd.DataFrame, arrived: list[str]) -> dict:
-    """Delay measures of the vehicles that arrived in the window."""
+    """SUMO's own delay statistics of the vehicles that arrived in the window
+    (mean and p95 of ``timeLoss``, its LOS, the mean wait to enter): what
+    SUMO's tripinfo says. The control delay of every vehicle due in the window,
+    arrived or not, is :func:`~sumo_net.study.delays.delay_measures`."""
     out: dict = {}
     loss = tripinfo.timeLoss[tripinfo.id.isin(arrived)].to_numpy(dtype=float)
     out["delay_mean_s"] = float(loss.mean()) if len(loss) else math.nan
@@ -229,12 +207,6 @@ def _delays(tripinfo: pd.DataFrame, arrived: list[str]) -> dict:
     out["los"] = level_of_service(out["delay_mean_s"])
     wait = tripinfo.departDelay[tripinfo.id.isin(arrived)].to_numpy(dtype=float)
     out["depart_delay_mean_s"] = float(wait.mean()) if len(wait) else math.nan
-    # timeLoss starts at insertion: with queues reaching back to the network's
-    # edge, the wait to enter is delay too (the vehicles never inserted are in
-    # waiting_to_enter_end)
-    both = loss + wait if len(wait) == len(loss) else loss
-    out["control_delay_mean_s"] = float(both.mean()) if len(both) else math.nan
-    out["los_control"] = level_of_service(out["control_delay_mean_s"])
     return out
 
 

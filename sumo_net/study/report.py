@@ -246,6 +246,8 @@ DEMAND_MEANS = (
     "waiting_to_enter_end",
     "depart_delay_mean_s",
     "control_delay_mean_s",
+    "control_delay_p95_s",
+    "backlog_growth_veh",
     "collisions_per_1000.junction",
     "collisions_per_1000.rear_end",
     "collisions_per_1000.insertion",
@@ -258,9 +260,12 @@ DEMAND_MEANS = (
 def demand_summary(df: pd.DataFrame) -> pd.DataFrame:
     """Per condition and demand level (veh/h per approach; rows of runs with
     demand flows): runs, the means of :data:`DEMAND_MEANS` over the runs, the
-    level of service of the mean delay, the largest queue on any approach (mean
-    over runs) and the decision time p99 (ms, the largest over runs)."""
-    from .measures import level_of_service
+    level of service of the mean delays (the control delay's F when most runs
+    were saturated, as the HCM does when demand exceeds capacity), the runs
+    that were saturated, the worst approach's LOS over the runs, the largest
+    queue on any approach (mean over runs) and the decision time p99 (ms, the
+    largest over runs)."""
+    from .window import level_of_service
 
     if df.empty or "demand_veh_h" not in df or "throughput_veh_h" not in df:
         return pd.DataFrame()
@@ -276,7 +281,10 @@ def demand_summary(df: pd.DataFrame) -> pd.DataFrame:
         for c in DEMAND_MEANS:
             r[c] = float(g[c].astype(float).mean()) if c in g else math.nan
         r["los"] = level_of_service(r["delay_mean_s"])
-        r["los_control"] = level_of_service(r["control_delay_mean_s"])
+        r.update(_saturation(g))
+        r["los_control"] = (
+            "F" if 2 * r["saturated_runs"] > len(g) else level_of_service(r["control_delay_mean_s"])
+        )
         r["queue_max"] = float(g["queue_max"].astype(float).mean())
         p99 = g.get("decision_time_ms.p99")
         r["decision_time_ms.p99"] = float(p99.astype(float).max()) if p99 is not None else math.nan
@@ -288,23 +296,41 @@ def demand_summary(df: pd.DataFrame) -> pd.DataFrame:
     return out.reset_index(drop=True)
 
 
+def _saturation(g: pd.DataFrame) -> dict:
+    """Of one condition and demand level's runs: how many were saturated, and
+    the worst approach LOS among them (with its approach)."""
+    sat = g["saturated"] if "saturated" in g else pd.Series(dtype=object)
+    saturated = int(sat.map(lambda v: v is True or str(v).lower() == "true").sum())
+    worst, where = "", ""
+    if "los_control_worst" in g:
+        for los, e in zip(g["los_control_worst"], g.get("worst_approach", g.index), strict=True):
+            if isinstance(los, str) and los and los > worst:
+                worst, where = los, str(e)
+    return {"saturated_runs": saturated, "los_control_worst": worst, "worst_approach": where}
+
+
 def demand_markdown(summary: pd.DataFrame) -> str:
     def f(v: float, fmt: str = ".1f") -> str:
         return "n/a" if v != v else format(v, fmt)
 
     lines = [
-        "| condition | demand veh/h/approach | runs | throughput veh/h | delay mean (p95) s | "
-        "LOS | with the wait to enter: delay s, LOS | max queue | "
+        "| condition | demand veh/h/approach | runs | throughput veh/h | "
+        "control delay mean (p95) s, every vehicle due | LOS | worst approach LOS | "
+        "saturated runs | SUMO timeLoss of the arrived: mean (p95) s | max queue | "
         "left in (waiting to enter) | collisions /1000 junction, rear-end, insertion | "
         "SSM TTC<1.5 / PET<2 per 1000 | decision p99 ms |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in summary.to_dict("records"):
+        worst = r.get("los_control_worst") or "n/a"
+        if r.get("worst_approach"):
+            worst += f" ({r['worst_approach']})"
         lines.append(
             f"| {r['condition']} | {r['demand_veh_h_per_approach']:.0f} | {r['runs']} | "
-            f"{f(r['throughput_veh_h'], '.0f')} | {f(r['delay_mean_s'])} "
-            f"({f(r['delay_p95_s'])}) | {r['los'] or 'n/a'} | "
-            f"{f(r['control_delay_mean_s'])}, {r['los_control'] or 'n/a'} | {f(r['queue_max'])} | "
+            f"{f(r['throughput_veh_h'], '.0f')} | {f(r['control_delay_mean_s'])} "
+            f"({f(r.get('control_delay_p95_s', math.nan))}) | {r['los_control'] or 'n/a'} | "
+            f"{worst} | {r.get('saturated_runs', 0)} of {r['runs']} | "
+            f"{f(r['delay_mean_s'])} ({f(r['delay_p95_s'])}) | {f(r['queue_max'])} | "
             f"{f(r['in_network_end'])} ({f(r['waiting_to_enter_end'])}) | "
             f"{f(r['collisions_per_1000.junction'])}, "
             f"{f(r['collisions_per_1000.rear_end'])}, {f(r['collisions_per_1000.insertion'])} | "
@@ -323,7 +349,7 @@ def demand_figures(summary: pd.DataFrame, out: Path) -> list[Path]:
     import matplotlib.pyplot as plt
 
     panels = (
-        ("delay_mean_s", "mean delay (s/veh)"),
+        ("control_delay_mean_s", "control delay, every vehicle due (s/veh)"),
         ("throughput_veh_h", "throughput (veh/h)"),
         ("collisions_per_1000.junction", "junction collisions per 1000 veh"),
         ("ssm_ttc_per_1000", "SSM conflicts TTC < 1.5 s per 1000 veh"),
