@@ -25,6 +25,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -119,8 +120,7 @@ def choose_core(sizes: Sequence[int], ego: int, order: Sequence[int], budget: in
     return sorted(core)
 
 
-@dataclass(frozen=True)
-class Plan:
+class Plan(NamedTuple):  # a tuple: made once per decision, cheaper than a dataclass
     """How one decision's belief is formed: ``method`` ("alone", "pair",
     "exact", "sample" or "factored"), the ``core`` vehicles (indices into the
     option tables, the ego among them) whose joint braid is enumerated or

@@ -11,7 +11,7 @@ the core that is the exact computation).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -23,7 +23,7 @@ from .factored import factored_belief, pair_beliefs
 from .rollouts import AgentOptions, PathAtlas, option_tables
 
 
-@dataclass
+@dataclass(slots=True)
 class Inference:
     """The belief of one decision, per ego speed option (low, high): ``entropy``
     (nats), ``mass`` (collision-free mass, 1 - the option's collision mass) and,
@@ -52,12 +52,12 @@ def infer(
     config: BraidConfig,
     budget: Budget,
     atlas: PathAtlas | None = None,
-    seed: Sequence[int] = (0,),
+    seed: Callable[[], Sequence[int]] = lambda: (0,),
 ) -> Inference:
     """The :class:`Inference` of ``agents`` (the ego at index ``ego``) with braids
-    on the axis at ``angle`` (rad); ``atlas``: the junction's paths; ``seed``:
+    on the axis at ``angle`` (rad); ``atlas``: the junction's paths; ``seed()``:
     the stream a sampled decision draws from (reproducible per vehicle and
-    decision)."""
+    decision; called only when the decision samples)."""
     if len(agents) == 1:
         return _alone(len(agents[ego].speeds))
     tab = option_tables(
@@ -76,9 +76,9 @@ def infer(
         # two strands: the pair tables are the exact belief (B_2 is the integers),
         # without sorting crossings into words
         (bel,), classes, unclassified, count = pair_beliefs(tab, [1 - ego], a, delta, clustering)
-        h = tuple(entropy(bel[u], form) for u in range(tab.ego_speeds))
+        h = tuple([entropy(bel[u], form) for u in range(tab.ego_speeds)])
         return Inference(h, bel.sum(axis=1), plan, count, classes, unclassified, bel)
-    rng = None if plan.exact else np.random.default_rng(list(seed))
+    rng = None if plan.exact else np.random.default_rng(list(seed()))
     fb = factored_belief(
         tab,
         plan.core,

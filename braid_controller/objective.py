@@ -48,7 +48,8 @@ class BraidEntropy:
     name = "entropy"
 
     def cost(self, inference: Inference, w: float) -> tuple[float, ...]:
-        return tuple((1 - w) * h for h in inference.entropy)
+        k = 1 - w
+        return tuple([k * h for h in inference.entropy])
 
 
 @dataclass(frozen=True)
@@ -71,7 +72,8 @@ class CollisionRisk:
 
     def cost(self, inference: Inference, w: float) -> tuple[float, ...]:
         risk = 1.0 - inference.mass
-        return tuple(self.risk_weight * risk[u] for u in range(len(risk)))
+        lam = self.risk_weight
+        return tuple([lam * risk[u] for u in range(len(risk))])
 
 
 #: The paper's objective (Sec. V-B).
@@ -79,8 +81,13 @@ PAPER_OBJECTIVE: tuple[Term, ...] = (DistanceCost(), BraidEntropy())
 
 
 def total_cost(terms: Sequence[Term], inference: Inference, w: float) -> tuple[float, ...]:
-    """The objective per ego option: the terms' values added in order."""
-    total = terms[0].cost(inference, w)
+    """The objective per ego option: the terms' values added in order (the
+    first term's values, then each next one's added to them)."""
+    total = list(terms[0].cost(inference, w))
     for term in terms[1:]:
-        total = tuple(a + b for a, b in zip(total, term.cost(inference, w), strict=True))
-    return total
+        values = term.cost(inference, w)
+        if len(values) != len(total):
+            raise ValueError(f"term {term.name!r} gave {len(values)} values, not {len(total)}")
+        for u, v in enumerate(values):
+            total[u] += v
+    return tuple(total)

@@ -150,7 +150,7 @@ class BraidController:
             config=self.config,
             budget=self.recipe.budget,
             atlas=step_work(obs.scene).atlas,
-            seed=(zlib.crc32(obs.ego_id.encode()), self.counts.decisions),
+            seed=lambda: (zlib.crc32(obs.ego_id.encode()), self.counts.decisions),
         )
         choice = self._record(inf, len(agents))
         ms = (time.perf_counter() - t0) * 1e3
