@@ -87,6 +87,7 @@ class BraidController:
         its ``decision_log`` row (see :attr:`decision_log`)."""
         return {
             **asdict(self.counts),
+            "held": self._clock.held,
             "p_high": self.p_high,
             "vehicle": self._ego_id,
             "decision_time_ms": list(self.decision_times_ms),
@@ -102,7 +103,7 @@ class BraidController:
             pass  # hold the speed the junction was entered with
         elif self.w >= 1.0:
             self.command = self.v_high  # C_d alone: the desired speed
-        elif self._clock.due():
+        elif self._clock.due(obs, self.last):
             self.command = self.choose(obs)
         u = self.command
         for f in self._filters:

@@ -4,13 +4,29 @@ The paper decides every step before the junction and holds the speed a vehicle
 entered the junction with while it is in it (the execution zone). A
 :class:`Schedule` is that rule with its parameters; :class:`Clock` is one
 vehicle's count of the calls it could have decided on.
+
+A schedule may also decide **when it matters** (``hold_max`` > 0, the
+real-traffic condition): a vehicle then keeps its command between decisions
+while its situation is unchanged, and decides at once when it changes. Its
+situation (:func:`situation`) is which other vehicles can still meet it (not
+behind it on its own approach lane, not past the junction box), which of their
+paths are revealed, which of them stand or move, and its own zone; besides, it
+decides every step while its chosen option's collision mass exceeds
+``hold_risk``, and at least every ``hold_max`` s. The command filters (stop
+line, safe following speed) still run every step on the held command.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
+from .decision import Decision, risk_of
 from .observation import EXECUTION, Observation
+from .step_work import step_work
+
+#: Below this speed (m/s) another vehicle counts as standing in a situation.
+STANDING = 0.5
 
 
 @dataclass(frozen=True)
@@ -20,14 +36,31 @@ class Schedule:
         junction).
     decision_period: decide every this many calls (simulation steps), holding
         the speed in between (1: every 0.1 s step, the prototype's choice).
+    hold_max: s; above 0, decide only when the situation changed, the last
+        decision was risky, or this long has passed (0: on every due call, the
+        paper).
+    hold_risk: with ``hold_max``, decide every due call while the chosen
+        option's collision mass exceeds this.
+    hold_near: m; with ``hold_max``, decide every due call from this far before
+        the junction entry on (where the stop line acts on a fresh risk), and in
+        the box.
     """
 
     decide_in_box: bool = False
     decision_period: int = 1
+    hold_max: float = 0.0
+    hold_risk: float = 0.05
+    hold_near: float = 0.0
 
     def __post_init__(self) -> None:
         if not (isinstance(self.decision_period, int) and self.decision_period >= 1):
             raise ValueError("Schedule: decision_period must be an integer >= 1 (steps)")
+        if not (math.isfinite(self.hold_max) and self.hold_max >= 0):
+            raise ValueError("Schedule: hold_max must be >= 0 (s)")
+        if not 0.0 <= self.hold_risk <= 1.0:
+            raise ValueError("Schedule: hold_risk must be in [0, 1]")
+        if not (math.isfinite(self.hold_near) and self.hold_near >= 0):
+            raise ValueError("Schedule: hold_near must be >= 0 (m)")
 
     def holds(self, obs: Observation) -> bool:
         """Whether the ego keeps the speed it entered the junction with."""
@@ -35,18 +68,77 @@ class Schedule:
 
     def clock(self) -> Clock:
         """A new vehicle's clock."""
-        return Clock(self.decision_period)
+        return Clock(self)
 
 
 class Clock:
-    """One vehicle's decision clock: every ``period``-th call is due, the first
-    one included."""
+    """One vehicle's decision clock: every ``decision_period``-th call is due,
+    the first one included; with ``hold_max`` a due call decides only when it
+    matters (see the module)."""
 
-    def __init__(self, period: int) -> None:
-        self.period = period
+    def __init__(self, schedule: Schedule) -> None:
+        self.period = schedule.decision_period
+        self.hold_max = schedule.hold_max
+        self.hold_risk = schedule.hold_risk
+        self.hold_near = schedule.hold_near
         self.calls = 0
+        self.decided_at = -math.inf
+        self.seen: tuple | None = None
+        self.held = 0  # due calls on which the command was kept
 
-    def due(self) -> bool:
-        """Count a call; whether the vehicle decides on it."""
+    def due(self, obs: Observation | None = None, last: Decision | None = None) -> bool:
+        """Count a call; whether the vehicle decides on it (``obs`` and the
+        ``last`` decision are needed only with ``hold_max``)."""
         self.calls += 1
-        return (self.calls - 1) % self.period == 0
+        if (self.calls - 1) % self.period != 0:
+            return False
+        if self.hold_max <= 0.0:
+            return True
+        now = situation(obs)
+        k = obs.ego
+        near = obs.s[k] >= obs.movements[obs.own_movement].entry_s - self.hold_near
+        if (
+            last is None
+            or near
+            or now != self.seen
+            or risk_of(last) > self.hold_risk
+            or obs.time - self.decided_at >= self.hold_max - 1e-9
+        ):
+            self.seen, self.decided_at = now, obs.time
+            return True
+        self.held += 1
+        return False
+
+
+def situation(obs: Observation) -> tuple:
+    """What a held command depends on, as a hashable value: the ego's zone and,
+    per other vehicle that can still meet it, its id, its revealed movement and
+    whether it moves."""
+    ids, s, zone, known, moving, exits = step_work(obs.scene).memo(
+        "situation", lambda: _step_lists(obs.scene)
+    )
+    k = obs.ego
+    lane, s_me = obs.approach[k], s[k]
+    out = [zone[k]]
+    for j, vid in enumerate(ids):
+        if j == k or s[j] != s[j]:  # the ego, or no path through the junction (NaN)
+            continue
+        m = known[j]
+        if m >= 0 and s[j] > exits[m]:
+            continue  # past the junction box
+        if zone[j] < EXECUTION and obs.approach[j] == lane and s[j] < s_me:
+            continue  # behind the ego on its own approach lane
+        out.append((vid, m, moving[j]))
+    return tuple(out)
+
+
+def _step_lists(scene) -> tuple:
+    """The scene as plain lists, once per step for every ego's situation."""
+    return (
+        scene.ids,
+        scene.s.tolist(),
+        scene.zone.tolist(),
+        scene.known_movement.tolist(),
+        (scene.speed >= STANDING).tolist(),
+        [m.exit_s for m in scene.movements],
+    )

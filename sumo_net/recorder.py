@@ -1,19 +1,28 @@
 """What a run records: the trajectory table and the per-step timings.
 
 Each step appends one tuple of references to the arrays the loop already made
-(no copies, one list append), and the table is assembled once at the end: at a
-few vehicles per step this costs far less than writing into preallocated
+(no copies, one list append), and the table is assembled from them at the end:
+at a few vehicles per step this costs far less than writing into preallocated
 columns (seven slice assignments, ~5 us per step on the benchmark machine).
+With a ``spool`` file the steps are assembled and written to it every
+``chunk_steps`` steps instead, so that a long run's memory does not grow with
+its duration (:mod:`sumo_net.spool`).
 """
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pandas as pd
+
+from .spool import Spool
 
 #: The trajectory table's columns (units: s, m, rad CCW from east, m/s, m, zone
 #: code as in braid_controller.observation, m/s).
 COLUMNS = ("time", "vehicle", "x", "y", "heading", "speed", "s", "zone", "command")
+#: Column types a spooled table is read back with.
+TYPES = {"vehicle": str, "zone": np.int8}
 
 
 class Recorder:
@@ -24,8 +33,12 @@ class Recorder:
     step).
     """
 
-    def __init__(self, trajectories: bool = True) -> None:
+    def __init__(
+        self, trajectories: bool = True, spool: Path | None = None, chunk_steps: int = 2000
+    ) -> None:
         self.enabled = trajectories
+        self.spool = Spool(spool, TYPES) if (trajectories and spool is not None) else None
+        self.chunk_steps = chunk_steps
         self._steps: list[tuple] = []
         self._timing: list[tuple[float, float]] = []
         self._names: list[str] = []
@@ -56,6 +69,9 @@ class Recorder:
         headings rad, speeds m/s, arc lengths m, zones)."""
         if self.enabled:
             self._steps.append((t, codes, pos, heading, speed, s, zone, command))
+            if self.spool is not None and len(self._steps) >= self.chunk_steps:
+                self.spool.append(self._frame(self._steps))
+                self._steps = []
 
     def time_step(self, sumo_step: float, loop: float) -> None:
         """Wall times (s) of one step: SUMO's simulationStep and the loop's own work."""
@@ -67,12 +83,20 @@ class Recorder:
 
     def table(self) -> pd.DataFrame:
         """The trajectory table (columns :data:`COLUMNS`), rows in step order and,
-        within a step, in order of departure."""
-        if not self._steps:
+        within a step, in order of departure; with a spool, the rest is written
+        to it, the file closed, and the table returned is empty."""
+        if self.spool is not None:
+            self.spool.append(self._frame(self._steps))
+            self._steps = []
+            self.spool.close()
+        return self._frame(self._steps)
+
+    def _frame(self, steps: list[tuple]) -> pd.DataFrame:
+        if not steps:
             return pd.DataFrame({c: np.array([], dtype=float) for c in COLUMNS}).astype(
                 {"vehicle": object, "zone": np.int8}
             )
-        t, codes, pos, heading, speed, s, zone, command = zip(*self._steps, strict=True)
+        t, codes, pos, heading, speed, s, zone, command = zip(*steps, strict=True)
         pos_all = np.concatenate(pos)
         names = np.array(self._names, dtype=object)
         return pd.DataFrame(

@@ -3,12 +3,16 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
 from .collisions import Collision
+from .recorder import TYPES
+from .spool import read_chunks
 
 
 @dataclass(eq=False, kw_only=True)
@@ -37,6 +41,9 @@ class RunResult:
     #: vehicles due but not inserted at the end: vehicle -> (due time s, wait so far s,
     #: route edges)
     waiting: dict = field(default_factory=dict)
+    #: where the trajectory table was streamed (then ``trajectories`` is empty; read
+    #: it with :meth:`trajectory_chunks` or :meth:`load_trajectories`)
+    trajectory_file: Path | None = field(default=None, compare=False)
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, RunResult):
@@ -59,6 +66,21 @@ class RunResult:
         )
 
     __hash__ = None  # type: ignore[assignment]
+
+    def trajectory_chunks(self) -> Iterator[pd.DataFrame]:
+        """The trajectory table in chunks, in step order (one chunk when it is in
+        memory): what measures over a long run read."""
+        if self.trajectory_file is None:
+            yield self.trajectories
+        else:
+            yield from read_chunks(self.trajectory_file, TYPES)
+
+    def load_trajectories(self) -> pd.DataFrame:
+        """The whole trajectory table (read back from its file when streamed)."""
+        if self.trajectory_file is None:
+            return self.trajectories
+        chunks = list(self.trajectory_chunks())
+        return pd.concat(chunks, ignore_index=True) if chunks else self.trajectories
 
     @property
     def collided(self) -> bool:
@@ -93,7 +115,7 @@ class RunResult:
         is held at it; after its last (it arrived) it drives on along its last
         heading at its last speed, as it would off the network (the same rule the
         rollouts use), so that braids of the executed run are defined throughout."""
-        t = self.trajectories
+        t = self.load_trajectories()
         groups = list(t.groupby("vehicle", sort=False))  # in order of departure
         ids = [vid for vid, _ in groups]
         times = np.unique(t.time.to_numpy())

@@ -22,6 +22,7 @@ import math
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -53,6 +54,9 @@ class RunConfig:
     end_time: float | None = None
     progress: Progress | None = None
     progress_every: float = 2.0
+    #: stream the trajectory table to this file in chunks instead of keeping it
+    #: in memory (RunResult.trajectory_file; long runs)
+    spool: Path | None = None
 
 
 def run(
@@ -75,7 +79,7 @@ def run(
     fleet = Fleet(junction, vehicles, controller_factory)
     dt = float(cfg.options.step_length)
     wall0 = time.perf_counter()
-    loop = _Loop(junction, dt, Recorder(cfg.record_trajectories))
+    loop = _Loop(junction, dt, Recorder(cfg.record_trajectories, cfg.spool))
     with SumoSession(junction.net_path, cfg.options) as ses:
         fleet.insert(ses)
         t, timeout = loop.run(ses, fleet, cfg)
@@ -95,6 +99,7 @@ def run(
         movement_of=fleet.movement_of,
         unfinished=unfinished,
         waiting=waiting,
+        trajectory_file=cfg.spool if loop.recorder.spool is not None else None,
     )
 
 

@@ -64,6 +64,8 @@ def logged_run(exp, condition: str) -> tuple[pd.DataFrame, list]:
         BraidController.choose = real
     if out.failed:
         raise SystemExit(out.row["error"])
+    if out.result.trajectory_file is not None:  # a streamed table: not needed here
+        out.result.trajectory_file.unlink(missing_ok=True)
     return pd.DataFrame(log), out.result.collisions
 
 

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import NetworkError
+from ..spool import Spool
 from . import conditions
 from .networks import check_network
 from .scenario import Scenario, ScenarioError, load_scenario
@@ -103,6 +104,31 @@ def _write_table(df, path: Path, parquet: bool) -> Path:
     return path
 
 
+def _write_trajectories(res, drivers: dict, path: Path, parquet: bool) -> Path:
+    """The run's trajectory table with the controller of every vehicle, chunk by
+    chunk when the run streamed it."""
+    chunks = [
+        t.assign(controller=t.vehicle.map(drivers).fillna("sumo:driver"))
+        for t in ([res.trajectories] if res.trajectory_file is None else [])
+    ]
+    if res.trajectory_file is None or not res.trajectory_file.is_file():
+        empty = res.trajectories.assign(controller=res.trajectories.vehicle)
+        return _write_table(chunks[0] if chunks else empty, path, parquet)
+    path = path.with_suffix(".parquet" if parquet else ".csv")
+    tmp = path.with_name(f".tmp-{path.name}")
+    spool = Spool(tmp) if parquet else None
+    for k, t in enumerate(res.trajectory_chunks()):
+        chunk = t.assign(controller=t.vehicle.map(drivers).fillna("sumo:driver"))
+        if spool is not None:
+            spool.append(chunk)
+        else:
+            chunk.to_csv(tmp, mode="a" if k else "w", header=not k, index=False)
+    if spool is not None:
+        spool.close()
+    os.replace(tmp, path)
+    return path
+
+
 def cmd_run(args) -> int:
     from .experiment import measures_json, run_experiment
     from .report import spacetime_figure
@@ -134,18 +160,19 @@ def cmd_run(args) -> int:
     res, j = outcome.result, outcome.junction
     parquet = exp.setup.outputs["parquet"]
     out.mkdir(parents=True, exist_ok=True)
-    traj = res.trajectories.assign(
-        controller=res.trajectories.vehicle.map(outcome.drivers).fillna("sumo:driver")
-    )
-    wrote = [_write_table(traj, out / "trajectories", parquet)]
-    for name, table in outcome.tables.items():
-        wrote.append(_write_table(table, out / name, parquet))
-    write_atomic(out / "measures.json", measures_json(outcome))
-    wrote.append(out / "measures.json")
-    print(f"{sc.name} experiment {args.index}/{sc.size} under {cond} (seed {exp.seed})")
-    if exp.vehicles:
-        wrote.append(spacetime_figure(res, j, exp.vehicles[0].id, out / "spacetime.png"))
-        _print_one_shot(exp, res, row)
+    try:
+        wrote = [_write_trajectories(res, outcome.drivers, out / "trajectories", parquet)]
+        for name, table in outcome.tables.items():
+            wrote.append(_write_table(table, out / name, parquet))
+        write_atomic(out / "measures.json", measures_json(outcome))
+        wrote.append(out / "measures.json")
+        print(f"{sc.name} experiment {args.index}/{sc.size} under {cond} (seed {exp.seed})")
+        if exp.vehicles:
+            wrote.append(spacetime_figure(res, j, exp.vehicles[0].id, out / "spacetime.png"))
+            _print_one_shot(exp, res, row)
+    finally:
+        if res.trajectory_file is not None:  # the streamed table, kept for this command
+            res.trajectory_file.unlink(missing_ok=True)
     if exp.setup.has_demand:
         _print_measures(outcome.measures, row)
     print(f"  wrote                  : {', '.join(str(p) for p in wrote)}")

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import shutil
 import tempfile
 import time
@@ -33,6 +34,7 @@ from ..result import RunResult
 from ..runtime import Progress, RunConfig, run
 from ..session import SessionOptions
 from ..specs import SumoNative, VehicleSpec, VehicleType
+from ..spool import spool_suffix
 from .conditions import Condition, VehicleContext, condition
 from .measures import RunRecord, measures, read_ssm, read_tripinfo
 from .networks import junction_of
@@ -47,6 +49,7 @@ SUMMED_STATS = {
     "unclassified": "unclassified_rollouts",
     "rollouts": "rollouts",
     "approximate": "approximate_decisions",
+    "held": "held_decisions",  # due calls on which a schedule kept the command
 }
 #: SUMO outputs a run can keep (file names in its output folder).
 OUTPUT_FILES = {"fcd": "fcd.xml", "tripinfo": "tripinfo.xml", "ssm": "ssm.xml"}
@@ -193,7 +196,7 @@ def executed_braid(result: RunResult, junction: Junction, ego_id: str, tilt: flo
     """Braid word of the executed joint trajectory (:meth:`RunResult.joint_xy`)
     from ``ego_id``'s perspective: its approach's lateral axis, tilted like the
     controller's."""
-    if result.trajectories.empty or not result.movement_of.get(ego_id):
+    if not result.movement_of.get(ego_id) or result.load_trajectories().empty:
         return ""
     _, _, xy = result.joint_xy()
     ego = junction.movement_by_id(result.movement_id(ego_id))
@@ -281,7 +284,9 @@ def run_experiment(
 ) -> Outcome:
     """Run one experiment and return its :class:`Outcome`. A SUMO or controller
     failure is recorded in the row's ``error``; it does not raise (an interrupt
-    does, after SUMO is closed)."""
+    does, after SUMO is closed). With ``keep_result`` and demand, the streamed
+    trajectory table is kept in a temporary file (``result.trajectory_file``)
+    that the caller removes."""
     row = _inputs(exp, condition_name)
     out = Outcome(row)
     t0 = time.perf_counter()
@@ -365,10 +370,16 @@ def _run(
     out.row.update(m)
     out.measures = m
     if exp.scenario.trajectories:  # stored beside the row by the sweep (outputs.trajectories)
-        out.trajectories = res.trajectories
+        out.trajectories = res.load_trajectories()
     if keep_result:
         out.result, out.junction, out.drivers = res, j, labels
         out.tables = _tables(tripinfo, conflicts, labels, every)
+        if res.trajectory_file is not None:  # keep the streamed table past the work dir
+            suffix = res.trajectory_file.suffix
+            fd, kept = tempfile.mkstemp(prefix="bj-trajectories-", suffix=suffix)
+            os.close(fd)
+            shutil.move(str(res.trajectory_file), kept)
+            res.trajectory_file = Path(kept)
 
 
 def _run_config(
@@ -399,6 +410,9 @@ def _run_config(
         record_trajectories=True,
         end_time=window_end if setup.has_demand else None,
         progress=progress,
+        # runs with demand stream their trajectories to disk: memory that does not
+        # grow with the duration
+        spool=work / f"trajectories{spool_suffix()}" if setup.has_demand else None,
     )
 
 

@@ -97,41 +97,50 @@ def _pairs(df: pd.DataFrame, mask: pd.Series) -> int:
 
 def queue_max(result: RunResult, junction: Junction, window: Window) -> dict[str, float]:
     """Per approach edge: the most vehicles queued at once (slower than
-    :data:`QUEUE_SPEED` before the junction) during the window."""
-    t = result.trajectories
+    :data:`QUEUE_SPEED` before the junction) during the window. Read chunk by
+    chunk (a step is never split between chunks)."""
     out = {e: 0.0 for e in junction.approach_edges}
-    if t.empty:
-        return out
     by_id = {m.id: m for m in junction.movements}
-    mv = t.vehicle.map(result.movement_of).map(by_id)
-    has = mv.notna()
-    t, mv = t[has], mv[has]
-    entry = mv.map(lambda m: m.entry_s).astype(float)
-    edge = mv.map(lambda m: m.from_edge)
-    q = (t.speed < QUEUE_SPEED) & (t.s < entry) & (t.time > window.start) & (t.time <= window.end)
-    if q.any():
-        counts = pd.DataFrame({"time": t.time[q], "edge": edge[q]}).groupby(["edge", "time"]).size()
-        for e, n in counts.groupby(level=0).max().items():
-            out[e] = float(n)
+    entry_of = {v: by_id[m].entry_s for v, m in result.movement_of.items() if m in by_id}
+    edge_of = {v: by_id[m].from_edge for v, m in result.movement_of.items() if m in by_id}
+    for t in result.trajectory_chunks():
+        if t.empty:
+            continue
+        entry = t.vehicle.map(entry_of)
+        has = entry.notna()
+        t, entry = t[has], entry[has].astype(float)
+        q = (t.speed < QUEUE_SPEED) & (t.s < entry)
+        q &= (t.time > window.start) & (t.time <= window.end)
+        if q.any():
+            edge = t.vehicle[q].map(edge_of)
+            counts = pd.DataFrame({"time": t.time[q], "edge": edge}).groupby(["edge", "time"])
+            counts = counts.size()
+            for e, n in counts.groupby(level=0).max().items():
+                out[e] = max(out.get(e, 0.0), float(n))
     return out
 
 
 def junction_exit_times(result: RunResult, junction: Junction) -> dict[str, float]:
     """Per vehicle with a movement: time (s) from its departure until its rear
     has left the junction box (front at exit_s + its length: a measure that does
-    not depend on how long the exit edge is); NaN if it never did."""
-    t = result.trajectories
-    out: dict[str, float] = {}
-    if t.empty:
-        return out
+    not depend on how long the exit edge is); NaN if it never did. Read chunk by
+    chunk (in step order, so a vehicle's first such sample is in its first chunk
+    that has one)."""
     by_id = {m.id: m for m in junction.movements}
     length = result.inputs.get("vehicle_length", 4.7)
-    for vid, d in t.groupby("vehicle", sort=False):
-        m = by_id.get(result.movement_of.get(vid, ""))
-        if m is None:
+    past_of = {v: by_id[m].exit_s + length for v, m in result.movement_of.items() if m in by_id}
+    out: dict[str, float] = {}
+    for t in result.trajectory_chunks():
+        if t.empty:
             continue
-        past = d.time[d.s >= m.exit_s + length]
-        out[vid] = float(past.iloc[0] - result.depart_time[vid]) if len(past) else math.nan
+        threshold = t.vehicle.map(past_of)
+        has = threshold.notna()
+        for vid in t.vehicle[has].unique():
+            out.setdefault(vid, math.nan)
+        hit = t[has & (t.s >= threshold)]
+        for vid, first in hit.groupby("vehicle", sort=False).time.first().items():
+            if math.isnan(out[vid]):
+                out[vid] = float(first - result.depart_time[vid])
     return out
 
 

@@ -200,7 +200,7 @@ def spacetime_figure(result, junction, ego_id: str, path: Path, tilt: float = 1e
 
     from braid_controller.braids import BraidError, crossing_words
 
-    t = result.trajectories
+    t = result.load_trajectories()
     ego = junction.movement_by_id(result.movement_id(ego_id))
     ang = ego.projection_angle + tilt
     c, s = math.cos(ang), math.sin(ang)
