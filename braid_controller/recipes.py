@@ -182,7 +182,7 @@ BRAID_CONDITIONS: dict[str, Recipe] = {
         description="braid inference as C2 for real traffic (not in the paper): car-following "
         "rollouts, a collision-risk term, a stop line when both speeds are risky, "
         "re-deciding inside the junction, never above a safe following speed",
-        schedule=Schedule(decide_in_box=True, hold_max=1.0),
+        schedule=Schedule(decide_in_box=True),
         modelling=Modelling(interaction="always", follow_in_rollouts=True),
         terms=(*PAPER_OBJECTIVE, CollisionRisk(risk_weight=1.0)),
         filters=(StopLine(stop_risk=0.6), FollowCap()),
