@@ -88,7 +88,12 @@ def classes_of(cw: CrossingWords, clustering: bool = True) -> Classes:
 # a dict lookup is cheaper than a numpy pass per letter.
 _WORD_ID: dict[int, dict[bytes, int]] = {}
 _BRAIDS: dict[tuple, int] = {}
-_MEMO_MAX = 200_000
+#: The memo is cleared beyond this many braids: a braid's key is its Dynnikov
+#: coordinates (a tuple of 2n ints, ~0.4 KB with its word), and at 200,000 the
+#: memo alone took ~90 MB in a C2 flow at 600 veh/h per approach, what made an
+#: hour's run take 25 % more memory than ten minutes'. Small scenes repeat a few
+#: hundred words; flows rarely repeat a word across decisions.
+_MEMO_MAX = 20_000
 #: Up to this many distinct words a decision uses the memo (A/B against 64 on
 #: tools/bench_scale.py and bench_decision.py: 512 was as fast or faster at every k).
 SMALL = 512

@@ -59,12 +59,7 @@ def test_a_streamed_run_measures_what_an_in_memory_run_measures(tmp_path, monkey
     exp = sc.experiment(0)
     exp = replace(exp, setup=replace(exp.setup, warmup=10.0, duration=60.0))
     streamed = experiment.run_experiment(exp, "SUMO-priority")
-    real = experiment._run_config
-
-    def in_memory(*args, **kw):
-        return replace(real(*args, **kw), spool=None)
-
-    monkeypatch.setattr(experiment, "_run_config", in_memory)
+    monkeypatch.setattr(experiment, "STREAM_TRAJECTORIES", False)
     whole = experiment.run_experiment(exp, "SUMO-priority")
     assert not streamed.failed and not whole.failed
     skip = {"wall_time"}

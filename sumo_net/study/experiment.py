@@ -51,6 +51,9 @@ SUMMED_STATS = {
     "approximate": "approximate_decisions",
     "held": "held_decisions",  # due calls on which a schedule kept the command
 }
+#: Runs with demand stream their trajectory table to disk (False: keep it in
+#: memory, as one-shot experiments do).
+STREAM_TRAJECTORIES = True
 #: SUMO outputs a run can keep (file names in its output folder).
 OUTPUT_FILES = {"fcd": "fcd.xml", "tripinfo": "tripinfo.xml", "ssm": "ssm.xml"}
 
@@ -412,7 +415,9 @@ def _run_config(
         progress=progress,
         # runs with demand stream their trajectories to disk: memory that does not
         # grow with the duration
-        spool=work / f"trajectories{spool_suffix()}" if setup.has_demand else None,
+        spool=work / f"trajectories{spool_suffix()}"
+        if setup.has_demand and STREAM_TRAJECTORIES
+        else None,
     )
 
 
