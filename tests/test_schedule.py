@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 from scenes import Line, obs_for
 
@@ -23,3 +24,35 @@ def test_the_paper_holds_in_the_box_and_a_schedule_may_decide_there():
     before = obs_for(0, [20.0, 10], [4, 8], [NEGOTIATION] * 2, mv, ["S", "E"], [0, -1])
     assert Schedule().holds(inside) and not Schedule().holds(before)
     assert not Schedule(decide_in_box=True).holds(inside)
+
+
+def test_a_hold_schedule_decides_when_the_situation_changes_and_holds_otherwise():
+    from braid_controller.decision import Decision
+
+    mv = [
+        Line(0, (1.8, -60), (0, 1), length=120, entry=57, lane="S"),
+        Line(1, (60, 1.8), (-1, 0), length=120, entry=57, lane="E"),
+    ]
+
+    def obs(t, s_ego=20.0, others=((10.0, 8.0),)):
+        s = [s_ego] + [x for x, _ in others]
+        v = [8.0] + [x for _, x in others]
+        known = [0] + [-1] * len(others)
+        o = obs_for(0, s, v, [NEGOTIATION] * len(s), mv, ["S"] + ["E"] * len(others), known)
+        o.scene.time = t
+        return o
+
+    safe = Decision((4.0, 8.0), (0.0, 0.0), (0.05, 0.0), 8.0, mass=np.ones(2))
+    clock = Schedule(hold_max=1.0, hold_risk=0.5, hold_near=20.0).clock()
+    assert clock.due(obs(0.0), None)  # the first call decides
+    assert not clock.due(obs(0.1), safe) and clock.held == 1  # nothing changed: held
+    assert clock.due(obs(0.2, others=((10.0, 0.0),)), safe)  # the other car stopped
+    assert clock.due(obs(0.3, others=((10.0, 0.0), (5.0, 8.0))), safe)  # a new car
+    assert not clock.due(obs(0.4, others=((10.0, 0.0), (5.0, 8.0))), safe)
+    assert clock.due(obs(1.3, others=((10.0, 0.0), (5.0, 8.0))), safe)  # 1 s has passed
+    risky = Decision((4.0, 8.0), (0.0, 0.0), (0.05, 0.0), 8.0, mass=np.array([0.2, 0.3]))
+    assert clock.due(obs(1.4, others=((10.0, 0.0), (5.0, 8.0))), risky)  # risk 0.7 > 0.5
+    near = obs(1.5, s_ego=40.0, others=((10.0, 0.0), (5.0, 8.0)))  # 17 m from the entry
+    assert clock.due(near, safe) and clock.due(near, safe)  # near the line: every call
+    with pytest.raises(ValueError, match="hold_max"):
+        Schedule(hold_max=-1.0)
