@@ -17,6 +17,7 @@ import logging
 import math
 import time
 import zlib
+from array import array
 from collections.abc import Mapping
 from dataclasses import asdict
 from typing import Any
@@ -71,15 +72,27 @@ class BraidController:
         self.sees_true_paths = self.config.true_paths
         self.command = self.v_high
         self.counts = DecisionStats()
-        #: wall time (ms) of every decision made (for the decision-time measures)
-        self.decision_times_ms: list[float] = []
-        #: (time s, wall ms, vehicles modelled, rollouts, exact) of every decision
-        self.decision_log: list[tuple[float, float, int, int, bool]] = []
+        # every decision's (time s, wall ms, vehicles modelled, rollouts, exact) in
+        # typed arrays: a run of an hour makes ~170,000 decisions, and a tuple per
+        # decision was ~0.2 KB of the memory that grew with the duration
+        self._log_t, self._log_ms = array("d"), array("d")
+        self._log_k, self._log_r, self._log_x = array("l"), array("q"), array("b")
         self.last: Decision | None = None
         self._v_seen: dict[str, float] = {}
         self._clock = self.recipe.schedule.clock()
         self._filters = [f.build(self.config) for f in self.recipe.filters]
         self._ego_id = ""
+
+    @property
+    def decision_times_ms(self) -> list[float]:
+        """Wall time (ms) of every decision made (for the decision-time measures)."""
+        return self._log_ms.tolist()
+
+    @property
+    def decision_log(self) -> list[tuple[float, float, int, int, bool]]:
+        """(time s, wall ms, vehicles modelled, rollouts, exact) of every decision."""
+        cols = (self._log_t, self._log_ms, self._log_k, self._log_r)
+        return [(*row, bool(x)) for *row, x in zip(*cols, self._log_x, strict=True)]
 
     def stats(self) -> dict[str, float | int]:
         """Plain-data statistics of this controller's run: the decision counts of
@@ -90,8 +103,8 @@ class BraidController:
             "held": self._clock.held,
             "p_high": self.p_high,
             "vehicle": self._ego_id,
-            "decision_time_ms": list(self.decision_times_ms),
-            "decision_log": list(self.decision_log),
+            "decision_time_ms": self.decision_times_ms,
+            "decision_log": self.decision_log,
         }
 
     def decide(self, obs: Observation) -> float:
@@ -155,9 +168,12 @@ class BraidController:
         )
         choice = self._record(inf, len(agents))
         ms = (time.perf_counter() - t0) * 1e3
-        self.decision_times_ms.append(ms)
         d = self.last
-        self.decision_log.append((obs.time, ms, d.modelled, d.rollouts, d.exact))
+        self._log_t.append(obs.time)
+        self._log_ms.append(ms)
+        self._log_k.append(d.modelled)
+        self._log_r.append(d.rollouts)
+        self._log_x.append(d.exact)
         return choice
 
     def _record(self, inf: Inference, modelled: int) -> float:
