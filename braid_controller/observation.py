@@ -151,7 +151,9 @@ class Controller(Protocol):
 @runtime_checkable
 class ReportsStats(Protocol):
     """A controller that also reports plain-data statistics of its run (counts
-    and parameters; numbers and strings only), read once when the run ends."""
+    and parameters; numbers and strings only), read once when the run ends.
+    (Any controller may also have a ``finish()``, called once when its vehicle
+    has left the network.)"""
 
     def stats(self) -> Mapping[str, float | int | str]: ...
 

@@ -107,6 +107,13 @@ class BraidController:
             "decision_log": self.decision_log,
         }
 
+    def finish(self) -> None:
+        """The vehicle has left the network: drop what only driving needed (the
+        speeds seen of the others, the last decision), keep the statistics (a
+        run of an hour keeps thousands of finished controllers until its end)."""
+        self._v_seen = {}
+        self.last = None
+
     def decide(self, obs: Observation) -> float:
         self._ego_id = obs.ego_id
         for vid, v in zip(obs.ids, obs.speed.tolist(), strict=True):

@@ -212,7 +212,9 @@ class Fleet:
         for vid in session.arrived():
             if vid in self.live:
                 self.arrival_time[vid] = t
-                del self.live[vid]
+                done = getattr(self.live.pop(vid).controller, "finish", None)
+                if callable(done):  # optional: let it drop what only driving needed
+                    done()
                 session.forget(vid)
                 changed = True
         if changed:

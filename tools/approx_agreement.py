@@ -47,10 +47,13 @@ def record(rate: int, duration: float, condition: str = conditions.DEFAULT) -> l
         return real(self, obs)
 
     BraidController.choose = spy
+    finish = BraidController.finish
+    BraidController.finish = lambda self: None  # keep the speeds seen: states are re-decided
     try:
         out = run_experiment(exp, condition)
     finally:
         BraidController.choose = real
+        BraidController.finish = finish
     if out.failed:
         raise SystemExit(out.row["error"])
     return [(c, o) for c, o in seen if o.zone[o.ego] == NEGOTIATION]
