@@ -5,7 +5,7 @@ Each step appends one tuple of references to the arrays the loop already made
 at a few vehicles per step this costs far less than writing into preallocated
 columns (seven slice assignments, ~5 us per step on the benchmark machine).
 With a ``spool`` file the steps are assembled and written to it every
-``chunk_steps`` steps instead, so that a long run's memory does not grow with
+``chunk_steps`` steps instead, so that the table does not grow in memory with
 its duration (:mod:`sumo_net.spool`).
 """
 
