@@ -94,12 +94,12 @@ class Clock:
             return False
         if self.hold_max <= 0.0:
             return True
-        now = situation(obs)
         k = obs.ego
-        near = obs.s[k] >= obs.movements[obs.own_movement].entry_s - self.hold_near
+        if obs.s[k] >= obs.movements[obs.own_movement].entry_s - self.hold_near:
+            return True  # near the line or in the box (for good: s only grows)
+        now = situation(obs)
         if (
             last is None
-            or near
             or now != self.seen
             or risk_of(last) > self.hold_risk
             or obs.time - self.decided_at >= self.hold_max - 1e-9

@@ -109,13 +109,16 @@ class RunResult:
         ttd = list(self.time_to_destination.values())
         return float(max(ttd)) if ttd and not any(math.isnan(t) for t in ttd) else math.nan
 
-    def joint_xy(self) -> tuple[np.ndarray, list[str], np.ndarray]:
+    def joint_xy(
+        self, table: pd.DataFrame | None = None
+    ) -> tuple[np.ndarray, list[str], np.ndarray]:
         """The joint trajectory as arrays: ``times`` (T,) s, vehicle ``ids``, and
         front-bumper positions ``xy`` (T, n, 2) m. Before its first sample a vehicle
         is held at it; after its last (it arrived) it drives on along its last
         heading at its last speed, as it would off the network (the same rule the
-        rollouts use), so that braids of the executed run are defined throughout."""
-        t = self.load_trajectories()
+        rollouts use), so that braids of the executed run are defined throughout.
+        ``table``: the trajectory table when the caller has it loaded already."""
+        t = self.load_trajectories() if table is None else table
         groups = list(t.groupby("vehicle", sort=False))  # in order of departure
         ids = [vid for vid, _ in groups]
         times = np.unique(t.time.to_numpy())

@@ -29,11 +29,15 @@ def spool_suffix() -> str:
 
 class Spool:
     """Append-only table file: :meth:`append` frames of the same columns,
-    :meth:`close` when done. ``dtypes`` are restored when reading back CSV."""
+    :meth:`close` when done. ``dtypes`` are restored when reading back CSV;
+    ``parquet``: the format (None: Parquet where pyarrow is installed)."""
 
-    def __init__(self, path: Path, dtypes: dict | None = None) -> None:
+    def __init__(self, path: Path, dtypes: dict | None = None, parquet: bool | None = None) -> None:
         self.path = Path(path)
         self.dtypes = dtypes or {}
+        self.parquet = pq is not None if parquet is None else parquet
+        if self.parquet and pq is None:
+            raise RuntimeError("Parquet tables need pyarrow (pip install -e '.[parquet]')")
         self.rows = 0
         self._writer = None
         self._started = False
@@ -41,7 +45,7 @@ class Spool:
     def append(self, df: pd.DataFrame) -> None:
         if df.empty:
             return
-        if pq is not None:
+        if self.parquet:
             table = pa.Table.from_pandas(df, preserve_index=False)
             if self._writer is None:
                 self._writer = pq.ParquetWriter(self.path, table.schema)

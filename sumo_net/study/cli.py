@@ -106,25 +106,16 @@ def _write_table(df, path: Path, parquet: bool) -> Path:
 
 def _write_trajectories(res, drivers: dict, path: Path, parquet: bool) -> Path:
     """The run's trajectory table with the controller of every vehicle, chunk by
-    chunk when the run streamed it."""
-    chunks = [
-        t.assign(controller=t.vehicle.map(drivers).fillna("sumo:driver"))
-        for t in ([res.trajectories] if res.trajectory_file is None else [])
-    ]
-    if res.trajectory_file is None or not res.trajectory_file.is_file():
-        empty = res.trajectories.assign(controller=res.trajectories.vehicle)
-        return _write_table(chunks[0] if chunks else empty, path, parquet)
+    chunk (a run with demand streamed it), through a temporary name and a rename."""
     path = path.with_suffix(".parquet" if parquet else ".csv")
     tmp = path.with_name(f".tmp-{path.name}")
-    spool = Spool(tmp) if parquet else None
-    for k, t in enumerate(res.trajectory_chunks()):
-        chunk = t.assign(controller=t.vehicle.map(drivers).fillna("sumo:driver"))
-        if spool is not None:
-            spool.append(chunk)
-        else:
-            chunk.to_csv(tmp, mode="a" if k else "w", header=not k, index=False)
-    if spool is not None:
-        spool.close()
+    out = Spool(tmp, parquet=parquet)
+    for t in res.trajectory_chunks():
+        out.append(t.assign(controller=t.vehicle.map(drivers).fillna("sumo:driver")))
+    out.close()
+    if not out.rows:  # nothing recorded: the empty table with its columns
+        empty = res.trajectories.assign(controller=res.trajectories.vehicle)
+        return _write_table(empty, path, parquet)
     os.replace(tmp, path)
     return path
 

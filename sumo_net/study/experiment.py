@@ -199,9 +199,12 @@ def executed_braid(result: RunResult, junction: Junction, ego_id: str, tilt: flo
     """Braid word of the executed joint trajectory (:meth:`RunResult.joint_xy`)
     from ``ego_id``'s perspective: its approach's lateral axis, tilted like the
     controller's."""
-    if not result.movement_of.get(ego_id) or result.load_trajectories().empty:
+    if not result.movement_of.get(ego_id):
         return ""
-    _, _, xy = result.joint_xy()
+    table = result.load_trajectories()
+    if table.empty:
+        return ""
+    _, _, xy = result.joint_xy(table)
     ego = junction.movement_by_id(result.movement_id(ego_id))
     try:
         b = braid_from_trajectories(xy, ego.projection_angle + tilt)
@@ -210,11 +213,16 @@ def executed_braid(result: RunResult, junction: Junction, ego_id: str, tilt: flo
     return " ".join(str(g) for g in b.word) or "e"
 
 
-def controller_columns(drivers: list) -> tuple[dict, list[float]]:
-    """Row columns from the drivers' :class:`ReportsStats` (counts summed over
-    the vehicles, ``p_high`` listed in vehicle order) and all their decision
+def driver_stats(drivers: list) -> list[dict]:
+    """The statistics of every driver that reports them (read once: a long run's
+    decision logs are large)."""
+    return [d.stats() for d in drivers if isinstance(d, ReportsStats)]
+
+
+def controller_columns(stats: list[dict]) -> tuple[dict, list[float]]:
+    """Row columns from the drivers' statistics (:func:`driver_stats`: counts
+    summed over the vehicles, ``p_high`` listed in vehicle order) and all their decision
     times (ms)."""
-    stats = [d.stats() for d in drivers if isinstance(d, ReportsStats)]
     cols = {col: sum(int(s.get(key, 0)) for s in stats) for key, col in SUMMED_STATS.items()}
     cols["p_high"] = ",".join(f"{s['p_high']:.4f}" for s in stats if "p_high" in s)
     modelled = sum(int(s.get("modelled_sum", 0)) for s in stats)
@@ -228,7 +236,7 @@ def controller_columns(drivers: list) -> tuple[dict, list[float]]:
 DECISION_COLUMNS = ["vehicle", "time", "wall_ms", "vehicles_modelled", "rollouts", "exact"]
 
 
-def decision_table(drivers: list) -> pd.DataFrame:
+def decision_table(stats: list[dict]) -> pd.DataFrame:
     """One row per braid decision of the run: the deciding vehicle, the
     simulation time (s), its wall time (ms), the vehicles it modelled (the ego
     included), the rollouts it built (when approximated: the core's rollouts
@@ -236,7 +244,7 @@ def decision_table(drivers: list) -> pd.DataFrame:
     was enumerated."""
     rows = [
         (s.get("vehicle", ""), *entry)
-        for s in (d.stats() for d in drivers if isinstance(d, ReportsStats))
+        for s in stats
         for entry in s.get("decision_log", ())
     ]
     table = pd.DataFrame(rows, columns=DECISION_COLUMNS)
@@ -327,6 +335,11 @@ def _keep_outputs(setup: Setup, work: Path, out_dir: Path) -> None:
             shutil.move(str(work / name), out_dir / name)
 
 
+def window_end(setup: Setup) -> float | None:
+    """End of the measurement window (s of run time; None: the run's end)."""
+    return setup.warmup + setup.duration if setup.duration is not None else None
+
+
 def _run(
     exp: Experiment,
     condition_name: str,
@@ -347,15 +360,15 @@ def _run(
     cfg = _run_config(exp, j, work, ours, gui=gui, progress=progress)
     res = run(j, specs, cfg, controller_factory=factory)
     res.inputs["vehicle_length"] = setup.vtypes["car"].length
-    window_end = setup.warmup + setup.duration if setup.duration is not None else None
-    window = Window(setup.warmup, window_end if window_end is not None else res.end_time)
+    end = window_end(setup)
+    window = Window(setup.warmup, end if end is not None else res.end_time)
     labels = {v.id: _label(cond, d) for v, d in zip(exp.vehicles, drivers, strict=True)}
     labels.update(factory.labels)
     tripinfo = read_tripinfo(work / OUTPUT_FILES["tripinfo"])
     ssm = cfg.options.ssm_output
     conflicts = read_ssm(work / OUTPUT_FILES["ssm"]) if ssm else None
-    every = drivers + factory.drivers
-    cols, times = controller_columns(every)
+    stats = driver_stats(drivers + factory.drivers)
+    cols, times = controller_columns(stats)
     record = RunRecord(
         result=res,
         junction=j,
@@ -376,7 +389,7 @@ def _run(
         out.trajectories = res.load_trajectories()
     if keep_result:
         out.result, out.junction, out.drivers = res, j, labels
-        out.tables = _tables(tripinfo, conflicts, labels, every)
+        out.tables = _tables(tripinfo, conflicts, labels, stats)
         if res.trajectory_file is not None:  # keep the streamed table past the work dir
             suffix = res.trajectory_file.suffix
             fd, kept = tempfile.mkstemp(prefix="bj-trajectories-", suffix=suffix)
@@ -406,12 +419,11 @@ def _run_config(
         route_files=routes,
         configuration=Path(setup.network.sumocfg) if setup.network.sumocfg else None,
     )
-    window_end = setup.warmup + setup.duration if setup.duration is not None else None
     return RunConfig(
         time_limit=time_limit(setup, j),
         options=opts,
         record_trajectories=True,
-        end_time=window_end if setup.has_demand else None,
+        end_time=window_end(setup) if setup.has_demand else None,
         progress=progress,
         # runs with demand stream their trajectories to disk: memory that does not
         # grow with the duration
@@ -442,13 +454,13 @@ def _row_of(exp: Experiment, res: RunResult, j: Junction, cols: dict) -> dict:
     return row
 
 
-def _tables(tripinfo: pd.DataFrame, conflicts, labels: dict, drivers: list) -> dict:
+def _tables(tripinfo: pd.DataFrame, conflicts, labels: dict, stats: list[dict]) -> dict:
     """The per-vehicle tables ``run`` writes: tripinfo and SSM conflicts with the
     controller that drove each vehicle, and every braid decision."""
     tables = {
         "tripinfo": tripinfo.assign(controller=tripinfo.id.map(labels).fillna("sumo:driver")),
     }
-    decisions = decision_table(drivers)
+    decisions = decision_table(stats)
     if len(decisions):
         tables["decisions"] = decisions
     if conflicts is not None:

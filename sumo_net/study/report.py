@@ -208,7 +208,7 @@ def spacetime_figure(result, junction, ego_id: str, path: Path, tilt: float = 1e
     for vid, d in t.groupby("vehicle", sort=False):
         ax.plot(c * d.x + s * d.y, d.time, label=vid)
     # label every crossing of the executed braid with the braid core's generators
-    times, _, xy = result.joint_xy()
+    times, _, xy = result.joint_xy(t)
     try:
         cw = crossing_words(xy[None], ang)
         word = cw.word(0)
