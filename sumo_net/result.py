@@ -12,7 +12,7 @@ import pandas as pd
 
 from .collisions import Collision
 from .recorder import TYPES
-from .spool import read_chunks
+from .spool import read_grouped
 
 
 @dataclass(eq=False, kw_only=True)
@@ -68,12 +68,13 @@ class RunResult:
     __hash__ = None  # type: ignore[assignment]
 
     def trajectory_chunks(self) -> Iterator[pd.DataFrame]:
-        """The trajectory table in chunks, in step order (one chunk when it is in
-        memory): what measures over a long run read."""
+        """The trajectory table in chunks, in step order, a step never split
+        between two chunks (one chunk when it is in memory): what measures over
+        a long run read."""
         if self.trajectory_file is None:
             yield self.trajectories
         else:
-            yield from read_chunks(self.trajectory_file, TYPES)
+            yield from read_grouped(self.trajectory_file, "time", TYPES)
 
     def load_trajectories(self) -> pd.DataFrame:
         """The whole trajectory table (read back from its file when streamed)."""

@@ -18,8 +18,10 @@ try:  # optional: the [parquet] extra
 except ImportError:  # pragma: no cover - CSV then
     pa = pq = None
 
-#: Rows per chunk read back.
-CHUNK_ROWS = 250_000
+#: Rows per chunk read back: ~5 MB of trajectory rows. At 250,000 the measures'
+#: pass over an hour's table (string vehicle ids mapped to movements, masks)
+#: added ~95 MB to the run's peak.
+CHUNK_ROWS = 50_000
 
 
 def spool_suffix() -> str:
@@ -76,3 +78,25 @@ def read_chunks(
             yield batch.to_pandas()
     else:
         yield from pd.read_csv(path, chunksize=rows, dtype=dtypes or None)
+
+
+def read_grouped(
+    path: Path, key: str, dtypes: dict | None = None, rows: int = CHUNK_ROWS
+) -> Iterator[pd.DataFrame]:
+    """:func:`read_chunks` with no run of equal ``key`` values split between two
+    frames (rows written in ``key`` order, e.g. a time step's samples): each
+    frame's last run is held back and starts the next frame."""
+    held: pd.DataFrame | None = None
+    for df in read_chunks(path, dtypes, rows):
+        if held is not None:
+            df = pd.concat([held, df], ignore_index=True)
+        if df.empty:
+            continue
+        last = df[key].iat[-1]
+        tail = (df[key] == last).to_numpy()
+        cut = len(df) - int(tail[::-1].argmin()) if not tail.all() else 0
+        held = df.iloc[cut:].reset_index(drop=True)
+        if cut:
+            yield df.iloc[:cut].reset_index(drop=True)
+    if held is not None and len(held):
+        yield held

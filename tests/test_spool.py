@@ -11,7 +11,7 @@ import pandas as pd
 import pytest
 
 from sumo_net.recorder import TYPES, Recorder
-from sumo_net.spool import read_chunks, spool_suffix
+from sumo_net.spool import read_chunks, read_grouped, spool_suffix
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -48,6 +48,22 @@ def test_a_spooled_table_reads_back_as_the_in_memory_one(tmp_path):
     pd.testing.assert_frame_equal(back, want, check_dtype=False)
     assert back.zone.dtype == np.int8 and back.vehicle.tolist() == want.vehicle.tolist()
     assert list(read_chunks(tmp_path / "none.csv")) == []
+
+
+@pytest.mark.parametrize("rows", [1, 2, 3, 7, 20])
+def test_grouped_chunks_never_split_a_step(tmp_path, rows):
+    rec = Recorder(spool=tmp_path / f"t{spool_suffix()}", chunk_steps=10)
+    _steps(rec, 53)  # 1..5 vehicles a step
+    rec.table()  # flushes and closes the spool
+    path = tmp_path / f"t{spool_suffix()}"
+    chunks = list(read_grouped(path, "time", TYPES, rows=rows))
+    seen = [set(c.time) for c in chunks]
+    assert all(a.isdisjoint(b) for k, a in enumerate(seen) for b in seen[k + 1 :])
+    if rows == 1:
+        assert len(chunks) == 53  # one step each
+    assert len(chunks) > 1
+    back = pd.concat(chunks, ignore_index=True)
+    pd.testing.assert_frame_equal(back, pd.concat(read_chunks(path, TYPES), ignore_index=True))
 
 
 @pytest.mark.slow
