@@ -12,8 +12,12 @@ situation (:func:`situation`) is which other vehicles can still meet it (not
 behind it on its own approach lane, not past the junction box), which of their
 paths are revealed, which of them stand or move, and its own zone; besides, it
 decides every step while its chosen option's collision mass exceeds
-``hold_risk``, and at least every ``hold_max`` s. The command filters (stop
-line, safe following speed) still run every step on the held command.
+``hold_risk``, and at least every ``hold_max`` s. With ``hold_queued`` a car
+behind another on its approach lane (not the first car before the junction
+there) keeps its command for up to ``hold_max`` s whatever else happens: it
+cannot reach the junction before the car ahead of it, and its decision starts
+to matter when it is the first. The command filters (stop line, safe following
+speed) still run every step on the held command.
 """
 
 from __future__ import annotations
@@ -44,6 +48,8 @@ class Schedule:
     hold_near: m; with ``hold_max``, decide every due call from this far before
         the junction entry on (where the stop line acts on a fresh risk), and in
         the box.
+    hold_queued: with ``hold_max``, a car behind another before the junction on
+        its approach lane decides only every ``hold_max`` s (see the module).
     """
 
     decide_in_box: bool = False
@@ -51,6 +57,7 @@ class Schedule:
     hold_max: float = 0.0
     hold_risk: float = 0.05
     hold_near: float = 0.0
+    hold_queued: bool = False
 
     def __post_init__(self) -> None:
         if not (isinstance(self.decision_period, int) and self.decision_period >= 1):
@@ -61,6 +68,8 @@ class Schedule:
             raise ValueError("Schedule: hold_risk must be in [0, 1]")
         if not (math.isfinite(self.hold_near) and self.hold_near >= 0):
             raise ValueError("Schedule: hold_near must be >= 0 (m)")
+        if not isinstance(self.hold_queued, bool):
+            raise ValueError("Schedule: hold_queued must be true or false")
 
     def holds(self, obs: Observation) -> bool:
         """Whether the ego keeps the speed it entered the junction with."""
@@ -81,6 +90,7 @@ class Clock:
         self.hold_max = schedule.hold_max
         self.hold_risk = schedule.hold_risk
         self.hold_near = schedule.hold_near
+        self.hold_queued = schedule.hold_queued
         self.calls = 0
         self.decided_at = -math.inf
         self.seen: tuple | None = None
@@ -95,14 +105,22 @@ class Clock:
         if self.hold_max <= 0.0:
             return True
         k = obs.ego
+        late = obs.time - self.decided_at >= self.hold_max - 1e-9
+        if self.hold_queued and last is not None and queued(obs):
+            if late:
+                self.seen, self.decided_at = None, obs.time
+                return True
+            self.held += 1
+            return False
         if obs.s[k] >= obs.movements[obs.own_movement].entry_s - self.hold_near:
+            self.decided_at = obs.time
             return True  # near the line or in the box (for good: s only grows)
         now = situation(obs)
         if (
             last is None
             or now != self.seen
             or risk_of(last) > self.hold_risk
-            or obs.time - self.decided_at >= self.hold_max - 1e-9
+            or late
         ):
             self.seen, self.decided_at = now, obs.time
             return True
@@ -130,6 +148,24 @@ def situation(obs: Observation) -> tuple:
             continue  # behind the ego on its own approach lane
         out.append((vid, m, moving[j]))
     return tuple(out)
+
+
+def queued(obs: Observation) -> bool:
+    """Whether the ego is behind another car before the junction on its own
+    approach lane (s along paths from one lane is measured from one start)."""
+    first = step_work(obs.scene).memo("lane fronts", lambda: _lane_fronts(obs.scene))
+    k = obs.ego
+    lane = obs.approach[k]
+    return obs.zone[k] < EXECUTION and bool(lane) and obs.s[k] < first.get(lane, -math.inf)
+
+
+def _lane_fronts(scene) -> dict[str, float]:
+    """Approach lane -> s (m) of its first car before the junction."""
+    out: dict[str, float] = {}
+    for lane, z, s in zip(scene.approach, scene.zone.tolist(), scene.s.tolist(), strict=True):
+        if lane and z < EXECUTION and s == s and s > out.get(lane, -math.inf):
+            out[lane] = s
+    return out
 
 
 def _step_lists(scene) -> tuple:

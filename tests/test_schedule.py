@@ -56,3 +56,44 @@ def test_a_hold_schedule_decides_when_the_situation_changes_and_holds_otherwise(
     assert clock.due(near, safe) and clock.due(near, safe)  # near the line: every call
     with pytest.raises(ValueError, match="hold_max"):
         Schedule(hold_max=-1.0)
+
+
+def test_a_queued_car_keeps_its_command_until_it_is_first_on_its_lane():
+    from braid_controller.decision import Decision
+
+    mv = [
+        Line(0, (1.8, -60), (0, 1), length=120, entry=57, lane="S"),
+        Line(1, (60, 1.8), (-1, 0), length=120, entry=57, lane="E"),
+    ]
+
+    def obs(t, s_lead, zone_lead=NEGOTIATION, cross_v=8.0):
+        # ego (S, 45 m: near its entry) behind a leader on S; a crossing car on E
+        o = obs_for(
+            0,
+            [45.0, s_lead, 30.0],
+            [5.0, 5.0, cross_v],
+            [NEGOTIATION, zone_lead, NEGOTIATION],
+            mv,
+            ["S", "S", "E"],
+            [0, -1, -1],
+        )
+        o.scene.time = t
+        return o
+
+    safe = Decision((4.0, 8.0), (0.0, 0.0), (0.05, 0.0), 8.0, mass=np.ones(2))
+    sched = Schedule(hold_max=1.0, hold_risk=0.5, hold_near=20.0, hold_queued=True)
+    clock = sched.clock()
+    assert clock.due(obs(0.0, 52.0), None)  # the first call decides
+    # behind its leader: held though it is near the line and the crossing car stopped
+    assert not clock.due(obs(0.1, 52.5, cross_v=0.0), safe)
+    assert not clock.due(obs(0.5, 54.0), safe) and clock.held == 2
+    assert clock.due(obs(1.0, 55.0), safe)  # hold_max has passed: decides once
+    assert not clock.due(obs(1.1, 55.5), safe)
+    # the leader entered the junction: the ego is first, near the line: every call
+    assert clock.due(obs(1.2, 58.0, EXECUTION), safe)
+    assert clock.due(obs(1.3, 58.5, EXECUTION), safe)
+    # without hold_queued the same car decides every call near the line
+    plain = Schedule(hold_max=1.0, hold_risk=0.5, hold_near=20.0).clock()
+    assert plain.due(obs(0.0, 52.0), None) and plain.due(obs(0.1, 52.5), safe)
+    with pytest.raises(ValueError, match="hold_queued"):
+        Schedule(hold_queued=1)
