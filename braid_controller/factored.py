@@ -62,6 +62,9 @@ class FactoredBelief:
     unclassified: int
     core: tuple[int, ...]
     core_belief: np.ndarray
+    #: collision-free mass per ego option counting only the ego's own collisions
+    #: (None unless asked: ``ego_pairs``)
+    ego_mass: np.ndarray | None = None
 
 
 def factored_belief(
@@ -74,6 +77,7 @@ def factored_belief(
     form: str = "normalized",
     draws: int | None = None,
     rng: np.random.Generator | None = None,
+    ego_pairs: bool = False,
 ) -> FactoredBelief:
     """The factored belief of tables ``tab`` with ``core`` (indices, the ego
     among them) enumerated exactly, or, with ``draws`` rollouts, sampled
@@ -85,10 +89,14 @@ def factored_belief(
     A sampled core's plug-in entropy is biased low by about (S - 1) / (2 m) for
     S classes seen in m draws, more for the option that meets more classes; the
     normalised entropy gets that Miller-Madow correction (agreement with exact
-    enumeration on recorded flow states: EXPERIMENTS.md)."""
+    enumeration on recorded flow states: EXPERIMENTS.md).
+
+    ``ego_pairs``: also the collision-free mass that counts only collisions
+    between the ego and another vehicle (``ego_mass``; the pair factors are
+    the ego's pairs already)."""
     K = tab.ego_speeds
     sub = tab.subset(core)
-    ro = rollouts_of(sub, draws, rng)
+    ro = rollouts_of(sub, draws, rng, ego_pairs=ego_pairs)
     cls = rollout_classes(ro, clustering=clustering)
     pnc = 1.0 - collision_probability(ro.d_min, a, delta)
     core_bel = beliefs(cls.ids, cls.count, ro.weight, pnc, ro.ego_speed, K)
@@ -106,9 +114,17 @@ def factored_belief(
         rollouts += n_pairs
         classes += n_cls
         unclassified += n_bad
-    mass = np.prod([f.sum(axis=1) for f in factors], axis=0)
+    masses = [f.sum(axis=1) for f in factors]
+    mass = np.prod(masses, axis=0)
     h = tuple(_product_entropy([f[u] for f in factors], form) + bias[u] for u in range(K))
-    return FactoredBelief(h, mass, rollouts, classes, unclassified, tuple(core), core_bel)
+    ego_mass = None
+    if ego_pairs:
+        pnc_ego = 1.0 - collision_probability(ro.d_min_ego, a, delta)
+        core_ego = np.bincount(ro.ego_speed, weights=ro.weight * pnc_ego, minlength=K)
+        ego_mass = np.prod([core_ego, *masses[1:]], axis=0)
+    return FactoredBelief(
+        h, mass, rollouts, classes, unclassified, tuple(core), core_bel, ego_mass
+    )
 
 
 def pair_beliefs(

@@ -32,7 +32,7 @@ class Inference:
     built them; ``plan``: how it was formed."""
 
     entropy: tuple[float, ...]
-    mass: np.ndarray
+    mass: np.ndarray  # with ego_risk: only the ego's own collisions count
     plan: Plan
     rollouts: int
     classes: int
@@ -53,11 +53,14 @@ def infer(
     budget: Budget,
     atlas: PathAtlas | None = None,
     seed: Callable[[], Sequence[int]] = lambda: (0,),
+    ego_risk: bool = False,
 ) -> Inference:
     """The :class:`Inference` of ``agents`` (the ego at index ``ego``) with braids
     on the axis at ``angle`` (rad); ``atlas``: the junction's paths; ``seed()``:
     the stream a sampled decision draws from (reproducible per vehicle and
-    decision; called only when the decision samples)."""
+    decision; called only when the decision samples). ``ego_risk``: the mass
+    counts only collisions between the ego and another vehicle (the entropy's
+    belief is the paper's either way: every pair's collisions weigh it)."""
     if len(agents) == 1:
         return _alone(len(agents[ego].speeds))
     tab = option_tables(
@@ -88,9 +91,11 @@ def infer(
         form=form,
         draws=plan.draws,
         rng=rng,
+        ego_pairs=ego_risk,
     )
     bel = fb.core_belief if plan.exact else None
-    return Inference(fb.entropy, fb.mass, plan, fb.rollouts, fb.classes, fb.unclassified, bel)
+    mass = fb.ego_mass if ego_risk else fb.mass
+    return Inference(fb.entropy, mass, plan, fb.rollouts, fb.classes, fb.unclassified, bel)
 
 
 def _alone(options: int) -> Inference:

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from .budget import Budget
 from .interaction import conflict_zones, interaction_set
@@ -71,7 +71,7 @@ def hypotheses(
         else:
             vh = v_seen.get(obs.ids[j], float(obs.speed[j]))
             opts = ((v_low_ratio * vh, 1.0 - p), (vh, p))
-        out.append(AgentOptions(paths, opts, s0))
+        out.append(AgentOptions(paths, opts, s0, v0=float(obs.speed[j])))
     return out, ego_at
 
 
@@ -86,14 +86,30 @@ class Modelling:
     follow_in_rollouts: in the rollouts, a vehicle behind another on its
         approach lane follows it (:func:`braid_controller.rollouts.follow_leaders`)
         instead of driving through it at its own constant speed (C6).
+    rollout_accel: m/s^2; above 0, every vehicle's rollouts start at its speed
+        now and reach the option's speed at this acceleration (slowing down at
+        ``rollouts.SLOW_DOWN``): a car standing at its line is not modelled as
+        crossing at full speed the next instant (0: the paper's constant-speed
+        rollouts).
+    risk_pairs: which collisions make an option's collision mass (what the
+        collision-risk term and the stop line read): "all" (the paper's P(no
+        collision) of the joint future: any two vehicles meeting) or "ego"
+        (only the ego meeting another: two other cars' crossing in a rollout is
+        theirs to negotiate). The entropy's belief is the paper's either way.
     """
 
     interaction: str = "never"
     follow_in_rollouts: bool = False
+    rollout_accel: float = 0.0
+    risk_pairs: str = "all"
 
     def __post_init__(self) -> None:
         if self.interaction not in INTERACTION_MODES:
             raise ValueError(f"Modelling: interaction must be one of {INTERACTION_MODES}")
+        if not (math.isfinite(self.rollout_accel) and self.rollout_accel >= 0):
+            raise ValueError("Modelling: rollout_accel must be >= 0 (m/s^2)")
+        if self.risk_pairs not in ("all", "ego"):
+            raise ValueError("Modelling: risk_pairs must be 'all' or 'ego'")
 
     def select(
         self,
@@ -119,6 +135,8 @@ class Modelling:
                 horizon=horizon if reach else math.inf,
                 length=length,
             )
+        if self.rollout_accel > 0:
+            agents = [replace(ag, accel=self.rollout_accel) for ag in agents]
         if self.follow_in_rollouts:
             agents = link_followers(agents, length)
         return agents, ego

@@ -172,6 +172,7 @@ class BraidController:
             budget=self.recipe.budget,
             atlas=step_work(obs.scene).atlas,
             seed=lambda: (zlib.crc32(obs.ego_id.encode()), self.counts.decisions),
+            ego_risk=self.recipe.modelling.risk_pairs == "ego",
         )
         choice = self._record(inf, len(agents))
         ms = (time.perf_counter() - t0) * 1e3

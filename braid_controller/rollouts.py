@@ -37,17 +37,41 @@ class AgentOptions:
 
     ``leader``: index (in the same agent list) of the vehicle ahead on the same
     approach lane that this one follows in the rollouts, keeping ``gap`` m
-    front to front (None: it drives freely; see :func:`link_followers`)."""
+    front to front (None: it drives freely; see :func:`link_followers`).
+
+    ``v0``: its speed now (m/s); ``accel``: m/s^2; above 0, a rollout changes
+    from ``v0`` to the option's speed at ``accel`` (speeding up) or
+    :data:`SLOW_DOWN` (slowing down) instead of driving at the option's speed
+    from the start (0: the paper's constant-speed rollouts)."""
 
     paths: tuple[tuple[PathGeometry, float], ...]
     speeds: tuple[tuple[float, float], ...]
     s0: float
     leader: int | None = None
     gap: float = 0.0
+    v0: float = 0.0
+    accel: float = 0.0
 
 
 #: Standstill margin (m) a follower keeps behind its leader's rear.
 FOLLOW_GAP = 2.5
+#: Deceleration (m/s^2) of a rollout that slows from its speed now to its option's
+#: (with ``AgentOptions.accel``): SUMO's default decel, as the following cap's.
+SLOW_DOWN = 4.5
+
+
+def arc_lengths(s0: np.ndarray, v: np.ndarray, times: np.ndarray, v0=None, accel=None):
+    """Arc length (m) of every option row at ``times`` (s): ``s0 + v t``, or, for
+    rows with ``accel`` > 0, speeding up (at ``accel``) or slowing down (at
+    :data:`SLOW_DOWN`) from ``v0`` to ``v`` first (m, m/s, m/s^2; (rows,) each)."""
+    if accel is None or not (accel > 0).any():
+        return s0[:, None] + v[:, None] * times  # the paper's rollouts, one array op
+    dv = v - v0
+    rate = np.where(dv > 0, accel, SLOW_DOWN)
+    t_end = np.where(accel > 0, np.abs(dv) / rate, 0.0)[:, None]  # s until at v
+    t = np.minimum(times[None, :], t_end)
+    change = (v0[:, None] * t + 0.5 * np.sign(dv)[:, None] * rate[:, None] * t * t)
+    return s0[:, None] + change + v[:, None] * (times[None, :] - t)
 
 
 def link_followers(agents: Sequence[AgentOptions], vehicle_length: float) -> list[AgentOptions]:
@@ -112,7 +136,8 @@ class Rollouts:
     ``ego_speed`` (R,): index into the ego's speeds; ``weight`` (R,): P(T) P(U_-ego),
     the product over the other vehicles of path and speed probabilities;
     ``xp_tab``, ``yp_tab``: per vehicle, projected coordinates (K_j, T) of its
-    options; ``d_min`` (R,) m.
+    options; ``d_min`` (R,) m: the least distance between any two vehicles;
+    ``d_min_ego`` (R,) m: between the ego and any other (None unless asked).
     """
 
     option: np.ndarray
@@ -125,6 +150,7 @@ class Rollouts:
     times: np.ndarray
     #: every combination enumerated (False: sampled above the budget)
     exact: bool = True
+    d_min_ego: np.ndarray | None = None
 
     @property
     def count(self) -> int:
@@ -275,7 +301,12 @@ def option_tables(
     path_obj = [p for ag in agents for p, _ in ag.paths for _ in ag.speeds]
     s0 = np.array([ag.s0 for ag in agents for _ in ag.paths for _ in ag.speeds])
     v = np.array([v for ag in agents for _ in ag.paths for v, _ in ag.speeds])
-    arc = s0[:, None] + v[:, None] * times  # (options, T) m, one array op
+    if any(ag.accel > 0 for ag in agents):
+        v0 = np.array([ag.v0 for ag in agents for _ in ag.paths for _ in ag.speeds])
+        acc = np.array([ag.accel for ag in agents for _ in ag.paths for _ in ag.speeds])
+        arc = arc_lengths(s0, v, times, v0, acc)  # (options, T) m
+    else:
+        arc = arc_lengths(s0, v, times)
     if any(ag.leader is not None for ag in agents):
         arc = follow_leaders(agents, sizes, arc)
     w_rows = [
@@ -328,7 +359,11 @@ def build_rollouts(
 
 
 def rollouts_of(
-    tab: OptionTables, draws: int | None = None, rng: np.random.Generator | None = None
+    tab: OptionTables,
+    draws: int | None = None,
+    rng: np.random.Generator | None = None,
+    *,
+    ego_pairs: bool = False,
 ) -> Rollouts:
     """The rollouts of option tables ``tab``.
 
@@ -338,7 +373,8 @@ def rollouts_of(
     probabilities (with ``rng``; :func:`sample_options`): an unbiased estimate
     of the same belief's masses, with a standard error that falls as
     1/sqrt(draws) (``Rollouts.exact`` says which). How many to draw is the
-    budget's choice (:func:`braid_controller.budget.draws_for`).
+    budget's choice (:func:`braid_controller.budget.draws_for`). ``ego_pairs``:
+    also the least distance between the ego and the others (``d_min_ego``).
     """
     sizes, ego, n = list(tab.sizes), tab.ego, len(tab.sizes)
     exact = draws is None
@@ -353,12 +389,18 @@ def rollouts_of(
     # A pair's distance depends only on the two vehicles' options: compute it for
     # every (pair, option pair) at once, then take the minimum over pairs.
     d_min = np.full(len(option), np.inf)
+    d_ego = d_min if ego_pairs else None
     if n >= 2:
         lay = layout(tuple(sizes))
         seg = segment_min((tab.C[lay.ga] - tab.C[lay.gb])[:, None, :])  # per combo
-        d_min = seg[lay.combos(option)].min(axis=1)
+        per_pair = seg[lay.combos(option)]  # (R, P)
+        d_min = per_pair.min(axis=1)
+        if ego_pairs:
+            d_ego = per_pair[:, (lay.pa == ego) | (lay.pb == ego)].min(axis=1)
     ego_speed = option[:, ego] % tab.ego_speeds
-    return Rollouts(option, ego_speed, weight, tab.X, tab.Y, tuple(sizes), d_min, tab.times, exact)
+    return Rollouts(
+        option, ego_speed, weight, tab.X, tab.Y, tuple(sizes), d_min, tab.times, exact, d_ego
+    )
 
 
 def sample_options(

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 import zlib
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -142,6 +143,14 @@ def anyone_moving(obs: Observation) -> bool:
     another do not count (under continuous demand someone always drives up to a
     queue, and the junction would never look quiet), nor cars whose paths never
     come near the ego's or that are past that place."""
+    return next(movers(obs), None) is not None
+
+
+def movers(obs: Observation) -> Iterator[int]:
+    """The cars that keep the junction from being quiet for the ego (see
+    :func:`anyone_moving`), indices into the observation: first those in the
+    box, then the moving first cars of their approach lanes (lazily: the stop
+    line asks only whether there is one; a diagnosis asks which)."""
     zones = conflict_zones(obs.movements)
     own = obs.movements[obs.own_movement].index
     known = obs.known()
@@ -157,7 +166,7 @@ def anyone_moving(obs: Observation) -> bool:
             m = int(known[j])
             in_box = m < 0 or obs.s[j] < obs.movements[m].exit_s
             if in_box and meets(j):
-                return True
+                yield j
         elif obs.zone[j] < EXECUTION and obs.approach[j]:
             f = front.get(obs.approach[j])
             if f is None or obs.s[j] > obs.s[f]:
@@ -168,5 +177,4 @@ def anyone_moving(obs: Observation) -> bool:
         cands = obs.movements_from(obs.approach[j])
         near = cands and obs.s[j] >= obs.movements[cands[0]].entry_s - NEAR_JUNCTION
         if near and meets(j):
-            return True
-    return False
+            yield j

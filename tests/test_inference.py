@@ -69,3 +69,28 @@ def test_a_lone_ego_decides_as_the_full_computation_does():
     assert fast.last.rollouts == ro.count == 2 and fast.last.classes == cls.count == 1
     assert np.array_equal(fast.last.belief, bel)
     assert fast.last.entropy == (entropy(bel[0]), entropy(bel[1])) == (0.0, 0.0)
+
+
+def test_ego_risk_counts_only_the_egos_own_collisions():
+    from dataclasses import replace
+
+    from braid_controller.modelling import Modelling
+    from braid_controller.recipes import PAPER
+
+    mv = [
+        Line(0, (300, 300), (1, 0), length=120, entry=57, lane="X"),  # the ego, far away
+        Line(1, (60, 1.8), (-1, 0), length=120, entry=57, lane="E"),
+        Line(2, (-1.8, 60), (0, -1), length=120, entry=57, lane="N"),
+    ]
+    # the two others reach the point where their paths cross at the same time
+    o = obs_for(0, [10.0, 50.0, 50.0], [8, 8, 8], [NEGOTIATION] * 3, mv, ["X", "E", "N"], [0, 1, 2])
+    joint = BraidController(8.0, 0.7)
+    joint.choose(o)
+    ego_recipe = replace(PAPER, modelling=Modelling(risk_pairs="ego"))
+    ego_only = BraidController(8.0, 0.7, recipe=ego_recipe)
+    ego_only.choose(o)
+    assert (joint.last.mass < 0.9).all()  # the others' crossing weighs the joint mass
+    assert np.allclose(ego_only.last.mass, 1.0)  # but is not the ego's risk
+    assert ego_only.last.entropy == joint.last.entropy  # the belief is the paper's
+    with pytest.raises(ValueError, match="risk_pairs"):
+        Modelling(risk_pairs="mine")

@@ -52,3 +52,17 @@ def test_vehicles_off_the_junction_are_left_out():
     assert len(agents) == 2 and ego_at == 0 and agents[0].speeds[1][0] == 8.0
     assert ctl.decide(o) in (ctl.v_low, ctl.v_high)
     assert ctl.last.rollouts == 4
+
+
+def test_rollout_accel_starts_every_vehicle_at_its_speed_now():
+    from braid_controller.budget import Budget
+    from braid_controller.modelling import Modelling
+
+    mv = [Line(0, (1.8, -60), (0, 1), lane="S"), Line(1, (60, 1.8), (-1, 0), lane="E")]
+    o = obs_for(0, [20.0, 15.0], [3.0, 0.0], [NEGOTIATION] * 2, mv, ["S", "E"], [0, -1])
+    agents, k = BraidController(8.0, 0.7).agents(o)
+    assert [a.v0 for a in agents] == [3.0, 0.0] and all(a.accel == 0.0 for a in agents)
+    picked, _ = Modelling(rollout_accel=2.6).select(
+        o, agents, k, budget=Budget(), horizon=10.0, length=4.7
+    )
+    assert [a.accel for a in picked] == [2.6, 2.6] and [a.v0 for a in picked] == [3.0, 0.0]

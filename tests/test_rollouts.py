@@ -140,3 +140,21 @@ def test_queued_rollouts_are_classifiable_with_following():
 
     assert meetings(False) > 100  # constant speeds: followers drive through their leaders
     assert meetings(True) == 0
+
+
+def test_rollouts_may_speed_up_or_slow_down_from_the_speed_now():
+    from braid_controller.rollouts import SLOW_DOWN, arc_lengths
+
+    t = np.arange(0.0, 8.0, 0.5)
+    s0, v = np.array([5.0, 5.0, 5.0]), np.array([8.0, 8.0, 4.0])
+    plain = arc_lengths(s0, v, t)
+    assert np.array_equal(plain, s0[:, None] + v[:, None] * t)
+    moved = arc_lengths(s0, v, t, v0=np.array([3.0, 0.0, 8.0]), accel=np.array([0.0, 2.0, 2.0]))
+    assert np.array_equal(moved[0], plain[0])  # accel 0: the option's speed from the start
+    # from rest at 2 m/s^2 to 8 m/s: 4 s speeding up (16 m), then 8 m/s
+    assert moved[1, t == 2.0] == pytest.approx(5.0 + 4.0)
+    assert moved[1, t == 6.0] == pytest.approx(5.0 + 16.0 + 16.0)
+    te = 4.0 / SLOW_DOWN  # from 8 to 4 m/s
+    want = 5.0 + 8.0 * te - 0.5 * SLOW_DOWN * te * te + 4.0 * (3.0 - te)
+    assert moved[2, t == 3.0] == pytest.approx(want)
+    assert (np.diff(moved, axis=1) >= 0).all()  # never backwards

@@ -36,3 +36,27 @@ def test_stop_line_holds_a_car_whose_options_are_both_risky_then_patience_releas
     assert ctl.decide(obs(1.0, [0.0, 8.0])) < 8.0  # the other moves: waits
     assert ctl.decide(obs(2.5, [0.0, 0.0])) in (4.0, 8.0)  # waited 2.4 s, nobody moves: goes
     assert ctl.decide(obs(2.6, [0.0, 8.0])) in (4.0, 8.0)  # and does not stop again
+
+
+def test_movers_are_the_cars_that_keep_the_junction_from_being_quiet():
+    from braid_controller.observation import EXECUTION
+    from braid_controller.stop_line import anyone_moving, movers
+
+    north = Line(0, (1.8, -60), (0, 1), length=120, entry=57, lane="S")
+    west = Line(1, (60, 1.8), (-1, 0), length=120, entry=57, lane="E")
+    east = Line(2, (-60, -1.8), (1, 0), length=120, entry=57, lane="W")
+    # ego v0 at its line; v1 in the box on west; v2 first on W, moving near its entry;
+    # v3 behind v2 on W, moving (queued: does not count); v4 on W far back
+    o = obs_for(
+        0,
+        [55.0, 60.0, 50.0, 40.0, 5.0],
+        [0.0, 5.0, 6.0, 6.0, 8.0],
+        [NEGOTIATION, EXECUTION, NEGOTIATION, NEGOTIATION, NEGOTIATION],
+        [north, west, east],
+        ["S", "E", "W", "W", "W"],
+        [0, 1, -1, -1, -1],
+    )
+    assert list(movers(o)) == [1, 2] and anyone_moving(o)
+    o.scene.zone = np.array([NEGOTIATION] * 5)  # v1 back before its line, first on E
+    o.scene.speed = np.array([0.0, 0.0, 0.0, 6.0, 8.0])  # the first cars stand
+    assert list(movers(o)) == [] and not anyone_moving(o)
