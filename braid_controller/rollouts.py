@@ -68,7 +68,8 @@ def arc_lengths(s0: np.ndarray, v: np.ndarray, times: np.ndarray, v0=None, accel
         return s0[:, None] + v[:, None] * times  # the paper's rollouts, one array op
     dv = v - v0
     rate = np.where(dv > 0, accel, SLOW_DOWN)
-    t_end = np.where(accel > 0, np.abs(dv) / rate, 0.0)[:, None]  # s until at v
+    on = accel > 0
+    t_end = np.where(on, np.abs(dv) / np.where(on, rate, 1.0), 0.0)[:, None]  # s until at v
     t = np.minimum(times[None, :], t_end)
     change = (v0[:, None] * t + 0.5 * np.sign(dv)[:, None] * rate[:, None] * t * t)
     return s0[:, None] + change + v[:, None] * (times[None, :] - t)
