@@ -188,6 +188,19 @@ BRAID_CONDITIONS: dict[str, Recipe] = {
         filters=(StopLine(stop_risk=0.6), FollowCap()),
     ),
 }
+# C7: C6 deciding when it matters, with a released car creeping while a back-off
+# can still stop it (issues 18 and 19: EXPERIMENTS.md, "C7").
+BRAID_CONDITIONS["C7"] = replace(
+    BRAID_CONDITIONS["C6"],
+    description="braid inference as C6, deciding when it matters (a car keeps its command "
+    "while its situation is unchanged, a car queued behind another until it is first), "
+    "and a car its patience released at the stop line creeps for 0.5 s, so that two "
+    "released together both back off before the junction",
+    schedule=Schedule(
+        decide_in_box=True, hold_max=1.0, hold_risk=1.0, hold_near=20.0, hold_queued=True
+    ),
+    filters=(StopLine(stop_risk=0.6, release_speed=1.5), FollowCap()),
+)
 CONDITIONS = tuple(BRAID_CONDITIONS)
 #: The condition a scenario or a tool uses when none is named: the paper's full method.
 DEFAULT_CONDITION = "C2"

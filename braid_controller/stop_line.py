@@ -50,16 +50,26 @@ class StopLine:
     stop_patience: (lo, hi) s: how long a car waits at the line, drawn per
         vehicle, before it goes when nothing near the junction moves ((1, 5) s
         gave a mean delay of 16.9 s at 150 veh/h per approach, (0.2, 1) s 6.6 s).
+    release_speed: m/s; a car its patience released drives at most this fast for
+        BACK_OFF_WINDOW s, so that it is still before the entry when it sees
+        another car go in the same instant and backs off (inf: no cap, C6). Our
+        cars realise a commanded speed at once, so without it a released car is
+        in the box within two steps, before the other's start is seen: two
+        opposing left-turners released together then block each other in the
+        box for good (EXPERIMENTS.md, "C6 gridlocks").
     """
 
     stop_risk: float = 0.6
     stop_patience: tuple[float, float] = (0.2, 1.0)
+    release_speed: float = math.inf
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.stop_risk <= 1.0:
             raise ValueError("StopLine: stop_risk must be in [0, 1]")
         if not 0.0 <= self.stop_patience[0] <= self.stop_patience[1]:
             raise ValueError("StopLine: stop_patience must be (lo, hi) s with 0 <= lo <= hi")
+        if not self.release_speed > 0:
+            raise ValueError("StopLine: release_speed must be > 0 m/s (inf: no cap)")
 
     def build(self, config: BraidConfig) -> StopLineState:
         return StopLineState(self, config.vehicle_length)
@@ -89,8 +99,10 @@ class StopLineState:
         if s >= mv.entry_s:
             return u
         if self.released:
-            if obs.time - self.released_at > BACK_OFF_WINDOW or not anyone_moving(obs):
+            if obs.time - self.released_at > BACK_OFF_WINDOW:
                 return u
+            if not anyone_moving(obs):
+                return min(u, self.params.release_speed)
             # another car went in the same instant: both back off, with new patience
             self.released = False
             self.patience_s = None
@@ -107,7 +119,7 @@ class StopLineState:
                 self.quiet_since = obs.time
             if obs.time - self.quiet_since >= self.patience(obs.ego_id):
                 self.released, self.released_at = True, obs.time
-                return u
+                return min(u, self.params.release_speed)
         else:
             self.quiet_since = None
         stop = math.sqrt(2.0 * FOLLOW_DECEL * max(mv.entry_s - s - STOP_MARGIN, 0.0))

@@ -6,6 +6,7 @@ import math
 from dataclasses import replace
 
 import numpy as np
+import pytest
 from scenes import Line, obs_for
 
 from braid_controller.observation import NEGOTIATION
@@ -60,3 +61,28 @@ def test_movers_are_the_cars_that_keep_the_junction_from_being_quiet():
     o.scene.zone = np.array([NEGOTIATION] * 5)  # v1 back before its line, first on E
     o.scene.speed = np.array([0.0, 0.0, 0.0, 6.0, 8.0])  # the first cars stand
     assert list(movers(o)) == [] and not anyone_moving(o)
+
+
+def test_a_released_car_creeps_while_a_back_off_can_still_stop_it():
+    from braid_controller.stop_line import BACK_OFF_WINDOW, StopLine
+
+    north = Line(0, (1.8, -60), (0, 1), length=120, entry=57, lane="S")
+    west = Line(1, (60, 1.8), (-1, 0), length=120, entry=57, lane="E")
+
+    def obs(t, speeds, s_ego=50.0):
+        o = obs_for(0, [s_ego, 50.0], speeds, [NEGOTIATION] * 2, [north, west], ["S", "E"], [0, -1])
+        o.scene.time = t
+        o.scene.position = np.array([north.point_at(s_ego), west.point_at(50.0)])
+        o.scene.heading = np.array([math.pi / 2, math.pi])
+        return o
+
+    line = StopLine(stop_risk=0.1, stop_patience=(1.0, 1.0), release_speed=1.5)
+    ctl = BraidController(8.0, 0.7, recipe=replace(PAPER, filters=(line,)))
+    ctl.decide(obs(0.0, [8.0, 8.0]))
+    assert ctl.decide(obs(0.1, [0.0, 0.0])) < 8.0  # standing at the line: waits
+    assert ctl.decide(obs(1.2, [0.0, 0.0])) == 1.5  # patience out, nobody moves: creeps
+    assert ctl.decide(obs(1.3, [1.5, 0.0])) == 1.5
+    late = 1.2 + BACK_OFF_WINDOW + 0.1
+    assert ctl.decide(obs(late, [1.5, 0.0])) in (4.0, 8.0)  # the window is over: goes
+    with pytest.raises(ValueError, match="release_speed"):
+        StopLine(release_speed=0.0)
