@@ -92,7 +92,7 @@ def main() -> None:
     ap.add_argument("--decisions", type=int, default=200)
     ap.add_argument("--profile", type=int, default=0, help="print a profile for this n")
     ap.add_argument("--n", type=int, nargs="+", default=[2, 3, 4, 5, 6])
-    ap.add_argument("--condition", default=conditions.DEFAULT, help="a braid condition (C2..C6)")
+    ap.add_argument("--condition", default=conditions.DEFAULT, help="a braid condition (C2..C7)")
     args = ap.parse_args()
     for n in args.n:
         rec = record(n, condition=args.condition)
