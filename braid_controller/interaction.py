@@ -30,7 +30,7 @@ from .rollouts import AgentOptions
 DEFAULT_REACH = 5.0
 
 
-def _distance_to_path(points: np.ndarray, path: PathGeometry) -> np.ndarray:
+def distance_to_path(points: np.ndarray, path: PathGeometry) -> np.ndarray:
     """Distance (m) of each point (N, 2) to a polyline path."""
     pl = path.polyline
     a = pl.points[:-1]  # (S, 2)
@@ -56,7 +56,7 @@ class ConflictZones:
         for a, pa in enumerate(paths):
             for b in range(n):
                 s, pts = samples[b]
-                close = _distance_to_path(pts, pa) < reach
+                close = distance_to_path(pts, pa) < reach
                 if close.any():
                     hit = np.flatnonzero(close)
                     self.first[a, b] = float(s[hit[0]])

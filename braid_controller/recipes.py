@@ -30,6 +30,7 @@ from collections.abc import Mapping
 from dataclasses import Field, dataclass, fields, replace
 from typing import Any
 
+from .box_order import BoxOrder
 from .budget import Budget
 from .config import BraidConfig
 from .following import FollowCap
@@ -42,7 +43,15 @@ log = logging.getLogger(__name__)
 
 #: Every part type that has parameters (their field names are the flat
 #: namespace beside BraidConfig's).
-PART_TYPES: tuple[type, ...] = (Schedule, Modelling, Budget, CollisionRisk, StopLine, FollowCap)
+PART_TYPES: tuple[type, ...] = (
+    Schedule,
+    Modelling,
+    Budget,
+    CollisionRisk,
+    StopLine,
+    BoxOrder,
+    FollowCap,
+)
 #: BraidConfig fields that define the paper's conditions (set by the recipe, never by a user).
 DEFINITIONAL = ("clustering", "true_paths")
 
@@ -194,12 +203,13 @@ BRAID_CONDITIONS["C7"] = replace(
     BRAID_CONDITIONS["C6"],
     description="braid inference as C6, deciding when it matters (a car keeps its command "
     "while its situation is unchanged, a car queued behind another until it is first), "
-    "and a car its patience released at the stop line creeps for 0.5 s, so that two "
-    "released together both back off before the junction",
+    "a car its patience released at the stop line creeps for 0.5 s, so that two "
+    "released together both back off before the junction, and cars in the junction "
+    "whose paths meet pass in the order they would reach the meeting point",
     schedule=Schedule(
         decide_in_box=True, hold_max=1.0, hold_risk=1.0, hold_near=20.0, hold_queued=True
     ),
-    filters=(StopLine(stop_risk=0.6, release_speed=1.5), FollowCap()),
+    filters=(StopLine(stop_risk=0.6, release_speed=1.5), BoxOrder(), FollowCap()),
 )
 CONDITIONS = tuple(BRAID_CONDITIONS)
 #: The condition a scenario or a tool uses when none is named: the paper's full method.

@@ -1,0 +1,129 @@
+"""Who passes first inside the junction box: a command filter (C7).
+
+Two cars in the box whose paths cross used to find out only when one's body was
+already on the other's path (the following cap, ``following.py``). Two opposing
+left-turners that entered in the same step then stopped nose to nose a metre
+before the crossing, each with the other's front on its path, for good
+(EXPERIMENTS.md, "C7"). This filter orders them before they get there. For two
+paths that cross (their centre lines come within :data:`TOUCH` m), each path's
+**band** is the stretch around the crossing where it is that close to the other
+(:class:`Crossings`). For every other car in the box on such a path, the car
+that would reach its band later at today's speeds yields, braking to stop
+:data:`YIELD_MARGIN` m before its band; a car already in its band keeps going
+(so does the ego when it is in its own). Both cars compute the same order from
+what both observe (positions, speeds, revealed paths), ties broken by vehicle
+id, so no message is needed and nobody is told who goes.
+
+Units: m, s, m/s.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from .config import BraidConfig
+from .decision import Decision
+from .following import FOLLOW_DECEL, ON_PATH
+from .geometry import PathGeometry, shared_for_paths
+from .interaction import distance_to_path
+from .observation import EXECUTION, Observation
+
+#: Two centre lines closer than this (m) are where two bodies would touch: the
+#: following cap's ON_PATH (two half widths). At 2.5 m the bands of two opposing
+#: left turns on the paper's junction spanned the whole box (their centre lines
+#: run within 2.5 m of each other all through it), so no car was ever before its
+#: band inside the box.
+TOUCH = ON_PATH
+#: Where a yielding car stops (m before its band).
+YIELD_MARGIN = 1.0
+#: Below this speed (m/s) a car's time to its band counts from this speed.
+CRAWL = 0.5
+#: Arrival times closer than this (s) are a tie, broken by vehicle id.
+TIE = 0.1
+#: Sampling step (m) of the paths for the bands.
+STEP = 0.25
+
+
+class Crossings:
+    """``enter[a, b]`` / ``leave[a, b]``: where (arc length on path a, m) path a's
+    band around its crossing with path b starts and ends (NaN: they do not come
+    within TOUCH m), for every pair of a junction's paths."""
+
+    def __init__(self, paths: Sequence[PathGeometry]) -> None:
+        n = len(paths)
+        self.enter = np.full((n, n), np.nan)
+        self.leave = np.full((n, n), np.nan)
+        samples = [np.arange(0.0, p.length + STEP, STEP) for p in paths]
+        for a, pa in enumerate(paths):
+            pts = pa.point_at(samples[a])
+            for b, pb in enumerate(paths):
+                if a == b or pa.from_lane == pb.from_lane:
+                    continue  # one approach: the following cap's business
+                d = distance_to_path(pts, pb)
+                k = int(d.argmin())
+                if d[k] >= TOUCH:
+                    continue
+                lo, hi = k, k
+                while lo > 0 and d[lo - 1] < TOUCH:
+                    lo -= 1
+                while hi + 1 < len(d) and d[hi + 1] < TOUCH:
+                    hi += 1
+                self.enter[a, b], self.leave[a, b] = samples[a][lo], samples[a][hi]
+
+
+def crossings(paths: Sequence[PathGeometry]) -> Crossings:
+    """The :class:`Crossings` of a movement tuple (built once per process)."""
+    return shared_for_paths(paths, Crossings)
+
+
+@dataclass(frozen=True)
+class BoxOrder:
+    """No parameters; per vehicle stateless."""
+
+    def build(self, config: BraidConfig) -> _BoxOrderFilter:
+        return _BoxOrderFilter()
+
+
+class _BoxOrderFilter:
+    def __call__(self, obs: Observation, u: float, last: Decision | None) -> float:
+        k = obs.ego
+        mine = obs.movements[obs.own_movement]
+        s_me = float(obs.s[k])
+        if obs.zone[k] < EXECUTION or s_me >= mine.exit_s:
+            return u
+        cr = crossings(obs.movements)
+        own = mine.index
+        known = obs.known()
+        stop_at = math.inf
+        for j in range(obs.n):
+            m = int(known[j])
+            if j == k or m < 0 or obs.zone[j] < EXECUTION:
+                continue
+            mine_in, theirs_in = cr.enter[own, m], cr.enter[m, own]
+            if not math.isfinite(mine_in) or s_me >= mine_in:
+                continue  # the paths do not cross, or the ego is in its band already
+            s_j = float(obs.s[j])
+            if s_j > cr.leave[m, own]:
+                continue  # j is past the crossing
+            if _goes_first(obs, k, j, mine_in - s_me, theirs_in - s_j):
+                continue
+            stop_at = min(stop_at, mine_in - YIELD_MARGIN)
+        if math.isinf(stop_at):
+            return u
+        return min(u, math.sqrt(2.0 * FOLLOW_DECEL * max(stop_at - s_me, 0.0)))
+
+
+def _goes_first(obs: Observation, k: int, j: int, d_me: float, d_j: float) -> bool:
+    """Whether the ego (``d_me`` m before its band) passes before car j (``d_j``
+    m before its band; <= 0: j is in it, and keeps it)."""
+    if d_j <= 0:
+        return False
+    t_me = d_me / max(float(obs.speed[k]), CRAWL)
+    t_j = d_j / max(float(obs.speed[j]), CRAWL)
+    if abs(t_me - t_j) < TIE:
+        return obs.ids[k] < obs.ids[j]
+    return t_me < t_j

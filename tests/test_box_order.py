@@ -1,0 +1,44 @@
+"""Who passes first inside the junction box (braid_controller.box_order)."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+from scenes import Line, obs_for
+
+from braid_controller.box_order import BoxOrder, crossings
+from braid_controller.config import BraidConfig
+from braid_controller.observation import EXECUTION, NEGOTIATION
+
+NORTH = Line(0, (0, -60), (0, 1), length=120, entry=57, lane="S")  # crosses EAST at s = 60
+EAST = Line(1, (-60, 0), (1, 0), length=120, entry=57, lane="W")
+SOUTH = Line(2, (3.0, 60), (0, -1), length=120, entry=57, lane="N")  # beside NORTH, 3 m off
+
+
+def box(s, v, zones=(EXECUTION, EXECUTION), ids=None):
+    return obs_for(0, s, v, list(zones), [NORTH, EAST, SOUTH], ["S", "W"], [0, 1], ids=ids)
+
+
+def test_bands_are_where_two_paths_come_close_enough_to_touch():
+    cr = crossings((NORTH, EAST, SOUTH))
+    assert cr.enter[0, 1] == pytest.approx(58.25) and cr.leave[0, 1] == pytest.approx(61.75)
+    assert math.isnan(cr.enter[0, 2])  # 3 m apart all along: they never touch
+
+
+def test_the_car_that_reaches_its_band_later_yields_and_the_other_goes():
+    f = BoxOrder().build(BraidConfig())
+    assert f(box([57.8, 57.0], [8.0, 8.0]), 8.0, None) == 8.0  # the ego is there first
+    held = f(box([57.0, 58.0], [8.0, 8.0]), 8.0, None)  # the other is there first
+    assert held == pytest.approx(math.sqrt(2 * 4.5 * (58.25 - 1.0 - 57.0)))
+    # a tie at equal distance and speed: the lower id goes, the other yields
+    tie = [57.2, 57.2], [6.0, 6.0]
+    assert f(box(*tie, ids=["a", "b"]), 8.0, None) == 8.0
+    assert f(box(*tie, ids=["b", "a"]), 8.0, None) < 8.0
+    # the other is in its band: the ego yields even though it is faster
+    assert f(box([57.0, 59.0], [9.0, 1.0]), 8.0, None) < 8.0
+    # the ego is in its band already: it goes on; before the box the filter is off
+    assert f(box([58.5, 57.0], [2.0, 9.0]), 8.0, None) == 8.0
+    assert f(box([56.0, 57.5], [8.0, 8.0], zones=(NEGOTIATION, EXECUTION)), 8.0, None) == 8.0
+    # the other is past the crossing: nothing to yield to
+    assert f(box([57.0, 62.0], [8.0, 8.0]), 8.0, None) == 8.0
