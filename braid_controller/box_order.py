@@ -9,7 +9,9 @@ paths that cross (their centre lines come within :data:`TOUCH` m), each path's
 **band** is the stretch around the crossing where it is that close to the other
 (:class:`Crossings`). For every other car in the box on such a path, the car
 that would reach its band later at today's speeds yields, braking to stop
-:data:`YIELD_MARGIN` m before its band; a car already in its band keeps going
+:data:`YIELD_MARGIN` m before its band, unless at today's speeds it gets there
+only after the other's rear has left the other's band (then it passes behind
+without braking); a car already in its band keeps going
 (so does the ego when it is in its own). Both cars compute the same order from
 what both observe (positions, speeds, revealed paths), ties broken by vehicle
 id, so no message is needed and nobody is told who goes.
@@ -85,10 +87,13 @@ class BoxOrder:
     """No parameters; per vehicle stateless."""
 
     def build(self, config: BraidConfig) -> _BoxOrderFilter:
-        return _BoxOrderFilter()
+        return _BoxOrderFilter(config.vehicle_length)
 
 
 class _BoxOrderFilter:
+    def __init__(self, length: float) -> None:
+        self.length = length
+
     def __call__(self, obs: Observation, u: float, last: Decision | None) -> float:
         k = obs.ego
         mine = obs.movements[obs.own_movement]
@@ -109,7 +114,14 @@ class _BoxOrderFilter:
             s_j = float(obs.s[j])
             if s_j > cr.leave[m, own]:
                 continue  # j is past the crossing
-            if _goes_first(obs, k, j, mine_in - s_me, theirs_in - s_j):
+            d_me = mine_in - s_me
+            if _goes_first(obs, k, j, d_me, theirs_in - s_j):
+                continue
+            # j goes first: the ego yields unless it reaches its band only after j's
+            # rear has left j's band at today's speeds (then it passes behind)
+            v_j = max(float(obs.speed[j]), CRAWL)
+            clear = (cr.leave[m, own] - s_j + self.length) / v_j
+            if d_me / max(float(obs.speed[k]), CRAWL) > clear + TIE:
                 continue
             stop_at = min(stop_at, mine_in - YIELD_MARGIN)
         if math.isinf(stop_at):

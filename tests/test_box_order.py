@@ -42,3 +42,11 @@ def test_the_car_that_reaches_its_band_later_yields_and_the_other_goes():
     assert f(box([56.0, 57.5], [8.0, 8.0], zones=(NEGOTIATION, EXECUTION)), 8.0, None) == 8.0
     # the other is past the crossing: nothing to yield to
     assert f(box([57.0, 62.0], [8.0, 8.0]), 8.0, None) == 8.0
+
+
+def test_a_car_that_would_arrive_after_the_other_has_cleared_passes_behind():
+    f = BoxOrder().build(BraidConfig())
+    # the other is in its band at 8 m/s, its rear clear of it in (61.75 - 59 + 4.7) / 8
+    # = 0.93 s; the ego at 1 m/s is 1.25 s from its band: no need to brake
+    assert f(box([57.0, 59.0], [1.0, 8.0]), 1.0, None) == 1.0
+    assert f(box([57.0, 59.0], [4.0, 8.0]), 4.0, None) < 4.0  # at 4 m/s: 0.31 s, it yields
