@@ -53,7 +53,8 @@ STEP = 0.25
 class Crossings:
     """``enter[a, b]`` / ``leave[a, b]``: where (arc length on path a, m) path a's
     band around its crossing with path b starts and ends (NaN: they do not come
-    within TOUCH m), for every pair of a junction's paths."""
+    within TOUCH m; the band ends at path a's exit from the box at the latest),
+    for every pair of a junction's paths."""
 
     def __init__(self, paths: Sequence[PathGeometry]) -> None:
         n = len(paths)
@@ -74,7 +75,10 @@ class Crossings:
                     lo -= 1
                 while hi + 1 < len(d) and d[hi + 1] < TOUCH:
                     hi += 1
-                self.enter[a, b], self.leave[a, b] = samples[a][lo], samples[a][hi]
+                # a merge's band runs on along the shared exit lane: past the box
+                # the following cap keeps the order, so the band ends at the exit
+                self.enter[a, b] = samples[a][lo]
+                self.leave[a, b] = min(samples[a][hi], pa.exit_s)
 
 
 def crossings(paths: Sequence[PathGeometry]) -> Crossings:
@@ -112,8 +116,8 @@ class _BoxOrderFilter:
             if not math.isfinite(mine_in) or s_me >= mine_in:
                 continue  # the paths do not cross, or the ego is in its band already
             s_j = float(obs.s[j])
-            if s_j > cr.leave[m, own]:
-                continue  # j is past the crossing
+            if s_j > cr.leave[m, own] or s_j >= obs.movements[m].exit_s:
+                continue  # j is past the crossing, or out of the box
             d_me = mine_in - s_me
             if _goes_first(obs, k, j, d_me, theirs_in - s_j):
                 continue
