@@ -125,6 +125,11 @@ class BraidController:
             self.command = self.v_high  # C_d alone: the desired speed
         elif self._clock.due(obs, self.last):
             self.command = self.choose(obs)
+        elif self._clock.queued_now:
+            # queued behind another car: it cannot reach the junction first, so it
+            # keeps up at its desired speed under the following cap instead of a
+            # slower option chosen before it was queued
+            self.command = self.v_high
         u = self.command
         for f in self._filters:
             u = f(obs, u, self.last)

@@ -197,19 +197,18 @@ BRAID_CONDITIONS: dict[str, Recipe] = {
         filters=(StopLine(stop_risk=0.6), FollowCap()),
     ),
 }
-# C7: C6 deciding when it matters, with a released car creeping while a back-off
-# can still stop it (issues 18 and 19: EXPERIMENTS.md, "C7").
+# C7: C6 deciding when it matters, and an order between cars in the box whose paths
+# cross (issues 18 and 19: EXPERIMENTS.md, "C7").
 BRAID_CONDITIONS["C7"] = replace(
     BRAID_CONDITIONS["C6"],
     description="braid inference as C6, deciding when it matters (a car keeps its command "
-    "while its situation is unchanged, a car queued behind another until it is first), "
-    "a car its patience released at the stop line creeps for 0.5 s, so that two "
-    "released together both back off before the junction, and cars in the junction "
-    "whose paths meet pass in the order they would reach the meeting point",
+    "while its situation is unchanged; a car queued behind another keeps up at its "
+    "desired speed until it is first), and cars in the junction whose paths cross pass "
+    "in the order they would reach the crossing",
     schedule=Schedule(
         decide_in_box=True, hold_max=1.0, hold_risk=1.0, hold_near=20.0, hold_queued=True
     ),
-    filters=(StopLine(stop_risk=0.6, release_speed=1.5), BoxOrder(), FollowCap()),
+    filters=(StopLine(stop_risk=0.6), BoxOrder(), FollowCap()),
 )
 CONDITIONS = tuple(BRAID_CONDITIONS)
 #: The condition a scenario or a tool uses when none is named: the paper's full method.

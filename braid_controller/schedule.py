@@ -95,6 +95,8 @@ class Clock:
         self.decided_at = -math.inf
         self.seen: tuple | None = None
         self.held = 0  # due calls on which the command was kept
+        #: the last call found the vehicle queued behind another (hold_queued)
+        self.queued_now = False
 
     def due(self, obs: Observation | None = None, last: Decision | None = None) -> bool:
         """Count a call; whether the vehicle decides on it (``obs`` and the
@@ -106,7 +108,8 @@ class Clock:
             return True
         k = obs.ego
         late = obs.time - self.decided_at >= self.hold_max - 1e-9
-        if self.hold_queued and last is not None and queued(obs):
+        self.queued_now = self.hold_queued and last is not None and queued(obs)
+        if self.queued_now:
             if late:
                 self.seen, self.decided_at = None, obs.time
                 return True

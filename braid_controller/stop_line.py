@@ -52,11 +52,11 @@ class StopLine:
         gave a mean delay of 16.9 s at 150 veh/h per approach, (0.2, 1) s 6.6 s).
     release_speed: m/s; a car its patience released drives at most this fast for
         BACK_OFF_WINDOW s, so that it is still before the entry when it sees
-        another car go in the same instant and backs off (inf: no cap, C6). Our
-        cars realise a commanded speed at once, so without it a released car is
-        in the box within two steps, before the other's start is seen: two
-        opposing left-turners released together then block each other in the
-        box for good (EXPERIMENTS.md, "C6 gridlocks").
+        another car go in the same instant and backs off (inf: no cap, C6 and
+        C7). Our cars realise a commanded speed at once, so without it a released
+        car is in the box within two steps, before the other's start is seen.
+        Tried for C7 and left out: the creeping car counts as moving, and cars
+        released close together backed off again and again (docs/design.md).
     """
 
     stop_risk: float = 0.6

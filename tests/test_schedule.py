@@ -97,3 +97,31 @@ def test_a_queued_car_keeps_its_command_until_it_is_first_on_its_lane():
     assert plain.due(obs(0.0, 52.0), None) and plain.due(obs(0.1, 52.5), safe)
     with pytest.raises(ValueError, match="hold_queued"):
         Schedule(hold_queued=1)
+
+
+def test_a_queued_car_keeps_up_at_its_desired_speed():
+    from braid_controller.policy import make_controller
+
+    mv = [
+        Line(0, (1.8, -60), (0, 1), length=120, entry=57, lane="S"),
+        Line(1, (60, 1.8), (-1, 0), length=120, entry=57, lane="E"),
+    ]
+
+    def obs(t, s_ego, s_lead):
+        o = obs_for(
+            0,
+            [s_ego, s_lead, 50.0],
+            [8.0, 8.0, 8.0],
+            [NEGOTIATION] * 3,
+            mv,
+            ["S", "S", "E"],
+            [0, -1, -1],
+        )
+        o.scene.time = t
+        return o
+
+    ctl = make_controller("C7", 8.0, 0.7)
+    ctl.decide(obs(0.0, 30.0, 45.0))  # the first call decides, whatever it chooses
+    ctl.command = ctl.v_low  # say it chose the lower speed
+    ctl.decide(obs(0.1, 30.8, 45.8))  # queued behind the car ahead: no decision
+    assert ctl.counts.decisions == 1 and ctl.command == ctl.v_high

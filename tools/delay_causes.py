@@ -9,6 +9,8 @@ the lane's allowed speed instead), put on the first cause that holds:
 
 - ``in the box``: the car is in the junction (execution zone);
 - ``stop line``: the stop line cut the command (the chosen option was risky);
+- ``yielding in the box``: the box order cut it (C7: another car passes a
+  crossing first; counted before ``in the box``);
 - ``behind a leader``: the following cap cut it;
 - ``at v_low``: the braid decision chose the lower speed;
 - ``speeding up``: none of these binds, the car is below its command (it
@@ -39,7 +41,10 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from braid_controller.box_order import BoxOrder
+from braid_controller.config import BraidConfig
 from braid_controller.decision import risk_of
+from braid_controller.following import FollowCap
 from braid_controller.interaction import conflict_zones
 from braid_controller.observation import EXECUTION
 from braid_controller.policy import BraidController
@@ -50,7 +55,10 @@ from sumo_net.study.scenario import load_scenario
 
 #: A filter "cuts" the command when its output is this much lower (m/s).
 CUT = 1e-6
-CAUSES = ("in the box", "stop line", "behind a leader", "at v_low", "start")
+CAUSES = ("yielding in the box", "in the box", "stop line", "behind a leader", "at v_low", "start")
+#: The filter types by what they are (their per-vehicle states' classes).
+FOLLOW = type(FollowCap().build(BraidConfig()))
+ORDER = type(BoxOrder().build(BraidConfig()))
 
 
 def conflict_kind(obs, j: int) -> str:
@@ -95,9 +103,12 @@ class Log:
     def record(self, ctl: BraidController, obs, u: float, taps: list) -> None:
         k, vid = obs.ego, obs.ego_id
         line = next(((a, b) for t, a, b in taps if t is StopLineState), None)
-        cap = next(((a, b) for t, a, b in taps if t is not StopLineState), None)
+        cap = next(((a, b) for t, a, b in taps if t is FOLLOW), None)
+        order = next(((a, b) for t, a, b in taps if t is ORDER), None)
         v = float(obs.speed[k])
-        if obs.zone[k] >= EXECUTION:
+        if order and order[1] < order[0] - CUT:
+            cause = "yielding in the box"
+        elif obs.zone[k] >= EXECUTION:
             cause = "in the box"
         elif line and line[1] < line[0] - CUT:
             cause = "stop line"
@@ -107,7 +118,7 @@ class Log:
             cause = "at v_low"
         else:
             cause = None
-        if cause is not None and cause != "in the box":
+        if cause is not None and cause not in ("in the box", "yielding in the box"):
             self.last_cause[vid] = cause
         shown = cause or self.last_cause.get(vid, "start")
         dt = obs.scene.step_length
@@ -193,9 +204,9 @@ def summary(log: Log, out, window: tuple[float, float]) -> str:
     by = steps.groupby("cause").loss_s.sum().reindex(CAUSES, fill_value=0.0)
     total = by.sum()
     lines = [f"{cars} braid cars in the window {lo:g}-{hi:g} s; time lost {total:.0f} s"]
-    lines.append(f"{'cause':<17} {'s per car':>9} {'share':>6}")
+    lines.append(f"{'cause':<20} {'s per car':>9} {'share':>6}")
     for cause, x in by.items():
-        lines.append(f"{cause:<17} {x / max(cars, 1):9.2f} {x / total if total else 0:6.0%}")
+        lines.append(f"{cause:<20} {x / max(cars, 1):9.2f} {x / total if total else 0:6.0%}")
     ep = pd.DataFrame(log.episodes)
     if len(ep):
         ep = ep[(ep.start_s > lo) & (ep.start_s <= hi)]
