@@ -14,10 +14,11 @@ paths are revealed, which of them stand or move, and its own zone; besides, it
 decides every step while its chosen option's collision mass exceeds
 ``hold_risk``, and at least every ``hold_max`` s. With ``hold_queued`` a car
 behind another on its approach lane (not the first car before the junction
-there) keeps its command for up to ``hold_max`` s whatever else happens: it
+there) decides at most every ``hold_max`` s whatever else happens
+(:attr:`Clock.queued_now`; the controller then commands its desired speed): it
 cannot reach the junction before the car ahead of it, and its decision starts
-to matter when it is the first. The command filters (stop line, safe following
-speed) still run every step on the held command.
+to matter when it is the first. The command filters (stop line, box order,
+safe following speed) still run every step on the held command.
 """
 
 from __future__ import annotations
@@ -49,7 +50,8 @@ class Schedule:
         the junction entry on (where the stop line acts on a fresh risk), and in
         the box.
     hold_queued: with ``hold_max``, a car behind another before the junction on
-        its approach lane decides only every ``hold_max`` s (see the module).
+        its approach lane decides only every ``hold_max`` s and drives at its
+        desired speed under the following cap meanwhile (see the module; C7).
     """
 
     decide_in_box: bool = False
