@@ -201,7 +201,8 @@ BRAID_CONDITIONS: dict[str, Recipe] = {
 # cross (issues 18 and 19: EXPERIMENTS.md, "C7").
 BRAID_CONDITIONS["C7"] = replace(
     BRAID_CONDITIONS["C6"],
-    description="braid inference as C6, deciding when it matters (a car keeps its command "
+    description="braid inference for real traffic, the recommended condition: C6 deciding "
+    "when it matters (a car keeps its command "
     "while its situation is unchanged; a car queued behind another keeps up at its "
     "desired speed until it is first), and cars in the junction whose paths cross pass "
     "in the order they would reach the crossing",

@@ -64,6 +64,9 @@ def test_conditions_command_lists_every_registered_condition(capsys):
     assert [c.kind for c in braid] == ["braid"] * 7
     assert {c.kind for c in conditions.REGISTRY.values() if c.junction_type} == {"sumo"}
     assert conditions.paper_braid_names() == ("C1", "C2", "C3", "C4", "C5")
+    # exactly one condition is the one recommended for real traffic, not a paper one
+    marked = [c for c in conditions.REGISTRY.values() if "recommended" in c.description]
+    assert len(marked) == 1 and not marked[0].paper and marked[0].kind == "braid"
     assert conditions.DEFAULT in conditions.names()
 
 
