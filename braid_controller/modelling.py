@@ -90,7 +90,9 @@ class Modelling:
         now and reach the option's speed at this acceleration (slowing down at
         ``rollouts.SLOW_DOWN``): a car standing at its line is not modelled as
         crossing at full speed the next instant (0: the paper's constant-speed
-        rollouts).
+        rollouts; off in every recipe: braid cars realise a commanded speed at
+        once, SUMO speed mode 32, so this models cars that cannot do what ours
+        do).
     risk_pairs: which collisions make an option's collision mass (what the
         collision-risk term and the stop line read): "all" (the paper's P(no
         collision) of the joint future: any two vehicles meeting) or "ego"

@@ -60,7 +60,13 @@ FOLLOW_GAP = 2.5
 SLOW_DOWN = 4.5
 
 
-def arc_lengths(s0: np.ndarray, v: np.ndarray, times: np.ndarray, v0=None, accel=None):
+def arc_lengths(
+    s0: np.ndarray,
+    v: np.ndarray,
+    times: np.ndarray,
+    v0: np.ndarray | None = None,
+    accel: np.ndarray | None = None,
+) -> np.ndarray:
     """Arc length (m) of every option row at ``times`` (s): ``s0 + v t``, or, for
     rows with ``accel`` > 0, speeding up (at ``accel``) or slowing down (at
     :data:`SLOW_DOWN`) from ``v0`` to ``v`` first (m, m/s, m/s^2; (rows,) each)."""
