@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 from scenes import Line, obs_for
 
@@ -50,3 +51,15 @@ def test_a_car_that_would_arrive_after_the_other_has_cleared_passes_behind():
     # = 0.93 s; the ego at 1 m/s is 1.25 s from its band: no need to brake
     assert f(box([57.0, 59.0], [1.0, 8.0]), 1.0, None) == 1.0
     assert f(box([57.0, 59.0], [4.0, 8.0]), 4.0, None) < 4.0  # at 4 m/s: 0.31 s, it yields
+
+
+def test_a_merge_band_ends_at_the_box_exit():
+    from braid_controller.geometry import Polyline
+
+    # a path from the east that turns onto NORTH's line at (0, 5), inside the box
+    # (NORTH's s = 65, its exit at 67), and runs on with it
+    merge = Line(3, (60, 5), (-1, 0), length=120, entry=57, lane="E")
+    merge.polyline = Polyline(np.array([[60.0, 5.0], [0.0, 5.0], [0.0, 120.0]]))
+    cr = crossings((NORTH, EAST, SOUTH, merge))
+    assert cr.leave[0, 3] == NORTH.exit_s  # not the end of the shared lane
+    assert 62.0 < cr.enter[0, 3] < 65.0
