@@ -405,3 +405,13 @@ def test_scenario_parameters_survive_the_condition_that_sets_them():
     assert condition("C6").make(ctx).recipe.filters[0].stop_risk == 0.9
     plain = VehicleContext(8.0, False, 0, 1)  # not set by the scenario: C6's value
     assert condition("C6").make(plain).recipe.filters[0].stop_risk == 0.6
+
+
+def test_the_ssm_device_is_on_with_demand_unless_turned_off(tmp_path):
+    from sumo_net.study.scenario import load_scenario
+
+    on = load_scenario(_scenario(tmp_path, FLOWS)).experiment(0).setup
+    off = load_scenario(_scenario(tmp_path, FLOWS + "[outputs]\nssm = false\n", "off.toml"))
+    assert on.outputs["ssm"] and not off.experiment(0).setup.outputs["ssm"]
+    plain = load_scenario(ROOT / "scenarios" / "s1.toml").experiment(0).setup
+    assert not plain.outputs["ssm"]  # no demand: off unless asked for

@@ -103,7 +103,11 @@ def setup_of(v: Validator, data: dict) -> Setup:
         warmup=warmup,
         duration=duration,
         step_length=v.number(run, "step_length", "run.step_length", 0.1, 0.001, 1.0),
-        outputs={k: v.boolean(out, k, f"outputs.{k}", False) for k in sorted(_OUTPUTS)},
+        # SUMO's SSM device is on by default where there is demand (its conflicts
+        # are measures); it is what grows a long run's memory, so it can be turned off
+        outputs={
+            k: v.boolean(out, k, f"outputs.{k}", demand and k == "ssm") for k in sorted(_OUTPUTS)
+        },
     )
 
 
