@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 from .decision import Decision, risk_of
 from .observation import EXECUTION, Observation
-from .step_work import step_work
+from .step_work import lane_fronts, step_work
 
 #: Below this speed (m/s) another vehicle counts as standing in a situation.
 STANDING = 0.5
@@ -158,19 +158,10 @@ def situation(obs: Observation) -> tuple:
 def queued(obs: Observation) -> bool:
     """Whether the ego is behind another car before the junction on its own
     approach lane (s along paths from one lane is measured from one start)."""
-    first = step_work(obs.scene).memo("lane fronts", lambda: _lane_fronts(obs.scene))
     k = obs.ego
     lane = obs.approach[k]
-    return obs.zone[k] < EXECUTION and bool(lane) and obs.s[k] < first.get(lane, -math.inf)
-
-
-def _lane_fronts(scene) -> dict[str, float]:
-    """Approach lane -> s (m) of its first car before the junction."""
-    out: dict[str, float] = {}
-    for lane, z, s in zip(scene.approach, scene.zone.tolist(), scene.s.tolist(), strict=True):
-        if lane and z < EXECUTION and s == s and s > out.get(lane, -math.inf):
-            out[lane] = s
-    return out
+    first = lane_fronts(obs.scene).get(lane) if lane else None
+    return obs.zone[k] < EXECUTION and first is not None and obs.s[k] < obs.s[first]
 
 
 def _step_lists(scene) -> tuple:

@@ -18,7 +18,7 @@ from typing import Any
 
 from .geometry import shared_for_paths
 from .interaction import ConflictZones, conflict_zones
-from .observation import Scene
+from .observation import EXECUTION, Scene
 from .rollouts import PathAtlas
 
 
@@ -66,3 +66,21 @@ def _atlas_of(movements) -> PathAtlas:
             f"has index {movements[bad].index}"
         )
     return PathAtlas(movements)
+
+
+def lane_fronts(scene: Scene) -> dict[str, int]:
+    """Approach lane -> index of its first car before the junction (the largest
+    s there, the first such car on a tie), computed once per step: the stop
+    line's quiet junction and the hold schedule's queued cars both ask it."""
+    return step_work(scene).memo("lane fronts", lambda: _lane_fronts(scene))
+
+
+def _lane_fronts(scene: Scene) -> dict[str, int]:
+    s = scene.s.tolist()
+    out: dict[str, int] = {}
+    for j, (lane, z) in enumerate(zip(scene.approach, scene.zone.tolist(), strict=True)):
+        if z < EXECUTION and lane:
+            f = out.get(lane)
+            if f is None or s[j] > s[f]:
+                out[lane] = j
+    return out

@@ -29,6 +29,7 @@ from .decision import Decision, risk_of
 from .following import FOLLOW_DECEL, follow_speed
 from .interaction import conflict_zones
 from .observation import EXECUTION, Observation
+from .step_work import lane_fronts
 
 #: Below this speed (m/s) a car counts as standing.
 STOPPED = 0.5
@@ -172,18 +173,13 @@ def movers(obs: Observation) -> Iterator[int]:
         cands = [m] if m >= 0 else obs.movements_from(obs.approach[j])
         return any(obs.s[j] <= zones.last[own, c] for c in cands)
 
-    front: dict[str, int] = {}  # approach lane -> its first car before the junction
     for j in range(obs.n):
         if obs.zone[j] == EXECUTION and j != obs.ego:
             m = int(known[j])
             in_box = m < 0 or obs.s[j] < obs.movements[m].exit_s
             if in_box and meets(j):
                 yield j
-        elif obs.zone[j] < EXECUTION and obs.approach[j]:
-            f = front.get(obs.approach[j])
-            if f is None or obs.s[j] > obs.s[f]:
-                front[obs.approach[j]] = j
-    for j in front.values():
+    for j in lane_fronts(obs.scene).values():  # each approach lane's first car
         if j == obs.ego or obs.speed[j] < STOPPED:
             continue
         cands = obs.movements_from(obs.approach[j])

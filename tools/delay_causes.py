@@ -40,6 +40,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from diagnose import spied_run  # tools/ is on the path when a tool runs
 
 from braid_controller.box_order import BoxOrder
 from braid_controller.config import BraidConfig
@@ -50,7 +51,6 @@ from braid_controller.observation import EXECUTION
 from braid_controller.policy import BraidController
 from braid_controller.stop_line import StopLineState, movers
 from sumo_net.study import conditions
-from sumo_net.study.experiment import run_experiment
 from sumo_net.study.scenario import load_scenario
 
 #: A filter "cuts" the command when its output is this much lower (m/s).
@@ -180,15 +180,7 @@ def logged_run(exp, condition: str) -> tuple[Log, object]:
         log.record(self, obs, u, taps)
         return u
 
-    BraidController.decide = spy
-    try:
-        out = run_experiment(exp, condition, keep_result=True)
-    finally:
-        BraidController.decide = real
-    if out.failed:
-        raise SystemExit(out.row["error"])
-    if out.result.trajectory_file is not None:  # a streamed table: not needed here
-        out.result.trajectory_file.unlink(missing_ok=True)
+    out = spied_run(exp, condition, "decide", spy)
     for vid in list(log.open):
         log.close(vid, "run ended")
     return log, out

@@ -57,16 +57,27 @@ def logged_run(exp, condition: str) -> tuple[pd.DataFrame, list]:
         )
         return u
 
-    BraidController.choose = spy
+    out = spied_run(exp, condition, "choose", spy)
+    return pd.DataFrame(log), out.result.collisions
+
+
+def spied_run(exp, condition: str, method: str, spy):
+    """Run one experiment with ``BraidController.<method>`` replaced by ``spy``
+    (which calls the real method itself) and put back afterwards: the run's
+    Outcome (SystemExit with its error if it failed). A streamed trajectory
+    table is not needed by the tools and is deleted. Shared by the tools that
+    log decisions (this one, ``delay_causes.py``)."""
+    real = getattr(BraidController, method)
+    setattr(BraidController, method, spy)
     try:
         out = run_experiment(exp, condition, keep_result=True)
     finally:
-        BraidController.choose = real
+        setattr(BraidController, method, real)
     if out.failed:
         raise SystemExit(out.row["error"])
-    if out.result.trajectory_file is not None:  # a streamed table: not needed here
+    if out.result.trajectory_file is not None:
         out.result.trajectory_file.unlink(missing_ok=True)
-    return pd.DataFrame(log), out.result.collisions
+    return out
 
 
 def main() -> None:

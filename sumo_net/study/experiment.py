@@ -414,7 +414,7 @@ def _run_config(
         gui=gui,
         fcd_output=setup.outputs["fcd"],
         tripinfo_output=True,
-        ssm_output=setup.outputs.get("ssm", setup.has_demand),
+        ssm_output=setup.outputs["ssm"],
         insertion_checks=setup.has_demand,
         route_files=routes,
         configuration=Path(setup.network.sumocfg) if setup.network.sumocfg else None,
