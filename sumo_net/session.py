@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 import os
+import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -184,6 +185,25 @@ class SessionOptions:
         return merge_options(args, list(self.extra_args))
 
 
+class SumoInputError(NetworkError):
+    """SUMO refused to start on the run's inputs (a file it cannot read, a route
+    it cannot build); the message names the inputs and gives SUMO's reason."""
+
+    def __init__(self, inputs: str, reason: str) -> None:
+        super().__init__(f"SUMO refused the run's inputs ({inputs}): {reason}")
+        self.reason = reason
+
+
+def _reason(log: Path) -> str:
+    """SUMO's error lines from its ``--error-log`` (warnings are off)."""
+    try:
+        lines = log.read_text(errors="replace").splitlines()
+    except OSError:
+        return ""
+    errors = [ln.strip() for ln in lines if ln.strip() and not ln.startswith("Warning")]
+    return " ".join(errors)
+
+
 class SumoSession:
     """Owns one SUMO simulation; use as a context manager so SUMO is closed on
     every exit path (also when a controller raises)."""
@@ -223,9 +243,31 @@ class SumoSession:
         else:
             import libsumo
 
-            libsumo.start([str(sumo_binary("sumo")), *args])
+            with tempfile.TemporaryDirectory(prefix="bj-sumo-") as tmp:
+                pairs = dict(_option_pairs(args))
+                log = Path(pairs.get("--error-log") or Path(tmp) / "errors.log")
+                if "--error-log" not in pairs:
+                    args = [*args, "--error-log", str(log)]
+                try:
+                    libsumo.start([str(sumo_binary("sumo")), *args])
+                except libsumo.TraCIException as exc:
+                    # libsumo's exception carries no text: SUMO's reason is in its log
+                    try:
+                        libsumo.close()
+                    except Exception:  # nothing was opened
+                        pass
+                    raise SumoInputError(self._inputs(), _reason(log) or str(exc)) from None
             self._api = libsumo
         _ACTIVE.append(self)
+
+    def _inputs(self) -> str:
+        """The files this run gives SUMO, for an error message."""
+        files = [f"network {self.net_path}"]
+        if self.options.configuration:
+            files.append(f"configuration {self.options.configuration}")
+        files += [f"routes {p}" for p in self.options.route_files]
+        files += [f"{n} {v}" for n, v in _option_pairs(self.options.extra_args) if v and n]
+        return ", ".join(files)
 
     def close(self) -> None:
         if self._api is not None:

@@ -5,6 +5,7 @@ runs)."""
 from __future__ import annotations
 
 import json
+import math
 import os
 import re
 import signal
@@ -13,6 +14,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -415,3 +417,33 @@ def test_the_ssm_device_is_on_with_demand_unless_turned_off(tmp_path):
     assert on.outputs["ssm"] and not off.experiment(0).setup.outputs["ssm"]
     plain = load_scenario(ROOT / "scenarios" / "s1.toml").experiment(0).setup
     assert not plain.outputs["ssm"]  # no demand: off unless asked for
+
+
+@pytest.mark.slow
+def test_a_route_file_sumo_rejects_exits_2_with_sumos_reason(tmp_path, capsys):
+    (tmp_path / "bad.rou.xml").write_text(
+        '<routes><flow id="bg" from="W2C" to="C2E" begin="0" end="40" vehsPerHour="abc"/>'
+        "</routes>"
+    )
+    text = """
+name = "bad"
+[network]
+kind = "four_way"
+routes = ["bad.rou.xml"]
+[run]
+duration = 40.0
+"""
+    out = tmp_path / "out"
+    assert _run(["run", str(_scenario(tmp_path, text)), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "bad.rou.xml" in err and "vehsPerHour" in err and "abc" in err
+    assert not out.exists()
+
+
+def test_measures_json_is_strict_json():
+    from sumo_net.study.experiment import Outcome, measures_json
+
+    o = Outcome({}, measures={"a": math.nan, "b": np.float64(2.5), "c": [math.inf, 1]})
+    text = measures_json(o)
+    assert json.loads(text) == {"a": None, "b": 2.5, "c": [None, 1]}
+    assert "NaN" not in text and "Infinity" not in text

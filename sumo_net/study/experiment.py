@@ -32,7 +32,7 @@ from ..demand import DemandVehicle, Flow, draw_flow, flow_movements, write_route
 from ..junction import Junction
 from ..result import RunResult
 from ..runtime import Progress, RunConfig, run
-from ..session import SessionOptions
+from ..session import SessionOptions, SumoInputError
 from ..specs import SumoNative, VehicleSpec, VehicleType
 from ..spool import spool_suffix
 from .conditions import Condition, VehicleContext, condition
@@ -314,6 +314,8 @@ def run_experiment(
             )
             if out_dir is not None:
                 _keep_outputs(exp.setup, Path(work), Path(out_dir))
+    except SumoInputError:
+        raise  # the inputs are wrong for every experiment: the caller stops
     except Exception as exc:  # recorded, the sweep goes on
         row.update(
             {
@@ -477,6 +479,24 @@ def _label(cond: Condition, driver) -> str:
     return f"braid:{cond.name}"
 
 
+def strict(value):
+    """``value`` (nested dicts, lists, numbers) with every NaN or infinite float
+    as None and numpy scalars as Python ones: what strict JSON can hold (readers
+    outside Python refuse NaN)."""
+    if isinstance(value, dict):
+        return {str(k): strict(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [strict(v) for v in value]
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
 def measures_json(outcome: Outcome) -> str:
-    """The run's measures as JSON (``measures.json`` of ``run``)."""
-    return json.dumps(outcome.measures, indent=1, sort_keys=True, default=str)
+    """The run's measures as strict JSON (``measures.json`` of ``run``): null
+    where a measure is undefined."""
+    return json.dumps(
+        strict(outcome.measures), indent=1, sort_keys=True, default=str, allow_nan=False
+    )
