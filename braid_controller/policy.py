@@ -114,6 +114,17 @@ class BraidController:
         self._v_seen = {}
         self.last = None
 
+    def new_junction(self) -> None:
+        """The vehicle has reached the approach of another junction (on a
+        network): what it decided about the last one (its last decision, its
+        schedule's clock, the filters' states) no longer applies; its statistics
+        and the speeds seen of the others stay."""
+        held = self._clock.held
+        self.last = None
+        self._clock = self.recipe.schedule.clock()
+        self._clock.held = held
+        self._filters = [f.build(self.config) for f in self.recipe.filters]
+
     def decide(self, obs: Observation) -> float:
         self._ego_id = obs.ego_id
         for vid, v in zip(obs.ids, obs.speed.tolist(), strict=True):

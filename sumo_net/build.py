@@ -281,3 +281,76 @@ def build_four_way(
     if not (isinstance(approach_length, int | float) and approach_length > 0):
         raise NetworkError(f"approach_length must be > 0 (m), got {approach_length!r}")
     return build_junction(arms, out_dir, lane_width=lane_width, junction_type=junction_type)
+
+
+def build_grid(
+    out_dir: str | os.PathLike | None = None,
+    *,
+    rows: int = 3,
+    columns: int = 3,
+    spacing: float = 150.0,
+    approach_length: float = 50.0,
+    lanes: int = 1,
+    lane_width: float = 3.6,
+    junction_type: str = "priority",
+) -> Path:
+    """A grid of ``rows`` x ``columns`` junctions ``spacing`` m apart, each
+    fringe junction with a road of ``approach_length`` m to a dead end, ``lanes``
+    lanes each way, through SUMO's ``netgenerate --grid``. Junction ids are
+    netgenerate's: column letter and row number (``A0``, ``B0``, ..., ``A1``);
+    the fringe dead ends are ``left0``, ``bottom1``, ``right0``, ``top2``, ...
+    One row of two columns is a corridor of two junctions."""
+    for name, value, lo in (("rows", rows, 1), ("columns", columns, 1), ("lanes", lanes, 1)):
+        if not (isinstance(value, int) and not isinstance(value, bool) and value >= lo):
+            raise NetworkError(f"grid {name} must be an integer >= {lo}, got {value!r}")
+    if rows * columns < 2:
+        raise NetworkError("a grid needs at least 2 junctions (rows x columns >= 2)")
+    if rows * columns > 400:
+        raise NetworkError(f"a grid of {rows} x {columns} junctions is over the 400 allowed")
+    for name, value in (("spacing", spacing), ("approach_length", approach_length)):
+        if not (isinstance(value, int | float) and 10.0 <= value <= 10_000.0):
+            raise NetworkError(f"grid {name} must be in [10, 10000] m, got {value!r}")
+    check_junction_type(junction_type)
+    params = {
+        "rows": rows,
+        "columns": columns,
+        "spacing": float(spacing),
+        "approach_length": float(approach_length),
+        "lanes": lanes,
+        "lane_width": float(lane_width),
+        "junction_type": junction_type,
+    }
+
+    def make(tmp: Path) -> Path:
+        out = tmp / "out.net.xml"
+        args = [
+            "--grid",
+            "--grid.x-number",
+            str(columns),
+            "--grid.y-number",
+            str(rows),
+            "--grid.length",
+            repr(float(spacing)),
+            "--grid.attach-length",
+            repr(float(approach_length)),
+            "--default.lanenumber",
+            str(lanes),
+            "--default.lanewidth",
+            repr(float(lane_width)),
+            "--default.speed",
+            repr(DEFAULT_SPEED),
+            "--default-junction-type",
+            junction_type,
+            "-o",
+            out.name,
+            # the options netconvert gets for our single junctions
+            *_NETCONVERT_OPTIONS,
+        ]
+        exe = sumo_binary("netgenerate")
+        proc = subprocess.run([str(exe), *args], cwd=tmp, capture_output=True, text=True)
+        if proc.returncode != 0:
+            tail = (proc.stderr or proc.stdout).strip().splitlines()[-10:]
+            raise NetworkError("netgenerate failed:\n  " + "\n  ".join(tail))
+        return out
+
+    return build_cached("grid", params, Path(out_dir) if out_dir else None, make)

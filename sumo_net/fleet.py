@@ -45,6 +45,11 @@ class LiveVehicle:
     controller: Driver
     vtype: VehicleType
     command: float
+    #: on a network: its movements at the controlled junctions in driving order,
+    #: the current one's index, and whether SUMO drives it now (between junctions)
+    legs: tuple[Movement, ...] = ()
+    leg: int = 0
+    native_now: bool = False
 
     @property
     def entry_s(self) -> float:

@@ -74,6 +74,8 @@ class Movement:
     max_gap: float = 0.0
     #: speed limit (m/s) of the approach lane
     speed_limit: float = math.inf
+    #: id of the junction it crosses
+    junction: str = ""
 
     @property
     def id(self) -> str:
@@ -390,6 +392,7 @@ def _build_movement(index: int, net, conn) -> Movement:
         lateral_axis=lateral_axis(h_in),
         max_gap=max_gap,
         speed_limit=float(from_lane.getSpeed()),
+        junction=from_lane.getEdge().getToNode().getID(),
     )
 
 

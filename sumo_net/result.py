@@ -44,6 +44,9 @@ class RunResult:
     #: where the trajectory table was streamed (then ``trajectories`` is empty; read
     #: it with :meth:`trajectory_chunks` or :meth:`load_trajectories`)
     trajectory_file: Path | None = field(default=None, compare=False)
+    #: on a network of junctions: what the run logged per junction
+    #: (:class:`sumo_net.network_run.NetworkLog`); None for one junction
+    network: object | None = field(default=None, compare=False, repr=False)
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, RunResult):

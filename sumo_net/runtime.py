@@ -258,24 +258,28 @@ class _Loop:
         return spent
 
     def _checked(self, x: LiveVehicle, u: object, limit: float, t: float) -> float:
-        """``u`` as a speed command (m/s) if it is a valid one, else a recorded
-        fault and the vehicle's last command (held)."""
-        try:
-            v = float(u)  # type: ignore[arg-type]
-        except (TypeError, ValueError):
-            v = math.nan
-        if 0.0 <= v <= limit:  # also refuses NaN
-            return v
-        self.faults.append(
-            {
-                "time": t,
-                "vehicle": x.id,
-                "value": repr(v),
-                "reason": f"command must be finite and in [0, {limit:g}] m/s; "
-                f"held {x.command:g} m/s",
-            }
-        )
-        return x.command
+        return checked_command(self.faults, x, u, limit, t)
+
+
+def checked_command(faults: list[dict], x: LiveVehicle, u: object, limit: float, t: float) -> float:
+    """``u`` as a speed command (m/s) if it is a valid one, else a fault
+    recorded in ``faults`` and the vehicle's last command (held)."""
+    try:
+        v = float(u)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        v = math.nan
+    if 0.0 <= v <= limit:  # also refuses NaN
+        return v
+    faults.append(
+        {
+            "time": t,
+            "vehicle": x.id,
+            "value": repr(v),
+            "reason": f"command must be finite and in [0, {limit:g}] m/s; "
+            f"held {x.command:g} m/s",
+        }
+    )
+    return x.command
 
 
 __all__ = [

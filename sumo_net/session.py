@@ -38,6 +38,11 @@ _ACTIVE: list[SumoSession] = []
 #: right of way).
 EXACT_SPEED_MODE = 32
 SUMO_SPEED_MODE = 31
+#: Lane change modes (vehicle.setLaneChangeMode): SUMO's default, and strategic
+#: changes only (those its route needs; bits 0-1 = 01: unless they conflict with
+#: the speed we set), for braid cars on a network whose routes change lanes.
+SUMO_LANE_CHANGE_MODE = 0b011001010101
+STRATEGIC_LANE_CHANGES = 0b01
 
 
 #: Short option names SUMO accepts for the long ones we set.
@@ -401,19 +406,26 @@ class SumoSession:
         v = self._api.vehicle
         return float(min(v.getAllowedSpeed(vid), v.getMaxSpeed(vid)))
 
-    def drive_exactly(self, vid: str, speed: float) -> None:
+    def drive_exactly(self, vid: str, speed: float, lane_change_mode: int = 0) -> None:
         """Take the vehicle over: its speed is what :meth:`set_speed` says (speed
-        mode 32: no car-following, limits or right of way) and it keeps its lane."""
+        mode 32: no car-following, limits or right of way); it keeps its lane
+        (``lane_change_mode`` 0) or makes the changes its route needs
+        (:data:`STRATEGIC_LANE_CHANGES`)."""
         v = self._api.vehicle
         v.setSpeedMode(vid, EXACT_SPEED_MODE)
-        v.setLaneChangeMode(vid, 0)
+        v.setLaneChangeMode(vid, lane_change_mode)
         v.setSpeed(vid, speed)
 
-    def drive_natively(self, vid: str, max_speed: float) -> None:
-        """Leave the vehicle to SUMO's own driver model, capped at ``max_speed``."""
+    def drive_natively(self, vid: str, max_speed: float, *, hand_back: bool = False) -> None:
+        """Leave the vehicle to SUMO's own driver model, capped at ``max_speed``;
+        ``hand_back``: it was driven exactly until now (its speed command is
+        released and SUMO's lane changing restored)."""
         v = self._api.vehicle
         v.setMaxSpeed(vid, max_speed)
         v.setSpeedMode(vid, SUMO_SPEED_MODE)
+        if hand_back:
+            v.setSpeed(vid, -1.0)  # -1: SUMO's own speed again
+            v.setLaneChangeMode(vid, SUMO_LANE_CHANGE_MODE)
 
     def set_speed(self, vid: str, speed: float) -> None:
         """Command a speed (m/s); SUMO keeps it until it is changed."""

@@ -1,0 +1,216 @@
+"""A network of junctions: every junction a run braid-controls, read from one
+SUMO network, and the way a vehicle's route crosses them.
+
+A vehicle's *legs* are the movements its route makes at the controlled
+junctions, in driving order (a route that crosses no controlled junction has
+none). Each junction's movements carry its own indices (``Movement.index`` is
+local to ``Movement.junction``), so that one junction's scene and decisions do
+not depend on the others'. Between two junctions the exit lane of one is the
+approach lane of the next: a vehicle there belongs to the next junction (it
+negotiates there) and is still seen, past its exit, by the one it left.
+
+Units: m, s, m/s.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import sumolib
+from shapely.geometry import Polygon
+
+from .errors import NetworkError
+from .junction import (
+    DEFAULT_VCLASS,
+    Junction,
+    Movement,
+    _movements_of,
+    _road_incoming,
+    is_signalized,
+    read_net,
+)
+
+
+@dataclass(eq=False)
+class Network:
+    """The braid-controlled junctions of one SUMO network (``junctions``, in id
+    order) and the network itself (sumolib, internal lanes included)."""
+
+    net_path: Path
+    source_path: Path
+    junctions: tuple[Junction, ...]
+    net: sumolib.net.Net = field(repr=False)
+    vclass: str = DEFAULT_VCLASS
+    #: signalized junctions left to SUMO (their vehicles obey the signal)
+    signalized: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        self.by_id = {j.id: j for j in self.junctions}
+        # (from edge, to edge) -> the movements making that turn, rightmost lane first
+        self._turns: dict[tuple[str, str], list[Movement]] = {}
+        self._by_lane: dict[tuple[str, str], Movement] = {}
+        for j in self.junctions:
+            for m in j.movements:
+                self._turns.setdefault((m.from_edge, m.to_edge), []).append(m)
+                self._by_lane.setdefault((m.from_lane, m.to_edge), m)
+
+    @property
+    def id(self) -> str:
+        """A name for messages and rows: the network file's stem."""
+        return self.source_path.name.split(".")[0]
+
+    @property
+    def junction_ids(self) -> tuple[str, ...]:
+        return tuple(j.id for j in self.junctions)
+
+    def junction(self, junction_id: str) -> Junction:
+        try:
+            return self.by_id[junction_id]
+        except KeyError:
+            raise NetworkError(
+                f"{self.source_path}: junction {junction_id!r} is not braid-controlled; "
+                f"controlled: {', '.join(self.junction_ids)}"
+            ) from None
+
+    def legs(self, route: Sequence[str]) -> tuple[Movement, ...]:
+        """The movements ``route`` (edge ids in driving order) makes at the
+        controlled junctions, in order (the rightmost lane's where several
+        lanes make a turn)."""
+        out = []
+        for a, b in zip(route, route[1:], strict=False):
+            found = self._turns.get((a, b))
+            if found:
+                out.append(found[0])
+        return tuple(out)
+
+    def movement_on_lane(self, lane: str, to_edge: str) -> Movement | None:
+        """The movement from approach lane ``lane`` to ``to_edge`` (None if that
+        lane does not make the turn)."""
+        return self._by_lane.get((lane, to_edge))
+
+    def route(self, origin: str, to: str, via: Sequence[str] = ()) -> tuple[str, ...]:
+        """The fastest route (edge ids) from edge ``origin`` to edge ``to``
+        through the ``via`` edges in order, for the network's vehicle class
+        (sumolib's router on the lanes' limits); NetworkError if there is none."""
+        for e in (origin, *via, to):
+            if not self.net.hasEdge(e):
+                raise NetworkError(f"{self.source_path}: no edge {e!r}")
+        stops = [origin, *via, to]
+        route: list[str] = [origin]
+        for a, b in zip(stops, stops[1:], strict=False):
+            path, _ = self.net.getFastestPath(
+                self.net.getEdge(a), self.net.getEdge(b), vClass=self.vclass
+            )
+            if path is None:
+                raise NetworkError(
+                    f"{self.source_path}: no route from {a} to {b} for vehicle class "
+                    f"{self.vclass!r}"
+                )
+            route += [e.getID() for e in path[1:]]
+        return tuple(route)
+
+    def entries(self) -> list[str]:
+        """Edges where traffic can enter: those leaving a node without incoming
+        roads other than its own turnaround (the fringe), by id."""
+        out = []
+        for e in self.net.getEdges():
+            if e.getFunction() != "" or not any(ln.allows(self.vclass) for ln in e.getLanes()):
+                continue
+            node = e.getFromNode()
+            back = {x.getFromNode().getID() for x in _road_incoming(node, self.vclass)}
+            if back <= {e.getToNode().getID()}:
+                out.append(e.getID())
+        return sorted(out)
+
+    def exits(self) -> list[str]:
+        """Edges where traffic can leave: those ending at a node whose only
+        outgoing road (if any) turns back, by id."""
+        out = []
+        for e in self.net.getEdges():
+            if e.getFunction() != "" or not any(ln.allows(self.vclass) for ln in e.getLanes()):
+                continue
+            node = e.getToNode()
+            onward = {x.getToNode().getID() for x in node.getOutgoing() if x.getFunction() == ""}
+            if onward <= {e.getFromNode().getID()}:
+                out.append(e.getID())
+        return sorted(out)
+
+
+def controllable(net: sumolib.net.Net, vclass: str = DEFAULT_VCLASS) -> list[str]:
+    """Junctions a braid vehicle negotiates: at least two incoming roads for
+    ``vclass`` and crossing movements; signalized ones included (see
+    :func:`load_network` for what happens to them)."""
+    return sorted(
+        n.getID()
+        for n in net.getNodes()
+        if n.getType() not in ("internal", "dead_end", "rail_signal", "rail_crossing")
+        and len(_road_incoming(n, vclass)) >= 2
+    )
+
+
+def load_network(
+    net_path: str | Path,
+    junctions: Iterable[str] | None = None,
+    *,
+    unsignalize: bool | str = False,
+    vclass: str = DEFAULT_VCLASS,
+) -> Network:
+    """Load every junction a run braid-controls in a ``.net.xml(.gz)``.
+
+    ``junctions``: the ids to control (default: every junction with at least two
+    incoming roads for ``vclass``, see :func:`controllable`). A signalized
+    junction is left to SUMO (vehicles obey its signal) unless ``unsignalize``
+    (True: priority, or a junction type) removes its traffic light first, in a
+    copy of the file; one listed by id must then be unsignalized. Junctions with
+    movements from fewer than two approach edges are left out.
+    """
+    from .unsignalize import unsignalize_net
+
+    source = Path(net_path)
+    net = read_net(source)
+    candidates = controllable(net, vclass)
+    if junctions is not None:
+        wanted = list(dict.fromkeys(junctions))
+        unknown = [j for j in wanted if j not in candidates]
+        if unknown:
+            raise NetworkError(
+                f"{source}: no junction {', '.join(repr(j) for j in unknown)} with >= 2 "
+                f"incoming roads; there are: {_listing(candidates)}"
+            )
+    else:
+        wanted = candidates
+    lights = [j for j in wanted if is_signalized(net.getNode(j).getType())]
+    path = source
+    if lights and unsignalize:
+        jtype = "priority" if unsignalize is True else str(unsignalize)
+        path = unsignalize_net(source, lights, junction_type=jtype)
+        net = read_net(path)
+        lights = []
+    elif lights and junctions is not None:
+        raise NetworkError(
+            f"{source}: junction(s) {', '.join(lights)} are controlled by traffic lights, "
+            "which braid cars would drive through: set unsignalize = true or leave them out"
+        )
+    out = []
+    for jid in wanted:
+        if jid in lights:
+            continue
+        node = net.getNode(jid)
+        movements = _movements_of(net, node, vclass)
+        if len({m.from_edge for m in movements}) < 2:
+            continue  # nothing crosses here
+        pts = node.getShape()
+        shape = Polygon(pts) if len(pts) >= 3 else Polygon()
+        out.append(Junction(jid, path, source, node.getType(), shape, movements, vclass=vclass))
+    if not out:
+        raise NetworkError(f"{source}: no unsignalized junction with crossing movements")
+    return Network(path, source, tuple(out), net, vclass, tuple(lights))
+
+
+def _listing(ids: Sequence[str], most: int = 20) -> str:
+    if not ids:
+        return "none"
+    head = ", ".join(ids[:most])
+    return head + (f" and {len(ids) - most} more" if len(ids) > most else "")

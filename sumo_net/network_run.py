@@ -1,0 +1,442 @@
+"""The co-simulation loop on a network of junctions.
+
+As on one junction (:mod:`sumo_net.runtime`), SUMO steps the vehicles and every
+braid vehicle's controller sets its speed, but each junction has its own scene:
+the vehicles whose current movement crosses it (on its approach, in its box or
+on its exit lane) and, seen but not deciding there, those that have left it and
+are still on its exit lane while they approach the next one. A braid vehicle
+decides at the junction it is approaching, from that junction's scene alone
+(decisions at different junctions are independent, so a decision's cost does
+not grow with the network), and is handed to SUMO's own driver (car-following,
+signals, right of way at junctions nobody controls) wherever its lane belongs
+to no movement of a controlled junction.
+
+What a run logs per junction (:class:`NetworkLog`): each vehicle's time from
+reaching a junction's approach until its rear has left the box, the vehicles
+queued on the approaches at every step, and the distance driven.
+
+Clock and units as in :mod:`sumo_net.runtime`: run time t = sim time - step
+length; s, m, m/s.
+"""
+
+from __future__ import annotations
+
+import time
+from array import array
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+
+from braid_controller.observation import Observation, Scene
+
+from .collisions import CollisionLog
+from .fleet import Fleet, LiveVehicle, Roster
+from .junction import Movement, arc_lengths
+from .network import Network
+from .recorder import Recorder
+from .result import RunResult
+from .runtime import RunConfig, checked_command
+from .session import STRATEGIC_LANE_CHANGES, SumoSession
+from .specs import ControllerFactory, SumoNative
+
+#: A vehicle slower than this (m/s) before a junction is queued there.
+QUEUE_SPEED = 0.1
+#: Columns of :attr:`NetworkLog.crossings`.
+CROSSING_COLUMNS = (
+    "vehicle",
+    "junction",
+    "from_edge",
+    "to_edge",
+    "turn",
+    "reached",
+    "s_reached",
+    "cleared",
+    "metres",
+    "free_speed",
+)
+
+
+@dataclass
+class NetworkLog:
+    """What a network run logged beside the trajectories.
+
+    ``crossings``: per vehicle and junction crossed, when it was first seen on
+    the junction's movement (``reached``, s of run time, at arc length
+    ``s_reached`` m), when its rear left the box (``cleared``), the metres in
+    between and its free speed (m/s: the lane's limit times its speed factor).
+    ``queued[j]``: vehicles queued on junction j's approaches at each step of
+    ``times``; ``distance``: metres driven by all vehicles in each step.
+    """
+
+    junctions: tuple[str, ...]
+    crossings: list[tuple] = field(default_factory=list)
+    times: array = field(default_factory=lambda: array("d"))
+    queued: dict[str, array] = field(default_factory=dict)
+    distance: array = field(default_factory=lambda: array("d"))
+
+    def crossing_table(self) -> pd.DataFrame:
+        df = pd.DataFrame(self.crossings, columns=list(CROSSING_COLUMNS))
+        df["delay"] = (df.cleared - df.reached - df.metres / df.free_speed).clip(lower=0.0)
+        return df
+
+
+def run_network(
+    network: Network,
+    config: RunConfig | None = None,
+    *,
+    controller_factory: ControllerFactory | None = None,
+) -> RunResult:
+    """Run one co-simulation on ``network`` with the vehicles its route files
+    (``config.options``) insert; ``controller_factory(id, type id, desired
+    speed)`` gives each its controller (None or SumoNative: SUMO drives it).
+    The run ends when every vehicle has arrived, at ``config.end_time`` or at
+    ``config.time_limit`` (a timeout)."""
+    cfg = config or RunConfig()
+    if not (cfg.time_limit > 0):
+        raise ValueError(f"time_limit must be > 0 s, got {cfg.time_limit}")
+    fleet = NetworkFleet(network, controller_factory)
+    dt = float(cfg.options.step_length)
+    wall0 = time.perf_counter()
+    loop = _NetworkLoop(network, dt, Recorder(cfg.record_trajectories, cfg.spool))
+    with SumoSession(network.net_path, cfg.options) as ses:
+        t, timeout = loop.run(ses, fleet, cfg)
+        unfinished, waiting = ses.unfinished()
+    return RunResult(
+        trajectories=loop.recorder.table(),
+        depart_time=fleet.depart_time,
+        arrival_time=fleet.arrival_time,
+        collisions=loop.collisions.ours,
+        sumo_collisions=loop.collisions.sumo,
+        timeout=timeout,
+        faults=loop.faults,
+        inputs={
+            "net": str(network.net_path),
+            "junctions": list(network.junction_ids),
+            "seed": cfg.options.seed,
+            "step_length": dt,
+            "time_limit": cfg.time_limit,
+        },
+        end_time=t,
+        wall_time=time.perf_counter() - wall0,
+        timing=loop.recorder.timing(),
+        movement_of=fleet.movement_of,
+        unfinished=unfinished,
+        waiting=waiting,
+        trajectory_file=cfg.spool if loop.recorder.spool is not None else None,
+        network=loop.log,
+    )
+
+
+class NetworkFleet(Fleet):
+    """The fleet of a network run: every vehicle gets the legs of its route
+    (:meth:`Network.legs`) and its free speed."""
+
+    def __init__(self, network: Network, factory: ControllerFactory | None) -> None:
+        super().__init__(network.junctions[0], [], factory)
+        self.network = network
+        self.free_speed: dict[str, float] = {}
+
+    def _attach(self, session: SumoSession, vid: str) -> None:
+        super()._attach(session, vid)
+        x = self.live[vid]
+        if x.controller is not None and not isinstance(x.controller, SumoNative):
+            # a network's routes may need lane changes between junctions
+            session.drive_exactly(vid, x.command, STRATEGIC_LANE_CHANGES)
+        x.legs = self.network.legs(session.route(vid))
+        x.movement = x.legs[0] if x.legs else None
+        self.movement_of[vid] = x.movement.id if x.movement else ""
+        self.free_speed[vid] = session.desired_speed(vid)
+
+    def _movement_on(self, route: tuple[str, ...]) -> Movement | None:
+        legs = self.network.legs(route)
+        return legs[0] if legs else None
+
+    def _refuse_signal(self, vid, controller) -> None:
+        pass  # signalized junctions of a network are SUMO's (see load_network)
+
+
+class _NetworkLoop:
+    """The step loop of one network run and what it accumulates."""
+
+    def __init__(self, network: Network, dt: float, recorder: Recorder) -> None:
+        self.network = network
+        self.dt = dt
+        self.recorder = recorder
+        self.collisions = CollisionLog()
+        self.faults: list[dict] = []
+        self.log = NetworkLog(network.junction_ids)
+        for j in network.junction_ids:
+            self.log.queued[j] = array("H")
+        # vehicle id -> {leg index: (reached s, s at that time)} until its rear clears
+        self._pending: dict[str, dict[int, tuple[float, float]]] = {}
+
+    def run(self, ses: SumoSession, fleet: NetworkFleet, cfg: RunConfig) -> tuple[float, bool]:
+        clock = time.perf_counter
+        roster: Roster | None = None
+        codes = np.zeros(0, dtype=np.intp)
+        step, t = 0, 0.0
+        self.fleet = fleet
+        end = min(cfg.time_limit, cfg.end_time) if cfg.end_time is not None else cfg.time_limit
+        next_report = clock() + cfg.progress_every
+        while True:
+            c0 = clock()
+            ses.step()
+            c1 = clock()
+            step += 1
+            t = round((step - 1) * self.dt, 9)
+            new = fleet.update(ses, t)
+            if new is not roster:
+                roster, codes = new, self.recorder.codes(new.ids)
+                self._driven = {d.k: d for d in roster.driven}
+                for vid in list(self._pending):
+                    if vid not in fleet.live:
+                        del self._pending[vid]
+            decide_time = self._step(ses, roster, codes, t) if roster.n else 0.0
+            if not roster.n:
+                self._log_empty(t)
+            c2 = clock()
+            self.recorder.time_step(c1 - c0, c2 - c1 - decide_time)
+            if cfg.progress is not None and c2 >= next_report:
+                cfg.progress(t, roster.n, len(fleet.arrival_time))
+                next_report = c2 + cfg.progress_every
+            if fleet.done and ses.expected() == 0:
+                return t, False
+            if t >= end - 1e-9:
+                scheduled = cfg.end_time is not None and cfg.end_time <= cfg.time_limit
+                return t, not scheduled and not fleet.done
+
+    def _log_empty(self, t: float) -> None:
+        self.log.times.append(t)
+        self.log.distance.append(0.0)
+        for q in self.log.queued.values():
+            q.append(0)
+
+    # -- where each vehicle is ------------------------------------------------------
+
+    def _locate(self, x: LiveVehicle, lane: str) -> tuple[int, Movement | None]:
+        """The vehicle's current leg (index) and its movement now (None: its
+        lane is on no movement of its legs, SUMO drives it). Advances to the
+        next leg on reaching its approach, and follows a lane change on an
+        approach to the movement of the new lane."""
+        legs = x.legs
+        if not legs:
+            return 0, None
+        i = x.leg
+        edge = lane.rsplit("_", 1)[0]
+        if i + 1 < len(legs):
+            nxt = legs[i + 1]
+            if lane in nxt.lane_scale or edge == nxt.from_edge:
+                i = x.leg = i + 1
+        m = legs[i]
+        if lane in m.lane_scale:
+            return i, m
+        if edge == m.from_edge:  # another lane of the approach
+            alt = self.network.movement_on_lane(lane, m.to_edge)
+            if alt is not None:
+                x.legs = (*legs[:i], alt, *legs[i + 1 :])
+                return i, alt
+            return i, m  # a lane without the turn: projected on the movement
+        if lane.startswith(f":{m.junction}_"):
+            return i, m  # an internal lane of the junction not on its path
+        return i, None
+
+    def _step(self, ses: SumoSession, roster: Roster, codes: np.ndarray, t: float) -> float:
+        ids = roster.ids
+        pos, heading, speed, lanes, lane_pos = ses.read_states(ids)
+        n = roster.n
+        current: list[Movement | None] = [None] * n
+        members: dict[str, list[tuple[int, Movement, bool]]] = {}
+        for k, x in enumerate(roster.vehicles):
+            before = x.leg
+            i, m = self._locate(x, lanes[k])
+            if m is None:
+                continue
+            current[k] = m
+            members.setdefault(m.junction, []).append((k, m, True))
+            if i > 0:
+                prev = x.legs[i - 1]
+                if lanes[k] in prev.lane_scale:  # still on the exit lane it left by
+                    members.setdefault(prev.junction, []).append((k, prev, False))
+            if i != before:
+                reset = getattr(x.controller, "new_junction", None)
+                if callable(reset):
+                    reset()
+        s = np.array(arc_lengths(current, lanes, lane_pos, pos))
+        executing = np.zeros(n, dtype=bool)
+        for k, m in enumerate(current):
+            if m is not None:
+                executing[k] = s[k] >= m.entry_s
+        self._collisions(ses, roster, pos, heading, lanes, current, s, t)
+        spent = 0.0
+        self.log.times.append(t)
+        self.log.distance.append(float(speed.sum()) * self.dt)
+        queued = self.log.queued
+        for jid, q in queued.items():
+            mine = members.get(jid)
+            if not mine:
+                q.append(0)
+                continue
+            q.append(
+                sum(
+                    1
+                    for k, m, here in mine
+                    if here and speed[k] < QUEUE_SPEED and s[k] < m.entry_s
+                )
+            )
+        for jid, mine in members.items():
+            spent += self._junction(ses, roster, jid, mine, pos, heading, speed, lanes, lane_pos, t)
+        self._handover(ses, roster, current, speed)
+        self.recorder.record(
+            t,
+            codes,
+            [x.command for x in roster.vehicles],
+            pos=pos,
+            heading=heading,
+            speed=speed,
+            s=s,
+            zone=executing.view(np.int8),
+        )
+        return spent
+
+    def _handover(self, ses, roster: Roster, current: list, speed: np.ndarray) -> None:
+        """SUMO drives a braid vehicle where it is on no controlled movement; it
+        is taken over again on the next one's approach."""
+        for k, x in enumerate(roster.vehicles):
+            d = self._driven.get(k)
+            if d is None:
+                x.command = float(speed[k])
+                continue
+            if current[k] is None and not x.native_now:
+                x.native_now = True
+                ses.drive_natively(x.id, getattr(d.controller, "v_high", d.limit), hand_back=True)
+            elif current[k] is not None and x.native_now:
+                x.native_now = False
+                x.command = min(float(speed[k]), d.limit)
+                ses.drive_exactly(x.id, x.command, STRATEGIC_LANE_CHANGES)
+            if x.native_now:
+                x.command = float(speed[k])
+
+    def _junction(self, ses, roster, jid, mine, pos, heading, speed, lanes, lane_pos, t) -> float:
+        """Build junction ``jid``'s scene from its members, log their crossings
+        and ask its deciding braid vehicles for their speeds; returns the time
+        spent in ``decide``."""
+        junction = self.network.by_id[jid]
+        idx = [k for k, _, _ in mine]
+        movs = [m for _, m, _ in mine]
+        sub_lanes = [lanes[k] for k in idx]
+        s_j = np.array(arc_lengths(movs, sub_lanes, [lane_pos[k] for k in idx], pos[idx]))
+        entry = np.array([m.entry_s for m in movs])
+        executing = s_j >= entry
+        true_mv = np.array([m.index for m in movs])
+        self._log_crossings(roster, mine, s_j, t)
+        deciding = [
+            (local, k, m)
+            for local, (k, m, here) in enumerate(mine)
+            if here and k in self._driven and not roster.vehicles[k].native_now
+        ]
+        if not deciding:
+            return 0.0
+        ids = roster.ids
+        scene = Scene(
+            time=t,
+            ids=tuple(ids[k] for k in idx),
+            position=pos[idx],
+            heading=heading[idx],
+            speed=speed[idx],
+            s=s_j,
+            zone=executing.view(np.int8),
+            approach=tuple(m.from_lane for m in movs),
+            known_movement=np.where(executing, true_mv, -1),
+            movements=junction.movement_tuple,
+            step_length=self.dt,
+        )
+        spent = 0.0
+        clock = time.perf_counter
+        for local, k, m in deciding:
+            d = self._driven[k]
+            x = d.vehicle
+            obs = Observation(
+                scene=scene,
+                ego=local,
+                own_movement=m.index,
+                true_movement=true_mv if d.sees_true_paths else None,
+            )
+            c0 = clock()
+            u = d.controller.decide(obs)
+            spent += clock() - c0
+            if type(u) is not float or not (0.0 <= u <= d.limit):
+                u = checked_command(self.faults, x, u, d.limit, t)
+            if u != x.command:
+                x.command = u
+                ses.set_speed(x.id, u)
+        return spent
+
+    def _log_crossings(self, roster: Roster, mine, s_j: np.ndarray, t: float) -> None:
+        """First sight of a vehicle on a junction's movement, and the step its
+        rear leaves the box."""
+        for local, (k, m, _) in enumerate(mine):
+            x = roster.vehicles[k]
+            pending = self._pending.setdefault(x.id, {})
+            leg = x.legs.index(m) if m in x.legs else -1
+            if leg < 0:
+                continue
+            sk = float(s_j[local])
+            start = pending.get(leg)
+            if start is None:
+                if sk < m.exit_s:  # reached before it crossed: a crossing to time
+                    pending[leg] = start = (t, sk)
+                else:
+                    continue
+            if start[0] >= 0 and sk >= m.exit_s + x.vtype.length:
+                self.log.crossings.append(
+                    (
+                        x.id,
+                        m.junction,
+                        m.from_edge,
+                        m.to_edge,
+                        m.turn,
+                        start[0],
+                        start[1],
+                        t,
+                        m.exit_s + x.vtype.length - start[1],
+                        self.fleet.free_speed.get(x.id, m.speed_limit),
+                    )
+                )
+                pending[leg] = (-1.0, 0.0)  # logged
+
+    # -- collisions and faults --------------------------------------------------------
+
+    def _collisions(self, ses, roster, pos, heading, lanes, current, s, t) -> None:
+        ids = roster.ids
+        ii, jj = roster.overlaps(pos, heading)
+        sumo_now = ses.collisions()
+        if not len(ii) and not sumo_now:
+            return
+        kind = self._kind(roster, lanes, current, s, t)
+        if len(ii):
+            self.collisions.add_overlaps(ii, jj, ids, pos, t, kind)
+        if sumo_now:
+            self.collisions.add_sumo(sumo_now, ids, pos, t, kind)
+
+    def _kind(self, roster, lanes, current, s, t):
+        """Where a colliding pair (roster indices) met: at insertion, rear-end
+        (one behind the other on one lane outside the boxes, or on one approach,
+        or past the junction on one exit), else in a junction."""
+        depart = self.fleet.depart_time
+
+        def kind(i: int, j: int) -> str:
+            a, b = roster.vehicles[i], roster.vehicles[j]
+            if depart.get(a.id) == t or depart.get(b.id) == t:
+                return "insertion"
+            if lanes[i] == lanes[j] and not lanes[i].startswith(":"):
+                return "rear_end"
+            ma, mb = current[i], current[j]
+            if ma is not None and mb is not None and ma.junction == mb.junction:
+                if s[i] < ma.entry_s and s[j] < mb.entry_s and ma.from_lane == mb.from_lane:
+                    return "rear_end"
+                if s[i] >= ma.exit_s and s[j] >= mb.exit_s and ma.to_edge == mb.to_edge:
+                    return "rear_end"
+            return "junction"
+
+        return kind
