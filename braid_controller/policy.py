@@ -114,11 +114,17 @@ class BraidController:
         self._v_seen = {}
         self.last = None
 
-    def new_junction(self) -> None:
+    def new_junction(self, v_high: float | None = None) -> None:
         """The vehicle has reached the approach of another junction (on a
         network): what it decided about the last one (its last decision, its
         schedule's clock, the filters' states) no longer applies; its statistics
-        and the speeds seen of the others stay."""
+        and the speeds seen of the others stay. ``v_high`` (m/s): its desired
+        speed there (the new approach's limit), if it changes."""
+        if v_high is not None:
+            if not (math.isfinite(v_high) and v_high > 0):
+                raise ValueError(f"v_high must be > 0 m/s, got {v_high!r}")
+            self.v_high = float(v_high)
+            self.v_low = self.config.v_low_ratio * self.v_high
         held = self._clock.held
         self.last = None
         self._clock = self.recipe.schedule.clock()

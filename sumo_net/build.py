@@ -323,34 +323,41 @@ def build_grid(
 
     def make(tmp: Path) -> Path:
         out = tmp / "out.net.xml"
-        args = [
-            "--grid",
-            "--grid.x-number",
-            str(columns),
-            "--grid.y-number",
-            str(rows),
-            "--grid.length",
-            repr(float(spacing)),
-            "--grid.attach-length",
-            repr(float(approach_length)),
-            "--default.lanenumber",
-            str(lanes),
-            "--default.lanewidth",
-            repr(float(lane_width)),
-            "--default.speed",
-            repr(DEFAULT_SPEED),
-            "--default-junction-type",
-            junction_type,
-            "-o",
-            out.name,
-            # the options netconvert gets for our single junctions
-            *_NETCONVERT_OPTIONS,
-        ]
         exe = sumo_binary("netgenerate")
-        proc = subprocess.run([str(exe), *args], cwd=tmp, capture_output=True, text=True)
+        proc = subprocess.run(
+            [str(exe), *_grid_args(params), "-o", out.name],
+            cwd=tmp,
+            capture_output=True,
+            text=True,
+        )
         if proc.returncode != 0:
             tail = (proc.stderr or proc.stdout).strip().splitlines()[-10:]
             raise NetworkError("netgenerate failed:\n  " + "\n  ".join(tail))
         return out
 
     return build_cached("grid", params, Path(out_dir) if out_dir else None, make)
+
+
+def _grid_args(p: dict) -> list[str]:
+    """netgenerate's options for a grid of :func:`build_grid`'s parameters."""
+    return [
+        "--grid",
+        "--grid.x-number",
+        str(p["columns"]),
+        "--grid.y-number",
+        str(p["rows"]),
+        "--grid.length",
+        repr(p["spacing"]),
+        "--grid.attach-length",
+        repr(p["approach_length"]),
+        "--default.lanenumber",
+        str(p["lanes"]),
+        "--default.lanewidth",
+        repr(p["lane_width"]),
+        "--default.speed",
+        repr(DEFAULT_SPEED),
+        "--default-junction-type",
+        p["junction_type"],
+        # the options netconvert gets for our single junctions
+        *_NETCONVERT_OPTIONS,
+    ]

@@ -96,26 +96,52 @@ def flow_movements(
     return tuple(out)
 
 
+def arrivals(
+    flow_id: str,
+    *,
+    rate: float,
+    begin: float,
+    end: float,
+    process: str,
+    shares: Sequence[float],
+    seed: int,
+) -> tuple[list[float], list[int], list[float]]:
+    """One flow's draw, reproducible from ``seed`` and ``flow_id``: due times
+    (s) of ``rate`` veh/h from ``begin`` to ``end`` (``process`` poisson or
+    uniform), each vehicle's choice (an index into ``shares``) and a uniform
+    number in [0, 1) for its desired speed."""
+    rng = np.random.default_rng([int(seed), zlib.crc32(flow_id.encode()), 0xF10])
+    span = end - begin
+    if rate <= 0 or span <= 0:
+        return [], [], []
+    headway = 3600.0 / rate
+    if process == "uniform":
+        times = begin + headway * (rng.random() + np.arange(int(math.ceil(span / headway))))
+    elif process == "poisson":
+        n = int(span / headway * 1.5 + 10 * math.sqrt(span / headway) + 10)
+        times = begin + np.cumsum(rng.exponential(headway, n))
+    else:
+        raise ValueError(f"arrivals must be 'poisson' or 'uniform', got {process!r}")
+    times = times[times < end]
+    pick = rng.choice(len(shares), size=len(times), p=list(shares))
+    u = rng.random(len(times))
+    return times.tolist(), pick.tolist(), u.tolist()
+
+
 def draw_flow(flow: Flow, seed: int) -> list[DemandVehicle]:
     """The vehicles of one flow, reproducible from ``seed`` and the flow's id."""
-    rng = np.random.default_rng([int(seed), zlib.crc32(flow.id.encode()), 0xF10])
-    span = flow.end - flow.begin
-    if flow.rate <= 0 or span <= 0:
-        return []
-    headway = 3600.0 / flow.rate
-    if flow.arrivals == "uniform":
-        times = flow.begin + headway * (rng.random() + np.arange(int(math.ceil(span / headway))))
-    elif flow.arrivals == "poisson":
-        n = int(span / headway * 1.5 + 10 * math.sqrt(span / headway) + 10)
-        times = flow.begin + np.cumsum(rng.exponential(headway, n))
-    else:
-        raise ValueError(f"arrivals must be 'poisson' or 'uniform', got {flow.arrivals!r}")
-    times = times[times < flow.end]
+    times, pick, u = arrivals(
+        flow.id,
+        rate=flow.rate,
+        begin=flow.begin,
+        end=flow.end,
+        process=flow.arrivals,
+        shares=[p for _, p in flow.movements],
+        seed=seed,
+    )
     moves = [m for m, _ in flow.movements]
-    pick = rng.choice(len(moves), size=len(times), p=[p for _, p in flow.movements])
-    u = rng.random(len(times))
     out = []
-    for k, (t, mi, uk) in enumerate(zip(times.tolist(), pick.tolist(), u.tolist(), strict=True)):
+    for k, (t, mi, uk) in enumerate(zip(times, pick, u, strict=True)):
         m = moves[mi]
         lo, hi = flow.speed if flow.speed else (m.speed_limit, m.speed_limit)
         out.append(DemandVehicle(f"{flow.id}.{k}", flow.id, t, m, lo + (hi - lo) * uk, flow.vtype))

@@ -253,6 +253,10 @@ class Fleet:
             session.drive_exactly(vid, command)
         self.live[vid] = LiveVehicle(vid, m, controller, vtype, command)
         self.movement_of[vid] = m.id if m else ""
+        self.attached(session, self.live[vid])
+
+    def attached(self, session: SumoSession, x: LiveVehicle) -> None:
+        """Called once a vehicle SUMO inserted is attached (a hook: nothing here)."""
 
     def _refuse_signal(self, vid: str, controller: Driver) -> None:
         """A controlled car drives with speed mode 32, which ignores red lights."""

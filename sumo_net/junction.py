@@ -285,7 +285,7 @@ def read_net(path: Path) -> sumolib.net.Net:
         raise NetworkError(f"{path} could not be read as a SUMO network: {exc}") from exc
 
 
-def _road_incoming(node, vclass: str) -> list:
+def road_incoming(node, vclass: str) -> list:
     """Incoming roads of a node that ``vclass`` may drive on: normal edges (not
     internal lanes, pedestrian crossings or walking areas) with a lane that
     allows the class (so sidewalks, bike-only and rail edges are left out)."""
@@ -301,7 +301,7 @@ def junction_candidates(net: sumolib.net.Net, vclass: str = DEFAULT_VCLASS) -> l
     return sorted(
         n.getID()
         for n in net.getNodes()
-        if n.getType() != "internal" and len(_road_incoming(n, vclass)) >= 2
+        if n.getType() != "internal" and len(road_incoming(n, vclass)) >= 2
     )
 
 
@@ -416,12 +416,12 @@ def _junction_id(net, source: Path, junction_id: str | None, vclass: str) -> str
     return junction_id
 
 
-def _movements_of(net, node, vclass: str) -> list[Movement]:
+def movements_of(net, node, vclass: str) -> list[Movement]:
     """Every movement a vehicle of ``vclass`` may drive through ``node``: from a
     lane that allows it to a lane that allows it, on normal roads, no
     turnarounds; in order of incoming edge id, lane and connection."""
     movements: list[Movement] = []
-    for edge in sorted(_road_incoming(node, vclass), key=lambda e: e.getID()):
+    for edge in sorted(road_incoming(node, vclass), key=lambda e: e.getID()):
         for lane in edge.getLanes():
             if not lane.allows(vclass):
                 continue
@@ -467,7 +467,7 @@ def load_junction(
         path = unsignalize_net(source, junction_id, junction_type=jtype)
         net = read_net(path)
     node = net.getNode(junction_id)
-    movements = _movements_of(net, node, vclass)
+    movements = movements_of(net, node, vclass)
     if len({m.from_edge for m in movements}) < 2:
         raise NetworkError(
             f"{source}: junction {junction_id!r} has no crossing movements for vehicle "

@@ -26,10 +26,10 @@ from .junction import (
     DEFAULT_VCLASS,
     Junction,
     Movement,
-    _movements_of,
-    _road_incoming,
     is_signalized,
+    movements_of,
     read_net,
+    road_incoming,
 )
 
 
@@ -119,7 +119,7 @@ class Network:
             if e.getFunction() != "" or not any(ln.allows(self.vclass) for ln in e.getLanes()):
                 continue
             node = e.getFromNode()
-            back = {x.getFromNode().getID() for x in _road_incoming(node, self.vclass)}
+            back = {x.getFromNode().getID() for x in road_incoming(node, self.vclass)}
             if back <= {e.getToNode().getID()}:
                 out.append(e.getID())
         return sorted(out)
@@ -146,7 +146,7 @@ def controllable(net: sumolib.net.Net, vclass: str = DEFAULT_VCLASS) -> list[str
         n.getID()
         for n in net.getNodes()
         if n.getType() not in ("internal", "dead_end", "rail_signal", "rail_crossing")
-        and len(_road_incoming(n, vclass)) >= 2
+        and len(road_incoming(n, vclass)) >= 2
     )
 
 
@@ -198,7 +198,7 @@ def load_network(
         if jid in lights:
             continue
         node = net.getNode(jid)
-        movements = _movements_of(net, node, vclass)
+        movements = movements_of(net, node, vclass)
         if len({m.from_edge for m in movements}) < 2:
             continue  # nothing crosses here
         pts = node.getShape()

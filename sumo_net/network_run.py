@@ -24,6 +24,7 @@ from __future__ import annotations
 import time
 from array import array
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 import pandas as pd
@@ -128,6 +129,18 @@ def run_network(
     )
 
 
+class _States(NamedTuple):
+    """One step's vehicle states (roster order): positions (n, 2) m, headings
+    rad, speeds m/s, lane ids, lane positions m, and the run time t (s)."""
+
+    pos: np.ndarray
+    heading: np.ndarray
+    speed: np.ndarray
+    lanes: list[str]
+    lane_pos: list[float]
+    t: float
+
+
 class NetworkFleet(Fleet):
     """The fleet of a network run: every vehicle gets the legs of its route
     (:meth:`Network.legs`) and its free speed."""
@@ -135,18 +148,24 @@ class NetworkFleet(Fleet):
     def __init__(self, network: Network, factory: ControllerFactory | None) -> None:
         super().__init__(network.junctions[0], [], factory)
         self.network = network
-        self.free_speed: dict[str, float] = {}
+        self.speed_factor: dict[str, float] = {}
+        self.max_speed: dict[str, float] = {}
 
-    def _attach(self, session: SumoSession, vid: str) -> None:
-        super()._attach(session, vid)
-        x = self.live[vid]
+    def attached(self, session: SumoSession, x: LiveVehicle) -> None:
+        vid = x.id
         if x.controller is not None and not isinstance(x.controller, SumoNative):
             # a network's routes may need lane changes between junctions
             session.drive_exactly(vid, x.command, STRATEGIC_LANE_CHANGES)
         x.legs = self.network.legs(session.route(vid))
         x.movement = x.legs[0] if x.legs else None
         self.movement_of[vid] = x.movement.id if x.movement else ""
-        self.free_speed[vid] = session.desired_speed(vid)
+        self.speed_factor[vid] = session.speed_factor(vid)
+        self.max_speed[vid] = x.vtype.max_speed
+
+    def free_speed(self, vid: str, m: Movement) -> float:
+        """A vehicle's desired speed (m/s) on movement ``m``'s approach: the
+        lane's limit times its speed factor, at most its type's maximum."""
+        return min(m.speed_limit * self.speed_factor.get(vid, 1.0), self.max_speed.get(vid, 1e9))
 
     def _movement_on(self, route: tuple[str, ...]) -> Movement | None:
         legs = self.network.legs(route)
@@ -242,10 +261,35 @@ class _NetworkLoop:
         return i, None
 
     def _step(self, ses: SumoSession, roster: Roster, codes: np.ndarray, t: float) -> float:
-        ids = roster.ids
-        pos, heading, speed, lanes, lane_pos = ses.read_states(ids)
-        n = roster.n
-        current: list[Movement | None] = [None] * n
+        st = _States(*ses.read_states(roster.ids), t)
+        current, members = self._members(roster, st.lanes)
+        s = np.array(arc_lengths(current, st.lanes, st.lane_pos, st.pos))
+        executing = np.zeros(roster.n, dtype=bool)
+        for k, m in enumerate(current):
+            if m is not None:
+                executing[k] = s[k] >= m.entry_s
+        self._collisions(ses, roster, st, current, s)
+        self._log_queues(members, st.speed, s, t)
+        spent = 0.0
+        for jid, mine in members.items():
+            spent += self._junction(ses, roster, jid, mine, st)
+        self._handover(ses, roster, current, st.speed)
+        self.recorder.record(
+            t,
+            codes,
+            [x.command for x in roster.vehicles],
+            pos=st.pos,
+            heading=st.heading,
+            speed=st.speed,
+            s=s,
+            zone=executing.view(np.int8),
+        )
+        return spent
+
+    def _members(self, roster: Roster, lanes: list[str]) -> tuple[list, dict]:
+        """Every vehicle's current movement (None: on none) and each junction's
+        members: (roster index, its movement there, whether it is current)."""
+        current: list[Movement | None] = [None] * roster.n
         members: dict[str, list[tuple[int, Movement, bool]]] = {}
         for k, x in enumerate(roster.vehicles):
             before = x.leg
@@ -261,43 +305,18 @@ class _NetworkLoop:
             if i != before:
                 reset = getattr(x.controller, "new_junction", None)
                 if callable(reset):
-                    reset()
-        s = np.array(arc_lengths(current, lanes, lane_pos, pos))
-        executing = np.zeros(n, dtype=bool)
-        for k, m in enumerate(current):
-            if m is not None:
-                executing[k] = s[k] >= m.entry_s
-        self._collisions(ses, roster, pos, heading, lanes, current, s, t)
-        spent = 0.0
+                    reset(self.fleet.free_speed(x.id, m))
+        return current, members
+
+    def _log_queues(self, members: dict, speed: np.ndarray, s: np.ndarray, t: float) -> None:
+        """The step's distance driven and the vehicles queued before each junction."""
         self.log.times.append(t)
         self.log.distance.append(float(speed.sum()) * self.dt)
-        queued = self.log.queued
-        for jid, q in queued.items():
-            mine = members.get(jid)
-            if not mine:
-                q.append(0)
-                continue
-            q.append(
-                sum(
-                    1
-                    for k, m, here in mine
-                    if here and speed[k] < QUEUE_SPEED and s[k] < m.entry_s
-                )
-            )
-        for jid, mine in members.items():
-            spent += self._junction(ses, roster, jid, mine, pos, heading, speed, lanes, lane_pos, t)
-        self._handover(ses, roster, current, speed)
-        self.recorder.record(
-            t,
-            codes,
-            [x.command for x in roster.vehicles],
-            pos=pos,
-            heading=heading,
-            speed=speed,
-            s=s,
-            zone=executing.view(np.int8),
-        )
-        return spent
+        for jid, q in self.log.queued.items():
+            n = 0
+            for k, m, here in members.get(jid, ()):
+                n += here and speed[k] < QUEUE_SPEED and s[k] < m.entry_s
+            q.append(n)
 
     def _handover(self, ses, roster: Roster, current: list, speed: np.ndarray) -> None:
         """SUMO drives a braid vehicle where it is on no controlled movement; it
@@ -312,23 +331,23 @@ class _NetworkLoop:
                 ses.drive_natively(x.id, getattr(d.controller, "v_high", d.limit), hand_back=True)
             elif current[k] is not None and x.native_now:
                 x.native_now = False
+                reset = getattr(d.controller, "new_junction", None)
+                if callable(reset):  # what it knew before SUMO drove it is stale
+                    reset(self.fleet.free_speed(x.id, current[k]))
                 x.command = min(float(speed[k]), d.limit)
                 ses.drive_exactly(x.id, x.command, STRATEGIC_LANE_CHANGES)
             if x.native_now:
                 x.command = float(speed[k])
 
-    def _junction(self, ses, roster, jid, mine, pos, heading, speed, lanes, lane_pos, t) -> float:
+    def _junction(self, ses, roster: Roster, jid: str, mine: list, st: _States) -> float:
         """Build junction ``jid``'s scene from its members, log their crossings
         and ask its deciding braid vehicles for their speeds; returns the time
         spent in ``decide``."""
-        junction = self.network.by_id[jid]
         idx = [k for k, _, _ in mine]
         movs = [m for _, m, _ in mine]
-        sub_lanes = [lanes[k] for k in idx]
-        s_j = np.array(arc_lengths(movs, sub_lanes, [lane_pos[k] for k in idx], pos[idx]))
-        entry = np.array([m.entry_s for m in movs])
-        executing = s_j >= entry
-        true_mv = np.array([m.index for m in movs])
+        lanes = [st.lanes[k] for k in idx]
+        s_j = np.array(arc_lengths(movs, lanes, [st.lane_pos[k] for k in idx], st.pos[idx]))
+        t = st.t
         self._log_crossings(roster, mine, s_j, t)
         deciding = [
             (local, k, m)
@@ -337,18 +356,19 @@ class _NetworkLoop:
         ]
         if not deciding:
             return 0.0
-        ids = roster.ids
+        executing = s_j >= np.array([m.entry_s for m in movs])
+        true_mv = np.array([m.index for m in movs])
         scene = Scene(
             time=t,
-            ids=tuple(ids[k] for k in idx),
-            position=pos[idx],
-            heading=heading[idx],
-            speed=speed[idx],
+            ids=tuple(roster.ids[k] for k in idx),
+            position=st.pos[idx],
+            heading=st.heading[idx],
+            speed=st.speed[idx],
             s=s_j,
             zone=executing.view(np.int8),
             approach=tuple(m.from_lane for m in movs),
             known_movement=np.where(executing, true_mv, -1),
-            movements=junction.movement_tuple,
+            movements=self.network.by_id[jid].movement_tuple,
             step_length=self.dt,
         )
         spent = 0.0
@@ -400,24 +420,25 @@ class _NetworkLoop:
                         start[1],
                         t,
                         m.exit_s + x.vtype.length - start[1],
-                        self.fleet.free_speed.get(x.id, m.speed_limit),
+                        self.fleet.free_speed(x.id, m),
                     )
                 )
                 pending[leg] = (-1.0, 0.0)  # logged
 
     # -- collisions and faults --------------------------------------------------------
 
-    def _collisions(self, ses, roster, pos, heading, lanes, current, s, t) -> None:
+    def _collisions(self, ses, roster: Roster, st: _States, current: list, s) -> None:
+        """The footprint test's and SUMO's collisions of the step."""
         ids = roster.ids
-        ii, jj = roster.overlaps(pos, heading)
+        ii, jj = roster.overlaps(st.pos, st.heading)
         sumo_now = ses.collisions()
         if not len(ii) and not sumo_now:
             return
-        kind = self._kind(roster, lanes, current, s, t)
+        kind = self._kind(roster, st.lanes, current, s, st.t)
         if len(ii):
-            self.collisions.add_overlaps(ii, jj, ids, pos, t, kind)
+            self.collisions.add_overlaps(ii, jj, ids, st.pos, st.t, kind)
         if sumo_now:
-            self.collisions.add_sumo(sumo_now, ids, pos, t, kind)
+            self.collisions.add_sumo(sumo_now, ids, st.pos, st.t, kind)
 
     def _kind(self, roster, lanes, current, s, t):
         """Where a colliding pair (roster indices) met: at insertion, rear-end

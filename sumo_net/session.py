@@ -406,6 +406,10 @@ class SumoSession:
         v = self._api.vehicle
         return float(min(v.getAllowedSpeed(vid), v.getMaxSpeed(vid)))
 
+    def speed_factor(self, vid: str) -> float:
+        """The vehicle's speed factor (its desired speed over a lane's limit)."""
+        return float(self._api.vehicle.getSpeedFactor(vid))
+
     def drive_exactly(self, vid: str, speed: float, lane_change_mode: int = 0) -> None:
         """Take the vehicle over: its speed is what :meth:`set_speed` says (speed
         mode 32: no car-following, limits or right of way); it keeps its lane

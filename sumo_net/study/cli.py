@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import math
 import os
 import signal
 import sys
@@ -205,11 +206,15 @@ def _print_measures(m: dict, row: dict | None = None) -> None:
         f"  throughput             : {f('throughput_veh_h', '.0f')} veh/h "
         f"(demand {f('demand_veh_h', '.0f')} veh/h)"
     )
-    _print_delays(m, f)
+    if "junctions" in m:
+        _print_network(m, f)
+    else:
+        _print_delays(m, f)
     queues = ", ".join(
         f"{k.split('.', 1)[1]} {v:.0f}" for k, v in m.items() if k.startswith("queue_max.")
     )
-    print(f"  max queue (vehicles)   : {queues}")
+    if queues:
+        print(f"  max queue (vehicles)   : {queues}")
     print(
         "  collisions per 1000    : "
         + ", ".join(
@@ -240,6 +245,36 @@ def _print_measures(m: dict, row: dict | None = None) -> None:
             f"{row['vehicles_modelled_max']}; {row['approximate_decisions']} of "
             f"{row['decisions']} decisions approximate (over the rollout budget; "
             "per decision: decisions.csv)"
+        )
+
+
+def _print_network(m: dict, f, most: int = 12) -> None:
+    """A network run's trips, distance and its junctions, the worst first."""
+    print(
+        f"  trips                  : {m['trips_completed']} completed in the window, "
+        f"{m['trips_not_completed']} not completed at the end; travel time mean "
+        f"{f('travel_time_mean_s')} s, delay (SUMO timeLoss) mean {f('delay_mean_s')} s, "
+        f"p95 {f('delay_p95_s')} s"
+    )
+    print(
+        f"  distance               : {f('vehicle_km', '.1f')} vehicle-km, collisions per "
+        f"million vehicle-km {f('collisions_per_million_veh_km', '.1f')}"
+    )
+    per = m["junctions"]
+    def worst(j: str) -> float:
+        d = per[j]["delay_mean_s"]
+        return -d if isinstance(d, float) and d == d else math.inf
+
+    order = sorted(per, key=worst)
+    print(f"  junctions ({len(per)}, worst delay first; all in junctions.csv):")
+    for j in order[:most]:
+        x = per[j]
+        hits = sum(v for k, v in x.items() if k.startswith("collisions."))
+        delay = x["delay_mean_s"]
+        print(
+            f"    {j:12s} {x['crossings']:5d} crossed, delay "
+            f"{'n/a' if delay is None or delay != delay else format(delay, '.1f')} s "
+            f"(LOS {x['los'] or 'n/a'}), queue max {x['queue_max']:.0f}, collisions {hits}"
         )
 
 

@@ -30,6 +30,15 @@ from braid_controller.observation import ReportsStats
 
 from ..demand import DemandVehicle, Flow, draw_flow, flow_movements, write_routes
 from ..junction import Junction
+from ..network import Network
+from ..network_demand import (
+    NetworkFlow,
+    draw_network_flow,
+    flow_routes,
+    random_trips,
+    write_network_routes,
+)
+from ..network_run import run_network
 from ..result import RunResult
 from ..runtime import Progress, RunConfig, run
 from ..session import SessionOptions, SumoInputError
@@ -37,7 +46,8 @@ from ..specs import SumoNative, VehicleSpec, VehicleType
 from ..spool import spool_suffix
 from .conditions import Condition, VehicleContext, condition
 from .measures import RunRecord, measures, read_ssm, read_tripinfo
-from .networks import junction_of
+from .network_measures import junction_table, network_measures
+from .networks import is_network, junction_of, network_of
 from .scenario import Experiment
 from .scenario_types import Setup, VehicleTypeSpec
 from .window import Window
@@ -242,11 +252,7 @@ def decision_table(stats: list[dict]) -> pd.DataFrame:
     included), the rollouts it built (when approximated: the core's rollouts
     plus the pair factors' option pairs) and whether every option combination
     was enumerated."""
-    rows = [
-        (s.get("vehicle", ""), *entry)
-        for s in stats
-        for entry in s.get("decision_log", ())
-    ]
+    rows = [(s.get("vehicle", ""), *entry) for s in stats for entry in s.get("decision_log", ())]
     table = pd.DataFrame(rows, columns=DECISION_COLUMNS)
     return table.sort_values(["time", "vehicle"], kind="stable", ignore_index=True)
 
@@ -352,6 +358,9 @@ def _run(
     gui: bool,
     progress: Progress | None,
 ) -> None:
+    if is_network(exp.scenario):
+        _run_network(exp, condition_name, work, out, keep_result=keep_result, progress=progress)
+        return
     setup = exp.setup
     cond = condition(condition_name)
     j = experiment_junction(exp, condition_name)
@@ -392,22 +401,139 @@ def _run(
     if keep_result:
         out.result, out.junction, out.drivers = res, j, labels
         out.tables = _tables(tripinfo, conflicts, labels, stats)
-        if res.trajectory_file is not None:  # keep the streamed table past the work dir
-            suffix = res.trajectory_file.suffix
-            fd, kept = tempfile.mkstemp(prefix="bj-trajectories-", suffix=suffix)
-            os.close(fd)
-            shutil.move(str(res.trajectory_file), kept)
-            res.trajectory_file = Path(kept)
+        _keep_trajectory_file(res)  # keep the streamed table past the work dir
+
+
+def network_flows_of(setup: Setup, network: Network) -> list[NetworkFlow]:
+    """The scenario's flows routed on the network (a flow without ``end`` runs
+    until the measurement window closes)."""
+    end = setup.warmup + (setup.duration or 0.0)
+    return [
+        NetworkFlow(
+            f.id,
+            flow_routes(network, f.origin, f.to, f.turns, f.via),
+            f.rate,
+            f.begin,
+            min(f.end, end) if f.end is not None else end,
+            f.arrivals,
+            f.speed,
+            sumo_type(setup.vtypes[f.vtype], "bj.flow."),
+        )
+        for f in setup.flows
+    ]
+
+
+def _run_network(
+    exp: Experiment,
+    condition_name: str,
+    work: Path,
+    out: Outcome,
+    *,
+    keep_result: bool,
+    progress: Progress | None,
+) -> None:
+    """One experiment on a network of junctions (see :mod:`sumo_net.network_run`)."""
+    setup = exp.setup
+    cond = condition(condition_name)
+    n = network_of(exp.scenario, cond.junction_type)
+    flows = network_flows_of(setup, n)
+    ours = [v for f in flows for v in draw_network_flow(f, n, exp.seed)]
+    end = window_end(setup) or 0.0
+    routes, offered = _network_routes(exp, n, flows, ours, work)
+    factory = DemandDrivers(exp, cond, {v.id: v for v in ours})
+    cfg = _run_config(exp, None, work, routes, gui=False, progress=progress)
+    res = run_network(n, cfg, controller_factory=factory)
+    res.inputs["vehicle_length"] = setup.vtypes["car"].length
+    window = Window(setup.warmup, end if end else res.end_time)
+    tripinfo = read_tripinfo(work / OUTPUT_FILES["tripinfo"])
+    conflicts = read_ssm(work / OUTPUT_FILES["ssm"]) if cfg.options.ssm_output else None
+    stats = driver_stats(factory.drivers)
+    cols, times = controller_columns(stats)
+    record = RunRecord(
+        result=res,
+        junction=n,
+        window=window,
+        tripinfo=tripinfo,
+        ssm=conflicts,
+        drivers=factory.labels,
+        demand_veh_h=demand_offered(offered, window),
+        approaches=len({f.origin for f in setup.flows}),
+        decision_times_ms=times,
+        decisions=cols["decisions"],
+    )
+    m = network_measures(record)
+    per = m.pop("junctions")
+    out.row.update(_row_of(exp, res, n, cols))
+    out.row.update(m)
+    out.measures = {**m, "junctions": per}
+    if exp.scenario.trajectories:
+        out.trajectories = res.load_trajectories()
+    if keep_result:
+        out.result, out.junction, out.drivers = res, n, factory.labels
+        out.tables = _tables(tripinfo, conflicts, factory.labels, stats)
+        out.tables["junctions"] = junction_table(per)
+        out.tables["crossings"] = res.network.crossing_table()
+        _keep_trajectory_file(res)
+
+
+def _network_routes(
+    exp: Experiment, n: Network, flows: list[NetworkFlow], ours: list, work: Path
+) -> tuple[list[Path], list[NetworkFlow]]:
+    """The route files of a network run (our flows' vehicles, the random
+    trips) and the flows offered (random trips as one, for the demand measure)."""
+    setup = exp.setup
+    routes = [write_network_routes(work / "flows.rou.xml", ours)] if ours else []
+    end = window_end(setup) or 0.0
+    offered = list(flows)
+    rt = setup.random_trips
+    if rt is not None:
+        trips_end = min(rt.end, end) if rt.end is not None else end
+        routes.append(
+            random_trips(
+                n,
+                work / "trips.rou.xml",
+                trips_per_hour=rt.trips_per_hour,
+                begin=rt.begin,
+                end=trips_end,
+                seed=exp.seed if rt.seed is None else rt.seed,
+                vtype=sumo_type(setup.vtypes["car"], "bj.trip."),
+                min_distance=rt.min_distance,
+                fringe_factor=rt.fringe_factor,
+            )
+        )
+        offered.append(NetworkFlow("random_trips", (), rt.trips_per_hour, rt.begin, trips_end))
+    return routes, offered
+
+
+def _keep_trajectory_file(res: RunResult) -> None:
+    """Move the streamed trajectory table out of the work folder (the caller
+    removes it)."""
+    if res.trajectory_file is not None:
+        suffix = res.trajectory_file.suffix
+        fd, kept = tempfile.mkstemp(prefix="bj-trajectories-", suffix=suffix)
+        os.close(fd)
+        shutil.move(str(res.trajectory_file), kept)
+        res.trajectory_file = Path(kept)
 
 
 def _run_config(
-    exp: Experiment, j: Junction, work: Path, ours: list, *, gui: bool, progress: Progress | None
+    exp: Experiment,
+    j: Junction | None,
+    work: Path,
+    ours: list,
+    *,
+    gui: bool,
+    progress: Progress | None,
 ) -> RunConfig:
     """The co-simulation's settings for one experiment: SUMO's options (our
-    flows' route file written into ``work`` beside the user's routes), the time
-    limit and the end of the measurement window."""
+    flows' route file written into ``work`` beside the user's routes; on a
+    network ``ours`` are route files already written), the time limit and the
+    end of the measurement window."""
     setup = exp.setup
-    routes = [write_routes(work / "flows.rou.xml", ours)] if ours else []
+    if j is None:
+        routes = list(ours)
+    else:
+        routes = [write_routes(work / "flows.rou.xml", ours)] if ours else []
     routes += [Path(r) for r in setup.network.routes]
     opts = SessionOptions(
         step_length=setup.step_length,
@@ -422,7 +548,7 @@ def _run_config(
         configuration=Path(setup.network.sumocfg) if setup.network.sumocfg else None,
     )
     return RunConfig(
-        time_limit=time_limit(setup, j),
+        time_limit=time_limit(setup, j) if j is not None else _network_time_limit(setup),
         options=opts,
         record_trajectories=True,
         end_time=window_end(setup) if setup.has_demand else None,
@@ -435,7 +561,16 @@ def _run_config(
     )
 
 
-def _row_of(exp: Experiment, res: RunResult, j: Junction, cols: dict) -> dict:
+def _network_time_limit(setup: Setup) -> float:
+    """A network run's time limit (s): the file's, else the window's end plus
+    a minute (the run ends at the window's end; this only bounds a run that
+    has no window)."""
+    if setup.time_limit is not None:
+        return setup.time_limit
+    return setup.warmup + (setup.duration or 0.0) + 60.0
+
+
+def _row_of(exp: Experiment, res: RunResult, j: Junction | Network, cols: dict) -> dict:
     """The experiment's row beside its measures: collisions, times, faults, the
     executed braid from the first vehicle's view and the controller columns."""
     ego = exp.vehicles[0].id if exp.vehicles else ""

@@ -185,18 +185,18 @@ def measures(rec: RunRecord) -> dict:
         else math.nan,
         "in_network_end": len(result.depart_time) - len(result.arrival_time),
     }
-    out.update(_delays(rec.tripinfo, arrived))
+    out.update(sumo_delays(rec.tripinfo, arrived))
     trips = trip_delays(result, rec.junction, rec.tripinfo)
     out.update(delay_measures(trips, window))
     out["waiting_to_enter_end"] = len(result.waiting)
     for e, q in queue_max(result, rec.junction, window).items():
         out[f"queue_max.{e}"] = q
     out.update(approach_measures(trips, rec.junction, window))
-    out.update(_safety(rec, n))
+    out.update(safety_measures(rec, n))
     kinds = [rec.drivers.get(v, "sumo") for v in result.depart_time]
     out["braid_vehicles"] = sum(k.startswith("braid") for k in kinds)
     out["sumo_vehicles"] = len(kinds) - out["braid_vehicles"]
-    out.update(_decision_measures(rec))
+    out.update(decision_measures(rec))
     exits = [x for x in junction_exit_times(result, rec.junction).values()]
     out["max_time_to_junction_exit"] = (
         float(max(exits)) if exits and not any(math.isnan(x) for x in exits) else math.nan
@@ -204,7 +204,7 @@ def measures(rec: RunRecord) -> dict:
     return out
 
 
-def _delays(tripinfo: pd.DataFrame, arrived: list[str]) -> dict:
+def sumo_delays(tripinfo: pd.DataFrame, arrived: list[str]) -> dict:
     """SUMO's own delay statistics of the vehicles that arrived in the window
     (mean and p95 of ``timeLoss``, its LOS, the mean wait to enter): what
     SUMO's tripinfo says. The control delay of every vehicle due in the window,
@@ -219,7 +219,7 @@ def _delays(tripinfo: pd.DataFrame, arrived: list[str]) -> dict:
     return out
 
 
-def _safety(rec: RunRecord, n: int) -> dict:
+def safety_measures(rec: RunRecord, n: int) -> dict:
     """Collisions by kind (ours and SUMO's) and SSM conflicts, per 1,000 of the
     ``n`` vehicles that entered in the window."""
     out: dict = {}
@@ -242,7 +242,7 @@ def _safety(rec: RunRecord, n: int) -> dict:
     return out
 
 
-def _decision_measures(rec: RunRecord) -> dict:
+def decision_measures(rec: RunRecord) -> dict:
     """Decisions per simulated second and the decision wall-time quantiles (ms)."""
     out: dict = {}
     sim = rec.result.end_time

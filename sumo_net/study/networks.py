@@ -3,10 +3,15 @@ scenario's vehicles checked against its movements."""
 
 from __future__ import annotations
 
-from ..build import build_four_way, build_junction
+from pathlib import Path
+
+from ..build import build_four_way, build_grid, build_junction
 from ..demand import flow_movements
 from ..errors import NetworkError
-from ..junction import Junction, load_junction
+from ..junction import Junction, load_junction, read_net
+from ..network import Network, controllable, load_network
+from ..network_demand import flow_routes
+from ..unsignalize import unsignalize_net
 from .scenario import Scenario
 from .scenario_types import ScenarioError
 from .sweep_spec import swept_values
@@ -50,13 +55,94 @@ def _build(sc: Scenario, junction_type: str | None) -> Junction:
     return load_junction(net.path, net.junction or None, unsignalize=unsig, vclass=vclass)
 
 
-def check_network(sc: Scenario) -> Junction:
+_NETWORKS: dict[tuple, Network] = {}
+
+
+def is_network(sc: Scenario) -> bool:
+    """Whether the scenario runs on a network of junctions: a grid, junctions
+    listed, or a file with several junctions and none named."""
+    net = sc.network
+    if net.is_network:
+        return True
+    if net.kind != "file" or net.junction:
+        return False
+    key = ("candidates", net.path, sc.vtype.vclass)
+    found = _NETWORKS.get(key)
+    if found is None:
+        found = _NETWORKS[key] = controllable(read_net(Path(net.path)), sc.vtype.vclass)
+    return len(found) > 1
+
+
+def network_of(sc: Scenario, junction_type: str | None = None) -> Network:
+    """Build or load the scenario's network of junctions (cached per process);
+    ``junction_type`` (SUMO's own models) sets every controlled junction's type."""
+    key = (sc.source, sc.network, junction_type)
+    n = _NETWORKS.get(key)
+    if n is None:
+        n = _NETWORKS[key] = _build_network(sc, junction_type)
+    return n
+
+
+def _build_network(sc: Scenario, junction_type: str | None) -> Network:
+    net = sc.network
+    vclass = sc.vtype.vclass
+    if net.kind == "grid":
+        path = build_grid(
+            rows=net.rows,
+            columns=net.columns,
+            spacing=net.spacing,
+            approach_length=net.approach_length,
+            lanes=net.lanes,
+            lane_width=net.lane_width,
+            junction_type=junction_type or net.junction_type,
+        )
+        return load_network(path, vclass=vclass)
+    junctions = net.junctions or None
+    network = load_network(net.path, junctions, unsignalize=net.unsignalize, vclass=vclass)
+    if junction_type is None:
+        return network
+    # SUMO's own model at every junction the braid condition controls
+    retyped = unsignalize_net(network.net_path, network.junction_ids, junction_type=junction_type)
+    return load_network(retyped, network.junction_ids, vclass=vclass)
+
+
+def check_demand_network(sc: Scenario) -> Network:
+    """Build or load a network scenario's network and check its demand: no
+    one-shot cars, every flow's edges exist and its routes can be driven."""
+    v = Validator(sc.source)
+    try:
+        n = network_of(sc)
+    except NetworkError as exc:
+        raise v.fail("network", str(exc)) from exc
+    if sc.vehicles:
+        raise v.fail(
+            "vehicles",
+            "one-shot cars ([[vehicles]]) are for a single junction; on a network give "
+            "[[flows]], [demand] or route files",
+        )
+    if not sc.base.has_demand:
+        raise v.fail("flows", "a network scenario needs demand: [[flows]], [demand] or routes")
+    for k, f in enumerate(sc.flows):
+        try:
+            flow_routes(n, f.origin, f.to, f.turns, f.via)
+        except NetworkError as exc:
+            raise v.fail(f"flows[{k}]", str(exc)) from exc
+    return n
+
+
+def check_network(sc: Scenario) -> Junction | Network:
     """Build or load the scenario's network and check everything that needs it:
     the junction is not signalized (or is unsignalized), every vehicle's
     movement, lane and start position exist, every flow's turns and lane, and no
     speed (the swept ones included) is above its approach lane's limit.
     :class:`ScenarioError` names the key."""
+    if is_network(sc):
+        return check_demand_network(sc)
     v = Validator(sc.source)
+    if sc.base.random_trips is not None:
+        raise v.fail(
+            "demand", "random trips are for a network of junctions (kind = 'grid' or a file)"
+        )
     try:
         j = junction_of(sc)
     except NetworkError as exc:
@@ -113,4 +199,4 @@ def _check_speed(v: Validator, key: str, speeds, m) -> None:
         )
 
 
-__all__ = ["ScenarioError", "check_network", "junction_of"]
+__all__ = ["ScenarioError", "check_network", "is_network", "junction_of", "network_of"]

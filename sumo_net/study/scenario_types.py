@@ -46,7 +46,7 @@ class ScenarioError(ValueError):
 
 @dataclass(frozen=True)
 class NetworkSpec:
-    kind: str = "four_way"  # four_way | junction | file
+    kind: str = "four_way"  # four_way | junction | grid | file
     approach_length: float = 50.0
     lane_width: float = 3.6
     junction_type: str = "priority"
@@ -56,6 +56,35 @@ class NetworkSpec:
     unsignalize: bool = False
     routes: tuple[str, ...] = ()  # resolved route files of the user's
     sumocfg: str = ""  # resolved SUMO configuration of the user's
+    #: the junctions a network run controls (empty: every unsignalized one)
+    junctions: tuple[str, ...] = ()
+    # kind "grid" (netgenerate): junctions, their spacing (m) and lanes each way
+    rows: int = 3
+    columns: int = 3
+    spacing: float = 150.0
+    lanes: int = 1
+
+    @property
+    def is_network(self) -> bool:
+        """A run over several junctions (``grid``, or ``junctions`` listed);
+        a ``file`` network with no junction named is one when it has several
+        (decided once it is read: :func:`sumo_net.study.networks.is_network`)."""
+        return self.kind == "grid" or bool(self.junctions)
+
+
+@dataclass(frozen=True)
+class RandomTrips:
+    """Random trips for a town (SUMO's ``randomTrips.py``): ``trips_per_hour``
+    from ``begin`` to ``end`` s (None: the end of the measurement window),
+    drawn with ``seed`` (None: the experiment's), at least ``min_distance`` m
+    long, from and to the fringe with weight ``fringe_factor``."""
+
+    trips_per_hour: float
+    begin: float = 0.0
+    end: float | None = None
+    seed: int | None = None
+    min_distance: float = 0.0
+    fringe_factor: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -98,6 +127,8 @@ class FlowEntry:
     speed: tuple[float, float] | None = None
     vtype: str = "car"
     lane: int | None = None
+    #: on a network: edges the route must pass, in order
+    via: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -119,11 +150,15 @@ class Setup:
     duration: float | None
     step_length: float
     outputs: dict[str, bool]
+    random_trips: RandomTrips | None = None
 
     @property
     def has_demand(self) -> bool:
-        """Flows or the user's route files insert vehicles (not only one-shot cars)."""
-        return bool(self.flows or self.network.routes or self.network.sumocfg)
+        """Flows, random trips or the user's route files insert vehicles (not
+        only one-shot cars)."""
+        return bool(
+            self.flows or self.random_trips or self.network.routes or self.network.sumocfg
+        )
 
 
 def experiment_seed(name: str, base_seed: int, index: int) -> int:

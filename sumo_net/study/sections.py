@@ -15,6 +15,7 @@ from .scenario_types import (
     VCLASSES,
     FlowEntry,
     NetworkSpec,
+    RandomTrips,
     Setup,
     VehicleEntry,
     VehicleTypeSpec,
@@ -33,6 +34,7 @@ TOP = {
     "sweep",
     "run",
     "outputs",
+    "demand",
 }
 
 
@@ -47,6 +49,11 @@ _NETWORK = {
     "unsignalize",
     "routes",
     "sumocfg",
+    "junctions",
+    "rows",
+    "columns",
+    "spacing",
+    "lanes",
 }
 
 
@@ -56,7 +63,23 @@ _VTYPE = {"length", "width", "vclass"}
 _VEHICLE = {"id", "from", "to", "start", "speed", "inattentive", "lane"}
 
 
-_FLOW = {"id", "from", "to", "turns", "rate", "arrivals", "begin", "end", "speed", "vtype", "lane"}
+_FLOW = {
+    "id",
+    "from",
+    "to",
+    "turns",
+    "rate",
+    "arrivals",
+    "begin",
+    "end",
+    "speed",
+    "vtype",
+    "lane",
+    "via",
+}
+
+
+_DEMAND = {"trips_per_hour", "period", "begin", "end", "seed", "min_distance", "fringe_factor"}
 
 
 _CONTROLLER = {"condition", "params", "share", "vtypes"}
@@ -76,12 +99,15 @@ def setup_of(v: Validator, data: dict) -> Setup:
     network = _network(v, data)
     vtypes = _vtypes(v, data)
     vehicles = _vehicles(
-        v, data, bool(data.get("flows")) or bool(network.routes or network.sumocfg)
+        v,
+        data,
+        bool(data.get("flows") or data.get("demand")) or bool(network.routes or network.sumocfg),
     )
     flows = _flows(v, data, vtypes)
+    trips = _random_trips(v, data, network)
     condition, params, share, control_vtypes = _controller(v, data)
     run = v.table(data.get("run", {}), "run", _RUN)
-    demand = bool(flows or network.routes or network.sumocfg)
+    demand = bool(flows or trips or network.routes or network.sumocfg)
     warmup = v.number(run, "warmup", "run.warmup", 0.0, 0, 86_400)
     duration = v.optional_number(run, "duration", "run.duration", lo=0, hi=86_400, lo_open=True)
     if duration is None and demand:
@@ -108,13 +134,41 @@ def setup_of(v: Validator, data: dict) -> Setup:
         outputs={
             k: v.boolean(out, k, f"outputs.{k}", demand and k == "ssm") for k in sorted(_OUTPUTS)
         },
+        random_trips=trips,
+    )
+
+
+def _random_trips(v: Validator, data: dict, network: NetworkSpec) -> RandomTrips | None:
+    """The [demand] table: random trips over the network (SUMO's randomTrips.py)."""
+    if "demand" not in data:
+        return None
+    d = v.table(data["demand"], "demand", _DEMAND)
+    if ("trips_per_hour" in d) == ("period" in d):
+        raise v.fail("demand", "give either 'trips_per_hour' or 'period' (s between trips)")
+    if "period" in d:
+        rate = 3600.0 / v.number(d, "period", "demand.period", None, 0, 86_400, lo_open=True)
+    else:
+        rate = v.number(d, "trips_per_hour", "demand.trips_per_hour", None, 0, 1e6, lo_open=True)
+    begin = v.number(d, "begin", "demand.begin", 0.0, 0, 86_400)
+    end = v.optional_number(d, "end", "demand.end", lo=0, hi=86_400)
+    if end is not None and end <= begin:
+        raise v.fail("demand.end", f"{end:g} s is not after begin {begin:g} s")
+    return RandomTrips(
+        trips_per_hour=rate,
+        begin=begin,
+        end=end,
+        seed=v.integer(d, "seed", "demand.seed", 0) if "seed" in d else None,
+        min_distance=v.number(d, "min_distance", "demand.min_distance", 0.0, 0, 1e6),
+        fringe_factor=v.number(d, "fringe_factor", "demand.fringe_factor", 1.0, 0, 1e6),
     )
 
 
 def _network(v: Validator, data: dict) -> NetworkSpec:
     """The [network] table."""
     net = v.table(data.get("network", {}), "network", _NETWORK)
-    kind = v.string(net, "kind", "network.kind", "four_way", ("four_way", "junction", "file"))
+    kind = v.string(
+        net, "kind", "network.kind", "four_way", ("four_way", "junction", "grid", "file")
+    )
     arms: tuple = ()
     if kind == "junction":
         raw = net.get("arms")
@@ -150,6 +204,8 @@ def _network(v: Validator, data: dict) -> NetworkSpec:
     )
     return NetworkSpec(
         kind=kind,
+        junctions=_junctions(v, net, kind),
+        **_grid(v, net, kind),
         approach_length=v.number(
             net, "approach_length", "network.approach_length", 50.0, 0, 10_000, lo_open=True
         ),
@@ -164,6 +220,31 @@ def _network(v: Validator, data: dict) -> NetworkSpec:
         routes=routes,
         sumocfg=sumocfg,
     )
+
+
+def _junctions(v: Validator, net: dict, kind: str) -> tuple[str, ...]:
+    """network.junctions: the junctions of a network file a run controls."""
+    junctions = v.strings(net, "junctions", "network.junctions")
+    if junctions and kind != "file":
+        raise v.fail("network.junctions", "needs kind = 'file' (a grid controls all its junctions)")
+    if junctions and "junction" in net:
+        raise v.fail("network.junctions", "give 'junction' (one) or 'junctions' (a list), not both")
+    return junctions
+
+
+def _grid(v: Validator, net: dict, kind: str) -> dict:
+    """The grid keys of [network] (only for kind = "grid")."""
+    grid: dict = {}
+    for key, default, lo, hi in (("rows", 3, 1, 20), ("columns", 3, 1, 20), ("lanes", 1, 1, 4)):
+        if key in net and kind != "grid":
+            raise v.fail(f"network.{key}", "needs kind = 'grid'")
+        grid[key] = v.integer(net, key, f"network.{key}", default, lo=lo, hi=hi)
+    if "spacing" in net and kind != "grid":
+        raise v.fail("network.spacing", "needs kind = 'grid'")
+    grid["spacing"] = v.number(net, "spacing", "network.spacing", 150.0, 10, 10_000)
+    if kind == "grid" and grid["rows"] * grid["columns"] < 2:
+        raise v.fail("network.columns", "a grid needs at least 2 junctions (rows x columns)")
+    return grid
 
 
 def _sumocfg_net(v: Validator, sumocfg: str) -> str:
@@ -278,6 +359,7 @@ def _flow(v: Validator, rf: Any, key: str, k: int, vtypes: dict) -> FlowEntry:
         speed=_flow_speed(v, rf, key),
         vtype=vtype,
         lane=_lane(v, rf, key),
+        via=v.strings(rf, "via", f"{key}.via"),
     )
 
 

@@ -53,10 +53,13 @@ class Validator:
     def optional_number(self, data: dict, key: str, full: str, **kw: Any) -> float | None:
         return None if key not in data else self.number(data, key, full, None, **kw)
 
-    def integer(self, data: dict, key: str, full: str, default: int, lo: int = 0) -> int:
+    def integer(
+        self, data: dict, key: str, full: str, default: int, lo: int = 0, hi: int | None = None
+    ) -> int:
         v = data.get(key, default)
-        if isinstance(v, bool) or not isinstance(v, int) or v < lo:
-            raise self.fail(full, f"must be an integer >= {lo}, got {v!r}")
+        if isinstance(v, bool) or not isinstance(v, int) or v < lo or (hi is not None and v > hi):
+            allowed = f">= {lo}" if hi is None else f"in [{lo}, {hi}]"
+            raise self.fail(full, f"must be an integer {allowed}, got {v!r}")
         return v
 
     def boolean(self, data: dict, key: str, full: str, default: bool) -> bool:

@@ -1,0 +1,178 @@
+"""Networks of junctions: loading, routing, the scenario keys, and runs on
+SUMO (a corridor, a grid, a town with random trips)."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from sumo_net.build import build_grid
+from sumo_net.errors import NetworkError
+from sumo_net.network import load_network
+from sumo_net.network_demand import NetworkFlow, draw_network_flow, flow_routes
+from sumo_net.study import cli
+from sumo_net.study.networks import is_network
+from sumo_net.study.scenario import ScenarioError, load_scenario
+
+NETWORKS = Path(__file__).parent.parent / "scenarios" / "networks"
+
+
+@pytest.fixture(scope="module")
+def grid():
+    return load_network(build_grid(rows=3, columns=3))
+
+
+def test_a_grid_has_its_nine_junctions_each_with_its_own_movements(grid):
+    assert grid.junction_ids == tuple(f"{c}{r}" for c in "ABC" for r in range(3))
+    for j in grid.junctions:
+        assert {m.junction for m in j.movements} == {j.id}
+        assert [m.index for m in j.movements] == list(range(len(j.movements)))
+        assert len(j.movements) == 12  # 4 approaches x (left, straight, right)
+
+
+def test_a_route_through_the_grid_has_one_leg_per_junction(grid):
+    route = grid.route("left0A0", "C2top2")
+    legs = grid.legs(route)
+    assert [m.junction for m in legs] == ["A0", "A1", "B1", "B2", "C2"]
+    # consecutive legs meet: the exit edge of one is the approach of the next
+    for a, b in zip(legs, legs[1:], strict=False):
+        assert a.to_edge == b.from_edge
+    assert legs[0].from_edge == "left0A0" and legs[-1].to_edge == "C2top2"
+
+
+def test_routing_errors_name_the_edge(grid):
+    with pytest.raises(NetworkError, match="no edge 'nowhere'"):
+        flow_routes(grid, "left0A0", "nowhere", ())
+    with pytest.raises(NetworkError, match="no edge 'nowhere'"):
+        flow_routes(grid, "nowhere", "C2top2", ())
+    with pytest.raises(NetworkError, match="no route from C0right0 to A0left0"):
+        grid.route("C0right0", "A0left0")  # leaves the network at its first edge
+    with pytest.raises(NetworkError, match="'Z9'"):
+        load_network(grid.source_path, ["A0", "Z9"])
+
+
+def test_turn_classes_and_shares_become_routes(grid):
+    routes = flow_routes(grid, "left1A1", None, [("straight", 3), ("C2top2", 1)])
+    assert sum(p for _, p in routes) == pytest.approx(1.0)
+    assert routes[0][0] == ("left1A1", "A1B1") and routes[0][1] == pytest.approx(0.75)
+    assert routes[1][0][-1] == "C2top2"
+    via = flow_routes(grid, "left0A0", "C0right0", (), via=["A0A1", "A1B1"])[0][0]
+    assert via[:3] == ("left0A0", "A0A1", "A1B1") and via[-1] == "C0right0"
+    f = NetworkFlow("f", routes, 1800.0, 0.0, 200.0)
+    a, b = draw_network_flow(f, grid, 5), draw_network_flow(f, grid, 5)
+    assert [(v.depart, v.route) for v in a] == [(v.depart, v.route) for v in b] and len(a) > 50
+
+
+def _write(tmp_path: Path, text: str, name: str = "n.toml") -> Path:
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+def test_network_keys_are_checked(tmp_path):
+    bad = {
+        '[network]\nkind = "grid"\njunctions = ["A0"]\n': "network.junctions",
+        '[network]\nkind = "four_way"\nrows = 2\n': "network.rows",
+        '[network]\nkind = "grid"\nrows = 1\ncolumns = 1\n': "network.columns",
+        '[network]\nkind = "grid"\nlanes = 9\n': "network.lanes",
+    }
+    for net, key in bad.items():
+        text = f'name = "x"\n{net}[demand]\ntrips_per_hour = 60.0\n[run]\nduration = 10.0\n'
+        with pytest.raises(ScenarioError) as e:
+            load_scenario(_write(tmp_path, text))
+        assert e.value.key == key, (net, str(e.value))
+    text = 'name = "x"\n[network]\nkind = "grid"\n[demand]\nperiod = 1.0\ntrips_per_hour = 5.0\n'
+    with pytest.raises(ScenarioError, match="either 'trips_per_hour' or 'period'"):
+        load_scenario(_write(tmp_path, text + "[run]\nduration = 10.0\n"))
+
+
+def test_single_junction_scenarios_stay_single():
+    root = Path(__file__).parent.parent / "scenarios"
+    for p in [root / "s3.toml", root / "demand" / "turning_300.toml", root / "turning" / "t2.toml"]:
+        assert not is_network(load_scenario(p)), p
+    for name in ("corridor", "grid", "town"):
+        assert is_network(load_scenario(NETWORKS / f"{name}.toml")), name
+
+
+def _short(tmp_path: Path, name: str, duration: float, warmup: float = 0.0) -> Path:
+    text = (NETWORKS / f"{name}.toml").read_text()
+    text = text.replace("duration = 1800.0", f"duration = {duration}")
+    text = text.replace("warmup = 120.0", f"warmup = {warmup}")
+    return _write(tmp_path, text, f"{name}.toml")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("condition", ["C7", "SUMO-priority"])
+def test_a_corridor_runs_with_measures_per_junction(tmp_path, condition):
+    out = tmp_path / "out"
+    args = ["run", str(_short(tmp_path, "corridor", 60.0, 10.0)), "--condition", condition]
+    assert cli.main([*args, "--out", str(out)]) == 0
+    text = (out / "measures.json").read_text()
+    m = json.loads(text)  # strict JSON: no NaN
+    assert "NaN" not in text
+    assert set(m["junctions"]) == {"A0", "B0"}
+    assert all(m["junctions"][j]["crossings"] > 0 for j in ("A0", "B0"))
+    assert m["collisions_per_1000.junction"] == 0 and m["collisions_per_1000.rear_end"] == 0
+    assert m["sumo_collisions_per_1000.junction"] == 0
+    assert m["vehicles_entered"] > 10 and m["vehicle_km"] > 1
+    assert m["trips_completed"] + m["trips_not_completed"] >= m["vehicles_entered"] - 5
+    assert (m["braid_vehicles"] > 0) == (condition == "C7")
+    crossings = pd.read_csv(out / "crossings.csv")
+    # through traffic on the main road crosses both junctions, in order
+    both = crossings.groupby("vehicle").junction.agg(list)
+    assert any(js == ["A0", "B0"] for js in both) and any(js == ["B0", "A0"] for js in both)
+    assert (crossings.cleared > crossings.reached).all()
+    assert set(pd.read_csv(out / "junctions.csv").junction) == {"A0", "B0"}
+    if condition == "C7":
+        decisions = pd.read_csv(out / "decisions.csv")
+        assert len(decisions) > 100
+
+
+@pytest.mark.slow
+def test_a_grid_and_a_town_run_without_collisions(tmp_path):
+    for name, duration in (("grid", 30.0), ("town", 60.0)):
+        out = tmp_path / f"out-{name}"
+        assert cli.main(["run", str(_short(tmp_path, name, duration)), "--out", str(out)]) == 0
+        m = json.loads((out / "measures.json").read_text())
+        assert m["braid_vehicles"] > 5, name
+        hits = [k for k, v in m.items() if k.startswith("collisions_per_1000.") and v]
+        assert not hits, (name, hits)
+        assert m["junctions_controlled"] == len(m["junctions"]) > 1
+        assert not math.isnan(m["vehicle_km"])
+
+
+@pytest.mark.slow
+def test_a_flow_that_cannot_be_routed_exits_2_and_writes_nothing(tmp_path, capsys):
+    text = (NETWORKS / "corridor.toml").read_text().replace(
+        'turns = { B0right0 = 0.6', 'turns = { nowhere = 0.1, B0right0 = 0.5', 1
+    )
+    out = tmp_path / "out"
+    assert cli.main(["run", str(_write(tmp_path, text)), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "flows[0]" in err and "'nowhere'" in err
+    assert not out.exists()
+
+
+@pytest.mark.slow
+def test_a_junction_that_does_not_exist_exits_2(tmp_path, capsys):
+    net = build_grid(rows=1, columns=2)
+    text = f"""
+name = "x"
+[network]
+kind = "file"
+path = "{net}"
+junctions = ["A0", "Q7"]
+[[flows]]
+from = "left0A0"
+to = "B0right0"
+rate = 100.0
+[run]
+duration = 10.0
+"""
+    assert cli.main(["run", str(_write(tmp_path, text)), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert "'Q7'" in err and "A0" in err and "network" in err
