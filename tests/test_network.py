@@ -127,9 +127,17 @@ def test_a_corridor_runs_with_measures_per_junction(tmp_path, condition):
     assert any(js == ["A0", "B0"] for js in both) and any(js == ["B0", "A0"] for js in both)
     assert (crossings.cleared > crossings.reached).all()
     assert set(pd.read_csv(out / "junctions.csv").junction) == {"A0", "B0"}
+    assert (out / "map.png").stat().st_size > 10_000
     if condition == "C7":
         decisions = pd.read_csv(out / "decisions.csv")
         assert len(decisions) > 100
+        assert cli.main(["animate", str(out), "--end", "3", "--every", "1"]) == 0
+        from PIL import Image
+
+        t = pd.read_csv(out / "trajectories.csv", usecols=["time"]).time
+        times = sorted(set(t[t <= 3]))
+        with Image.open(out / "animation.gif") as gif:
+            assert gif.n_frames == len(times[::10]) >= 2  # a frame a second
 
 
 @pytest.mark.slow
@@ -176,3 +184,17 @@ duration = 10.0
     assert cli.main(["run", str(_write(tmp_path, text)), "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err
     assert "'Q7'" in err and "A0" in err and "network" in err
+
+
+@pytest.mark.slow
+def test_a_network_sweep_has_its_table_in_the_report(tmp_path):
+    sc = _short(tmp_path, "corridor", 30.0, 10.0)
+    out = tmp_path / "sweep"
+    args = ["sweep", str(sc), "--conditions", "SUMO-priority", "--jobs", "1", "--quiet"]
+    assert cli.main([*args, "--out", str(out)]) == 0
+    assert cli.main(["report", str(out)]) == 0
+    table = pd.read_csv(out / "networks.csv")
+    assert list(table.condition) == ["SUMO-priority"] and table.runs[0] == 3
+    assert table.junctions_controlled[0] == 2 and table.throughput_veh_h[0] > 0
+    assert "| corridor | SUMO-priority | 3 | 2 |" in (out / "networks.md").read_text()
+    assert not (out / "demand.csv").exists()  # the single-junction demand table is not for networks

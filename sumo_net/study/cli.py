@@ -123,6 +123,7 @@ def _write_trajectories(res, drivers: dict, path: Path, parquet: bool) -> Path:
 
 def cmd_run(args) -> int:
     from .experiment import measures_json, run_experiment
+    from .network_map import network_map, write_run_info
     from .report import spacetime_figure
     from .store import write_atomic
 
@@ -158,6 +159,10 @@ def cmd_run(args) -> int:
             wrote.append(_write_table(table, out / name, parquet))
         write_atomic(out / "measures.json", measures_json(outcome))
         wrote.append(out / "measures.json")
+        controlled = getattr(j, "junction_ids", None) or (j.id,)
+        wrote.append(write_run_info(out, j.net_path, list(controlled)))
+        if "junctions" in outcome.measures:
+            wrote.append(network_map(j.net_path, outcome.measures["junctions"], out / "map.png"))
         print(f"{sc.name} experiment {args.index}/{sc.size} under {cond} (seed {exp.seed})")
         if exp.vehicles:
             wrote.append(spacetime_figure(res, j, exp.vehicles[0].id, out / "spacetime.png"))
@@ -390,11 +395,40 @@ def cmd_paper(args) -> int:
     return 1 if s.failed else 0
 
 
+def cmd_animate(args) -> int:
+    from .network_map import animate
+
+    run_dir = Path(args.dir)
+    if not (run_dir / "run.json").is_file():
+        raise UsageError(f"{run_dir} is not a 'braid-junctions run' folder (no run.json)")
+    if args.every <= 0 or args.fps <= 0:
+        raise UsageError("--every and --fps must be > 0")
+    try:
+        path = animate(
+            run_dir, args.out, fps=args.fps, every=args.every, start=args.start, end=args.end
+        )
+    except ValueError as exc:
+        raise UsageError(str(exc)) from exc
+    print(f"wrote {path}")
+    return 0
+
+
 def cmd_conditions(args) -> int:
     width = max(len(n) for n in conditions.names())
     for c in conditions.REGISTRY.values():
         print(f"{c.name:{width}s}  {c.description}")
     return 0
+
+
+def _animate_parser(sub) -> None:
+    an = sub.add_parser("animate", help="an animation (GIF or MP4) of a run folder")
+    an.add_argument("dir", help="a folder written by 'braid-junctions run'")
+    an.add_argument("--out", help="file to write (default DIR/animation.gif; .mp4 needs ffmpeg)")
+    an.add_argument("--every", type=float, default=0.5, help="s of run time per frame")
+    an.add_argument("--fps", type=int, default=10, help="frames per second")
+    an.add_argument("--start", type=float, default=0.0, help="first frame's run time (s)")
+    an.add_argument("--end", type=float, help="last frame's run time (s)")
+    an.set_defaults(func=cmd_animate)
 
 
 def parser() -> argparse.ArgumentParser:
@@ -449,6 +483,8 @@ def parser() -> argparse.ArgumentParser:
     pp.add_argument("--no-baselines", action="store_true", help="skip the SUMO-native rows")
     sweep_opts(pp)
     pp.set_defaults(func=cmd_paper)
+
+    _animate_parser(sub)
 
     cp = sub.add_parser("conditions", help="list every condition with its description")
     cp.set_defaults(func=cmd_conditions)

@@ -53,8 +53,9 @@ def read_tripinfo(path: Path) -> pd.DataFrame:
 
 def read_ssm(path: Path) -> pd.DataFrame:
     """SUMO's SSM conflicts as a table: ego, foe, begin, end (s), min_ttc,
-    pet (s; NaN when not measured)."""
-    cols = ["ego", "foe", "begin", "end", "min_ttc", "pet"]
+    pet (s; NaN when not measured), x, y (m: where the PET, else the minimum
+    TTC, was measured; NaN when neither was)."""
+    cols = ["ego", "foe", "begin", "end", "min_ttc", "pet", "x", "y"]
     if not Path(path).is_file():
         return pd.DataFrame(columns=cols)
     rows = []
@@ -63,6 +64,9 @@ def read_ssm(path: Path) -> pd.DataFrame:
             continue
         ttc = e.find("minTTC")
         pet = e.find("PET")
+        x, y = _position(pet)
+        if math.isnan(x):
+            x, y = _position(ttc)
         rows.append(
             {
                 "ego": e.get("ego"),
@@ -71,10 +75,22 @@ def read_ssm(path: Path) -> pd.DataFrame:
                 "end": float(e.get("end")),
                 "min_ttc": _value(ttc),
                 "pet": _value(pet),
+                "x": x,
+                "y": y,
             }
         )
         e.clear()
     return pd.DataFrame(rows, columns=cols)
+
+
+def _position(e) -> tuple[float, float]:
+    """(x, y) m of an SSM measure's ``position`` attribute (NaN when absent)."""
+    text = e.get("position") if e is not None else None
+    try:
+        x, y = (float(v) for v in text.split(",")[:2])
+    except (AttributeError, ValueError):  # absent, or "NA"
+        return math.nan, math.nan
+    return x, y
 
 
 def _value(e) -> float:

@@ -23,6 +23,7 @@ import pandas as pd
 from ..collisions import KINDS, Collision
 from ..network import Network
 from ..network_run import NetworkLog
+from ..session import SSM_THRESHOLDS
 from .measures import RunRecord, decision_measures, safety_measures, sumo_delays
 from .window import Window, level_of_service
 
@@ -64,7 +65,9 @@ def network_measures(rec: RunRecord) -> dict:
     out["braid_vehicles"] = sum(k.startswith("braid") for k in kinds)
     out["sumo_vehicles"] = len(kinds) - out["braid_vehicles"]
     out.update(decision_measures(rec))
-    per = junction_measures(network, log, result.collisions, result.sumo_collisions, window)
+    per = junction_measures(
+        network, log, result.collisions, result.sumo_collisions, window, ssm=rec.ssm
+    )
     worst = max(per, key=lambda j: _finite(per[j]["delay_mean_s"]), default=None)
     out["junction_delay_worst_s"] = per[worst]["delay_mean_s"] if worst else math.nan
     out["junction_worst"] = worst or ""
@@ -101,11 +104,14 @@ def junction_measures(
     collisions: list[Collision],
     sumo_collisions: list[Collision],
     window: Window,
+    *,
+    ssm: pd.DataFrame | None = None,
 ) -> dict[str, dict]:
     """Per controlled junction: crossings that cleared its box in the window,
     their throughput (veh/h), delay (mean, p95, s), level of service, the most
-    vehicles queued on its approaches at once, and collisions by kind (ours and
-    SUMO's, counts)."""
+    vehicles queued on its approaches at once, collisions by kind (ours and
+    SUMO's, counts) and SSM conflicts (vehicle pairs with TTC < 1.5 s or PET <
+    2 s that began in the window; NaN without the SSM device)."""
     table = log.crossing_table()
     done = table[(table.cleared > window.start) & (table.cleared <= window.end)]
     t = np.frombuffer(log.times, dtype=float) if len(log.times) else np.zeros(0)
@@ -134,7 +140,27 @@ def junction_measures(
         for c in found:
             if window.holds(c.time):
                 out[nearest_junction(network, c.x, c.y)][f"{label}.{c.kind}"] += 1
+    _ssm_per_junction(network, ssm, window, out)
     return out
+
+
+def _ssm_per_junction(network: Network, ssm, window: Window, out: dict[str, dict]) -> None:
+    """SSM conflict pairs per junction (nearest to where they were measured)."""
+    for j in out.values():
+        j["ssm_ttc"] = j["ssm_pet"] = 0 if ssm is not None else math.nan
+    if ssm is None or not len(ssm):
+        return
+    seen: set = set()
+    for row in ssm.itertuples(index=False):
+        if not window.holds(row.begin) or not math.isfinite(row.x):
+            continue
+        pair = (frozenset((row.ego, row.foe)), row.begin)
+        if pair in seen:  # ego and foe both log one
+            continue
+        seen.add(pair)
+        j = out[nearest_junction(network, row.x, row.y)]
+        j["ssm_ttc"] += bool(row.min_ttc < SSM_THRESHOLDS["TTC"])
+        j["ssm_pet"] += bool(row.pet < SSM_THRESHOLDS["PET"])
 
 
 def _series(a: array | None) -> np.ndarray:

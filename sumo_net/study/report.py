@@ -9,6 +9,7 @@ import numpy as np
 import pandas as pd
 
 from . import conditions
+from .network_report import network_markdown, network_rows, network_summary
 from .store import load_rows, write_atomic
 
 
@@ -269,7 +270,8 @@ def demand_summary(df: pd.DataFrame) -> pd.DataFrame:
 
     if df.empty or "demand_veh_h" not in df or "throughput_veh_h" not in df:
         return pd.DataFrame()
-    ok = df[(df["error"].fillna("") == "") & (df["demand_veh_h"].fillna(0) > 0)].copy()
+    ok = df[(df["error"].fillna("") == "") & (df["demand_veh_h"].fillna(0) > 0)]
+    ok = ok[~network_rows(ok)].copy()  # networks have their own table
     if ok.empty:
         return pd.DataFrame()
     ok["demand"] = ok["demand_veh_h_per_approach"].astype(float).round(0)
@@ -371,7 +373,8 @@ def demand_figures(summary: pd.DataFrame, out: Path) -> list[Path]:
 
 def write_report(out: Path) -> dict:
     """Write summary.csv, summary.md, claims.md and the bar charts into ``out``;
-    for runs with demand flows also demand.csv, demand.md and demand.png."""
+    for runs with demand flows also demand.csv, demand.md and demand.png; for
+    runs on networks of junctions networks.csv and networks.md."""
     out = Path(out)
     df = load_rows(out)
     if df.empty:
@@ -390,9 +393,16 @@ def write_report(out: Path) -> dict:
         write_atomic(out / "demand.md", dmd)
         md += "\nDemand study (means over runs):\n\n" + dmd
         figs += demand_figures(demand, out)
+    networks = network_summary(df)
+    if not networks.empty:
+        write_atomic(out / "networks.csv", networks.to_csv(index=False))
+        nmd = network_markdown(networks)
+        write_atomic(out / "networks.md", nmd)
+        md += "\nNetworks of junctions (means over runs):\n\n" + nmd
     return {
         "summary": summary,
         "markdown": md,
+        "networks": networks,
         "claims": cl,
         "figures": figs,
         "demand": demand,

@@ -1,0 +1,159 @@
+"""Pictures of a network run: a map of the network with every controlled
+junction coloured by its delay and by its conflicts, and an animation of the
+run from its trajectory table (the network, the cars coloured by what drives
+them and whether they are slowing down).
+
+Coordinates are SUMO's network coordinates (m); lanes are drawn from
+sumolib's shapes, internal lanes left out.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from ..junction import read_net
+
+#: Controller label prefixes and their colours in pictures.
+COLOURS = {"braid": "tab:blue", "sumo": "tab:orange"}
+#: A car commanded this much (m/s) below its speed is drawn as slowing down.
+SLOWING = 0.5
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _draw_roads(ax, net) -> None:
+    """Every normal edge's lanes as thin grey lines."""
+    for e in net.getEdges():
+        if e.getFunction():
+            continue
+        for lane in e.getLanes():
+            xy = np.array(lane.getShape())
+            ax.plot(xy[:, 0], xy[:, 1], color="0.75", lw=0.8, zorder=1)
+    ax.set_aspect("equal")
+    ax.set_xticks([])
+    ax.set_yticks([])
+
+
+def network_map(net_path: Path, per_junction: dict[str, dict], path: Path) -> Path:
+    """The network with each controlled junction a disc: left coloured by its
+    mean delay (s), right by its conflicts (our collisions plus SSM conflict
+    pairs with PET < 2 s); junctions without crossings are hollow."""
+    plt = _plt()
+    net = read_net(Path(net_path))
+    fig, axes = plt.subplots(1, 2, figsize=(12, 6))
+    panels = (
+        ("mean delay per crossing (s)", lambda m: m.get("delay_mean_s"), "viridis"),
+        ("conflicts: collisions + SSM PET < 2 s", _conflicts, "magma_r"),
+    )
+    ids = [j for j in per_junction if net.hasNode(j)]
+    xy = np.array([net.getNode(j).getCoord()[:2] for j in ids]) if ids else np.zeros((0, 2))
+    for ax, (title, value, cmap) in zip(axes, panels, strict=True):
+        _draw_roads(ax, net)
+        vals = np.array([_number(value(per_junction[j])) for j in ids])
+        ok = np.isfinite(vals)
+        if ok.any():
+            sc = ax.scatter(
+                xy[ok, 0], xy[ok, 1], c=vals[ok], cmap=cmap, s=60, zorder=3, edgecolor="k"
+            )
+            fig.colorbar(sc, ax=ax, shrink=0.7)
+        ax.scatter(xy[~ok, 0], xy[~ok, 1], facecolor="none", edgecolor="k", s=40, zorder=3)
+        ax.set_title(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _number(x) -> float:
+    return float(x) if isinstance(x, int | float) and x is not None else math.nan
+
+
+def _conflicts(m: dict) -> float:
+    hits = sum(v for k, v in m.items() if k.startswith("collisions."))
+    pet = m.get("ssm_pet")
+    return float(hits + (pet if isinstance(pet, int | float) and pet == pet else 0))
+
+
+def write_run_info(out: Path, net_path: Path, junctions: list[str]) -> Path:
+    """``run.json`` of a run folder: what :func:`animate` needs besides the
+    trajectories (the network file and the controlled junctions)."""
+    p = Path(out) / "run.json"
+    p.write_text(json.dumps({"net": str(net_path), "junctions": junctions}, indent=1))
+    return p
+
+
+def animate(
+    run_dir: Path,
+    out: Path | None = None,
+    *,
+    fps: int = 10,
+    every: float = 0.5,
+    start: float = 0.0,
+    end: float | None = None,
+) -> Path:
+    """An animation (GIF, or MP4 when ``out`` ends in .mp4 and ffmpeg is
+    installed) of a ``braid-junctions run`` folder: a frame every ``every`` s
+    of run time from ``start`` to ``end`` (s), cars as dots coloured by their
+    controller, a ring where one is commanded slower than it drives."""
+    from matplotlib import animation
+
+    plt = _plt()
+    run_dir = Path(run_dir)
+    info = json.loads((run_dir / "run.json").read_text())
+    table = _trajectories(run_dir)
+    if end is not None:
+        table = table[table.time <= end]
+    table = table[table.time >= start]
+    times = np.unique(table.time.to_numpy())
+    if not len(times):
+        raise ValueError(f"{run_dir}: no trajectory samples between {start} and {end} s")
+    step = max(1, int(round(every / float(np.median(np.diff(times))) if len(times) > 1 else 1)))
+    frames = times[::step]
+    by_time = dict(tuple(table.groupby("time", sort=True)))
+    net = read_net(Path(info["net"]))
+    fig, ax = plt.subplots(figsize=(7, 7))
+    _draw_roads(ax, net)
+    dots = ax.scatter([], [], s=18, zorder=4)
+    rings = ax.scatter([], [], s=70, facecolor="none", edgecolor="red", lw=1.0, zorder=5)
+    label = ax.set_title("")
+
+    def draw(t):
+        d = by_time[t]
+        dots.set_offsets(d[["x", "y"]].to_numpy())
+        dots.set_color([COLOURS.get(str(c).split(":")[0], "k") for c in d.controller])
+        slow = d[d.command < d.speed - SLOWING]
+        rings.set_offsets(slow[["x", "y"]].to_numpy() if len(slow) else np.zeros((0, 2)))
+        label.set_text(f"t = {t:.1f} s, {len(d)} cars (blue braid, orange SUMO; red: slowing)")
+        return dots, rings, label
+
+    anim = animation.FuncAnimation(fig, draw, frames=frames, blit=False)
+    target = Path(out) if out is not None else run_dir / "animation.gif"
+    if target.suffix == ".mp4":
+        anim.save(target, writer=animation.FFMpegWriter(fps=fps))
+    else:
+        anim.save(target, writer=animation.PillowWriter(fps=fps))
+    plt.close(fig)
+    return target
+
+
+def _trajectories(run_dir: Path) -> pd.DataFrame:
+    for name in ("trajectories.parquet", "trajectories.csv"):
+        p = run_dir / name
+        if p.is_file():
+            cols = ["time", "x", "y", "speed", "command", "controller"]
+            if p.suffix == ".parquet":
+                return pd.read_parquet(p, columns=cols)
+            return pd.read_csv(p, usecols=cols)
+    raise FileNotFoundError(f"{run_dir}: no trajectories.csv or .parquet (a 'run' folder?)")
