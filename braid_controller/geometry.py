@@ -12,6 +12,7 @@ counter-clockwise from +x (east).
 from __future__ import annotations
 
 import math
+from collections import OrderedDict
 from collections.abc import Callable, Sequence
 from typing import Protocol, TypeVar
 
@@ -136,9 +137,13 @@ T = TypeVar("T")
 
 # Process-local: every value is a pure function of a junction's movement tuple
 # (which all observations of a junction share) and never mutated. Keyed by the
-# builder and the tuple's id, holding the tuple so that the id stays valid; a few
-# junctions per process at most.
-_SHARED: dict[tuple[object, int], tuple[Sequence[PathGeometry], object]] = {}
+# builder and the tuple's id, holding the tuple so that the id stays valid. A
+# network run has one tuple per junction (a town: hundreds), so the oldest entry
+# goes first past SHARED_MAX (a whole clear made a 25-junction town rebuild its
+# tables every few steps).
+_SHARED: OrderedDict[tuple[object, int], tuple[Sequence[PathGeometry], object]] = OrderedDict()
+#: Most values kept (three builders per junction: atlas, zones, box crossings).
+SHARED_MAX = 4096
 
 
 def shared_for_paths(paths: Sequence[PathGeometry], build: Callable[[Sequence], T]) -> T:
@@ -147,7 +152,9 @@ def shared_for_paths(paths: Sequence[PathGeometry], build: Callable[[Sequence], 
     key = (build, id(paths))
     hit = _SHARED.get(key)
     if hit is None or hit[0] is not paths:
-        if len(_SHARED) > 32:
-            _SHARED.clear()
+        while len(_SHARED) >= SHARED_MAX:
+            _SHARED.popitem(last=False)
         hit = _SHARED[key] = (paths, build(paths))
+    else:
+        _SHARED.move_to_end(key)
     return hit[1]  # type: ignore[return-value]

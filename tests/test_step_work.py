@@ -30,3 +30,20 @@ def test_movements_out_of_index_order_are_refused():
     o = obs_for(0, [20.0, 10.0], [8, 8], [NEGOTIATION] * 2, mv, ["S", "E"], [0, 1])
     with pytest.raises(ValueError, match="index order"):
         _ = step_work(o.scene).atlas
+
+
+def test_shared_tables_are_kept_for_every_junction_of_a_town():
+    """A network has a movement tuple per junction: each one's tables are built
+    once, however many junctions there are (up to SHARED_MAX values)."""
+    from braid_controller.geometry import shared_for_paths
+
+    built = []
+
+    def build(paths):
+        built.append(paths)
+        return len(built)
+
+    tuples = [(object(),) for _ in range(300)]  # 300 distinct movement tuples
+    first = [shared_for_paths(t, build) for t in tuples]
+    again = [shared_for_paths(t, build) for t in tuples]
+    assert first == again and len(built) == 300
