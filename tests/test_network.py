@@ -127,6 +127,7 @@ def test_a_corridor_runs_with_measures_per_junction(tmp_path, condition):
     assert any(js == ["A0", "B0"] for js in both) and any(js == ["B0", "A0"] for js in both)
     assert (crossings.cleared > crossings.reached).all()
     assert set(pd.read_csv(out / "junctions.csv").junction) == {"A0", "B0"}
+    assert len(pd.read_csv(out / "unfinished.csv")) == m["trips_not_completed"]
     assert (out / "map.png").stat().st_size > 10_000
     if condition == "C7":
         decisions = pd.read_csv(out / "decisions.csv")
@@ -198,3 +199,40 @@ def test_a_network_sweep_has_its_table_in_the_report(tmp_path):
     assert table.junctions_controlled[0] == 2 and table.throughput_veh_h[0] > 0
     assert "| corridor | SUMO-priority | 3 | 2 |" in (out / "networks.md").read_text()
     assert not (out / "demand.csv").exists()  # the single-junction demand table is not for networks
+
+
+@pytest.mark.slow
+def test_a_users_route_file_and_a_braid_share_on_a_network(tmp_path):
+    """SUMO routes the user's own flows (from / to edges); half of them are braid
+    cars, which negotiate at both junctions, the rest keep SUMO's driver."""
+    (tmp_path / "mine.rou.xml").write_text(
+        '<routes><vType id="car" length="4.5" width="1.8"/>'
+        '<flow id="we" type="car" from="left0A0" to="B0right0" begin="0" end="60" '
+        'vehsPerHour="600" departSpeed="max"/>'
+        '<flow id="ns" type="car" from="top1B0" to="B0bottom1" begin="0" end="60" '
+        'vehsPerHour="600" departSpeed="max"/>'
+        "</routes>"
+    )
+    text = """
+name = "mine"
+[network]
+kind = "grid"
+rows = 1
+columns = 2
+routes = ["mine.rou.xml"]
+[controller]
+condition = "C7"
+share = 0.5
+[run]
+duration = 60.0
+"""
+    out = tmp_path / "out"
+    assert cli.main(["run", str(_write(tmp_path, text)), "--out", str(out)]) == 0
+    m = json.loads((out / "measures.json").read_text())
+    assert m["braid_vehicles"] > 3 and m["sumo_vehicles"] > 3
+    assert m["collisions_per_1000.junction"] == 0
+    crossings = pd.read_csv(out / "crossings.csv")
+    trips = pd.read_csv(out / "tripinfo.csv")
+    braid = set(trips.id[trips.controller.str.startswith("braid")])
+    west_east = crossings[crossings.vehicle.isin(braid) & crossings.vehicle.str.startswith("we")]
+    assert set(west_east.junction) == {"A0", "B0"}

@@ -473,6 +473,7 @@ def _run_network(
         out.tables = _tables(tripinfo, conflicts, factory.labels, stats)
         out.tables["junctions"] = junction_table(per)
         out.tables["crossings"] = res.network.crossing_table()
+        out.tables["unfinished"] = unfinished_table(res, factory.labels)
         _keep_trajectory_file(res)
 
 
@@ -503,6 +504,22 @@ def _network_routes(
         )
         offered.append(NetworkFlow("random_trips", (), rt.trips_per_hour, rt.begin, trips_end))
     return routes, offered
+
+
+def unfinished_table(res: RunResult, labels: dict) -> pd.DataFrame:
+    """Every trip not completed when the run ended: in the network (``state``
+    "driving": its time loss and wait so far, s) or still waiting to be inserted
+    ("waiting"), with its due time (s), route and controller."""
+    rows = [
+        (v, "driving", due, loss, wait, " ".join(route))
+        for v, (due, loss, wait, route) in res.unfinished.items()
+    ]
+    rows += [
+        (v, "waiting", due, math.nan, wait, " ".join(r))
+        for v, (due, wait, r) in res.waiting.items()
+    ]
+    df = pd.DataFrame(rows, columns=["vehicle", "state", "due", "time_loss", "wait", "route"])
+    return df.assign(controller=df.vehicle.map(labels).fillna("sumo:driver"))
 
 
 def _keep_trajectory_file(res: RunResult) -> None:
