@@ -9,7 +9,9 @@ decides at the junction it is approaching, from that junction's scene alone
 (decisions at different junctions are independent, so a decision's cost does
 not grow with the network), and is handed to SUMO's own driver (car-following,
 signals, right of way at junctions nobody controls) wherever its lane belongs
-to no movement of a controlled junction.
+to no movement of a controlled junction, and once its front is past the box of
+a junction with no controlled junction next on its road (the junction it left
+still sees it).
 
 What a run logs per junction (:class:`NetworkLog`): each vehicle's time from
 reaching a junction's approach until its rear has left the box, the vehicles
@@ -265,15 +267,26 @@ class _NetworkLoop:
         current, members = self._members(roster, st.lanes)
         s = np.array(arc_lengths(current, st.lanes, st.lane_pos, st.pos))
         executing = np.zeros(roster.n, dtype=bool)
+        driving = list(current)  # the movement a braid car is driven on (None: SUMO's)
         for k, m in enumerate(current):
             if m is not None:
                 executing[k] = s[k] >= m.entry_s
+                if s[k] >= m.exit_s:
+                    # past its last controlled junction on this road: SUMO's driver
+                    # takes it to the next one (signals and right of way included);
+                    # the junction it left still sees it
+                    driving[k] = None
+        if driving != current:
+            members = {
+                j: [(k, m, here and driving[k] is not None) for k, m, here in mine]
+                for j, mine in members.items()
+            }
         self._collisions(ses, roster, st, current, s)
         self._log_queues(members, st.speed, s, t)
         spent = 0.0
         for jid, mine in members.items():
             spent += self._junction(ses, roster, jid, mine, st)
-        self._handover(ses, roster, current, st.speed)
+        self._handover(ses, roster, driving, st.speed)
         self.recorder.record(
             t,
             codes,

@@ -236,3 +236,50 @@ duration = 60.0
     braid = set(trips.id[trips.controller.str.startswith("braid")])
     west_east = crossings[crossings.vehicle.isin(braid) & crossings.vehicle.str.startswith("we")]
     assert set(west_east.junction) == {"A0", "B0"}
+
+
+@pytest.mark.slow
+def test_braid_cars_obey_a_signal_the_network_leaves_to_sumo(tmp_path):
+    """A corridor of three junctions whose middle one has a traffic light: the
+    braid cars negotiate at the two others and SUMO drives them through the
+    signal, so none enters its box on red (no collision, and the cross traffic
+    waits)."""
+    import subprocess
+
+    import sumo
+
+    net = tmp_path / "tls.net.xml"
+    exe = Path(sumo.__file__).parent / "bin" / "netgenerate"
+    subprocess.run(
+        [str(exe), "--grid", "--grid.x-number", "3", "--grid.y-number", "1",
+         "--grid.length", "150", "--grid.attach-length", "50", "--tls.set", "B0",
+         "--no-turnarounds", "true", "-o", str(net)],
+        check=True, capture_output=True,
+    )  # fmt: skip
+    text = f"""
+name = "tls"
+[network]
+kind = "file"
+path = "{net}"
+[[flows]]
+from = "left0A0"
+to = "C0right0"
+rate = 900.0
+[[flows]]
+from = "bottom1B0"
+to = "B0top1"
+rate = 900.0
+[controller]
+condition = "C7"
+[run]
+duration = 90.0
+"""
+    out = tmp_path / "out"
+    assert cli.main(["run", str(_write(tmp_path, text)), "--out", str(out)]) == 0
+    m = json.loads((out / "measures.json").read_text())
+    assert set(m["junctions"]) == {"A0", "C0"} and m["braid_vehicles"] > 20
+    assert m["collisions_per_1000.junction"] == 0 and m["sumo_collisions_per_1000.junction"] == 0
+    t = pd.read_csv(out / "trajectories.csv")
+    # the cross street's cars stopped at the signal at some time (red for them)
+    cross = t[t.vehicle.str.startswith("f2") & (t.speed < 0.1)]
+    assert len(cross) > 10
