@@ -283,3 +283,10 @@ duration = 90.0
     # the cross street's cars stopped at the signal at some time (red for them)
     cross = t[t.vehicle.str.startswith("f2") & (t.speed < 0.1)]
     assert len(cross) > 10
+
+
+def test_random_trips_run_on_the_network_loop_even_at_one_junction(tmp_path):
+    text = 'name = "x"\n[network]\nkind = "four_way"\n[demand]\nperiod = 10.0\n'
+    text += "[run]\nduration = 10.0\n"
+    sc = load_scenario(_write(tmp_path, text))
+    assert is_network(sc) and sc.base.random_trips.trips_per_hour == pytest.approx(360.0)

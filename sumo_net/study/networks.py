@@ -62,8 +62,8 @@ def is_network(sc: Scenario) -> bool:
     """Whether the scenario runs on a network of junctions: a grid, junctions
     listed, or a file with several junctions and none named."""
     net = sc.network
-    if net.is_network:
-        return True
+    if net.is_network or sc.base.random_trips is not None:
+        return True  # random trips run on the network loop, one junction or many
     if net.kind != "file" or net.junction:
         return False
     key = ("candidates", net.path, sc.vtype.vclass)
@@ -97,7 +97,9 @@ def _build_network(sc: Scenario, junction_type: str | None) -> Network:
             junction_type=junction_type or net.junction_type,
         )
         return load_network(path, vclass=vclass)
-    junctions = net.junctions or None
+    if net.kind in ("four_way", "junction"):  # random trips on a built junction
+        return load_network(junction_of(sc, junction_type).net_path, vclass=vclass)
+    junctions = net.junctions or ((net.junction,) if net.junction else None)
     network = load_network(net.path, junctions, unsignalize=net.unsignalize, vclass=vclass)
     if junction_type is None:
         return network
@@ -139,10 +141,6 @@ def check_network(sc: Scenario) -> Junction | Network:
     if is_network(sc):
         return check_demand_network(sc)
     v = Validator(sc.source)
-    if sc.base.random_trips is not None:
-        raise v.fail(
-            "demand", "random trips are for a network of junctions (kind = 'grid' or a file)"
-        )
     try:
         j = junction_of(sc)
     except NetworkError as exc:
