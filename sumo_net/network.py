@@ -51,10 +51,28 @@ class Network:
         # (from edge, to edge) -> the movements making that turn, rightmost lane first
         self._turns: dict[tuple[str, str], list[Movement]] = {}
         self._by_lane: dict[tuple[str, str], Movement] = {}
+        near: dict[str, set[str]] = {}
         for j in self.junctions:
             for m in j.movements:
                 self._turns.setdefault((m.from_edge, m.to_edge), []).append(m)
                 self._by_lane.setdefault((m.from_lane, m.to_edge), m)
+                for span in m.lanes:
+                    near.setdefault(span.lane_id, set()).add(j.id)
+        #: lane id -> the controlled junctions whose movements run on it (an
+        #: approach, an internal lane, an exit: a link is both junctions')
+        self.lane_junctions = {lane: tuple(sorted(js)) for lane, js in near.items()}
+
+    def junctions_on_lane(self, lane: str) -> tuple[str, ...]:
+        """The controlled junctions a vehicle on ``lane`` is near: those whose
+        movements use the lane, or the junction of an internal lane."""
+        found = self.lane_junctions.get(lane)
+        if found is not None:
+            return found
+        if lane.startswith(":"):  # ":<junction>_<link>_<lane>"
+            jid = lane[1:].rsplit("_", 2)[0]
+            if jid in self.by_id:
+                return (jid,)
+        return ()
 
     @property
     def id(self) -> str:

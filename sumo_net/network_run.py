@@ -23,6 +23,7 @@ length; s, m, m/s.
 
 from __future__ import annotations
 
+import math
 import time
 from array import array
 from dataclasses import dataclass, field
@@ -304,21 +305,27 @@ class _NetworkLoop:
         members: (roster index, its movement there, whether it is current)."""
         current: list[Movement | None] = [None] * roster.n
         members: dict[str, list[tuple[int, Movement, bool]]] = {}
+        near = self.network.junctions_on_lane
         for k, x in enumerate(roster.vehicles):
             before = x.leg
             i, m = self._locate(x, lanes[k])
-            if m is None:
-                continue
-            current[k] = m
-            members.setdefault(m.junction, []).append((k, m, True))
-            if i > 0:
-                prev = x.legs[i - 1]
-                if lanes[k] in prev.lane_scale:  # still on the exit lane it left by
-                    members.setdefault(prev.junction, []).append((k, prev, False))
-            if i != before:
-                reset = getattr(x.controller, "new_junction", None)
-                if callable(reset):
-                    reset(self.fleet.free_speed(x.id, m))
+            seen: tuple[str, ...] = ()
+            if m is not None:
+                current[k] = m
+                members.setdefault(m.junction, []).append((k, m, True))
+                seen = (m.junction,)
+                if i > 0:
+                    prev = x.legs[i - 1]
+                    if lanes[k] in prev.lane_scale:  # still on the exit lane it left by
+                        members.setdefault(prev.junction, []).append((k, prev, False))
+                        seen += (prev.junction,)
+                if i != before:
+                    reset = getattr(x.controller, "new_junction", None)
+                    if callable(reset):
+                        reset(self.fleet.free_speed(x.id, m))
+            for jid in near(lanes[k]):
+                if jid not in seen:  # on a junction's lanes without a movement there
+                    members.setdefault(jid, []).append((k, None, False))
         return current, members
 
     def _log_queues(self, members: dict, speed: np.ndarray, s: np.ndarray, t: float) -> None:
@@ -359,7 +366,12 @@ class _NetworkLoop:
         idx = [k for k, _, _ in mine]
         movs = [m for _, m, _ in mine]
         lanes = [st.lanes[k] for k in idx]
-        s_j = np.array(arc_lengths(movs, lanes, [st.lane_pos[k] for k in idx], st.pos[idx]))
+        # no movement here (its route turns back, or it only passes by): s is NaN,
+        # as for a single junction's traffic on other roads
+        s_j = np.array(arc_lengths(movs, lanes, [st.lane_pos[k] for k in idx], None))
+        for local, m in enumerate(movs):
+            if m is not None and math.isnan(s_j[local]):  # off its path: nearest point
+                s_j[local] = float(m.polyline.project(st.pos[idx[local]]))
         t = st.t
         self._log_crossings(roster, mine, s_j, t)
         deciding = [
@@ -369,8 +381,8 @@ class _NetworkLoop:
         ]
         if not deciding:
             return 0.0
-        executing = s_j >= np.array([m.entry_s for m in movs])
-        true_mv = np.array([m.index for m in movs])
+        executing = s_j >= np.array([m.entry_s if m is not None else math.inf for m in movs])
+        true_mv = np.array([m.index if m is not None else -1 for m in movs])
         scene = Scene(
             time=t,
             ids=tuple(roster.ids[k] for k in idx),
@@ -379,7 +391,7 @@ class _NetworkLoop:
             speed=st.speed[idx],
             s=s_j,
             zone=executing.view(np.int8),
-            approach=tuple(m.from_lane for m in movs),
+            approach=tuple(m.from_lane if m is not None else "" for m in movs),
             known_movement=np.where(executing, true_mv, -1),
             movements=self.network.by_id[jid].movement_tuple,
             step_length=self.dt,

@@ -44,6 +44,14 @@ def test_a_route_through_the_grid_has_one_leg_per_junction(grid):
     assert legs[0].from_edge == "left0A0" and legs[-1].to_edge == "C2top2"
 
 
+def test_a_link_is_both_its_junctions_lanes(grid):
+    assert grid.junctions_on_lane("A0B0_0") == ("A0", "B0")
+    assert grid.junctions_on_lane("left0A0_0") == ("A0",)
+    internal = grid.junction("B1").movements[0].via_lanes[0]
+    assert grid.junctions_on_lane(internal) == ("B1",)
+    assert grid.junctions_on_lane("nowhere_0") == ()
+
+
 def test_routing_errors_name_the_edge(grid):
     with pytest.raises(NetworkError, match="no edge 'nowhere'"):
         flow_routes(grid, "left0A0", "nowhere", ())
@@ -143,7 +151,9 @@ def test_a_corridor_runs_with_measures_per_junction(tmp_path, condition):
 
 @pytest.mark.slow
 def test_a_grid_and_a_town_run_without_collisions(tmp_path):
-    for name, duration in (("grid", 30.0), ("town", 60.0)):
+    # the town's first 120 s had a braid car run into a car without a movement
+    # at the junction ahead (before such cars were in that junction's scene)
+    for name, duration in (("grid", 30.0), ("town", 120.0)):
         out = tmp_path / f"out-{name}"
         assert cli.main(["run", str(_short(tmp_path, name, duration)), "--out", str(out)]) == 0
         m = json.loads((out / "measures.json").read_text())
