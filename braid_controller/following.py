@@ -48,6 +48,7 @@ def follow_speed(obs: Observation, length: float, horizon: float = 60.0) -> floa
     s = path.project(body)  # (n, 3) arc length on the ego's path
     s_me = float(path.project(obs.position[me]))
     near = np.hypot(*np.moveaxis(body - path.point_at(s), -1, 0)) < ON_PATH
+    _beyond_the_end(path, body, s, near)
     ahead = near & (s > s_me) & (s - s_me < horizon)
     ahead[me] = False
     if not ahead.any():
@@ -59,6 +60,23 @@ def follow_speed(obs: Observation, length: float, horizon: float = 60.0) -> floa
     vl = max(float(obs.speed[j]) * along, 0.0)
     room = gap - FOLLOW_GAP - vl * obs.step_length
     return math.sqrt(max(vl * vl + 2.0 * FOLLOW_DECEL * room, 0.0)) if room > 0 else 0.0
+
+
+def _beyond_the_end(path, body: np.ndarray, s: np.ndarray, near: np.ndarray) -> None:
+    """Body points past the path's end, on its last direction extended (as the
+    rollouts drive on): on a network a junction's exit can be a few metres long
+    and the car to stop behind is on the next road. Updates ``s`` and ``near``."""
+    end = path.length
+    at_end = s >= end - 1e-9
+    if not at_end.any():
+        return
+    d = path.end_direction
+    rel = body[at_end] - path.point_at(end)
+    along = rel @ d
+    lateral = np.abs(rel[:, 0] * d[1] - rel[:, 1] * d[0])
+    on = (along > 0) & (lateral < ON_PATH)
+    s[at_end] = np.where(on, end + along, s[at_end])
+    near[at_end] |= on
 
 
 @dataclass(frozen=True)

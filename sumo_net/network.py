@@ -18,6 +18,7 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
 import sumolib
 from shapely.geometry import Polygon
 
@@ -31,6 +32,10 @@ from .junction import (
     read_net,
     road_incoming,
 )
+
+#: The farthest (m) from a junction's centre that its scene reaches: a car there
+#: is seen by the junction's braid cars (a movement's path may end nearer).
+SCENE_REACH = 120.0
 
 
 @dataclass(eq=False)
@@ -48,6 +53,7 @@ class Network:
 
     def __post_init__(self) -> None:
         self.by_id = {j.id: j for j in self.junctions}
+        self._lane_nodes: dict[str, frozenset[str]] = {}
         # (from edge, to edge) -> the movements making that turn, rightmost lane first
         self._turns: dict[tuple[str, str], list[Movement]] = {}
         self._by_lane: dict[tuple[str, str], Movement] = {}
@@ -61,6 +67,46 @@ class Network:
         #: lane id -> the controlled junctions whose movements run on it (an
         #: approach, an internal lane, an exit: a link is both junctions')
         self.lane_junctions = {lane: tuple(sorted(js)) for lane, js in near.items()}
+        # every junction's centre (m) and the reach of its scene: as far as its
+        # movements' paths go, at most SCENE_REACH (a long rural approach would
+        # bring cars far away into every decision)
+        centres, reach = [], []
+        for j in self.junctions:
+            c = np.array(self.net.getNode(j.id).getCoord()[:2], dtype=float)
+            far = max(float(np.hypot(*(m.polyline.points - c).T).max()) for m in j.movements)
+            centres.append(c)
+            reach.append(min(far, SCENE_REACH))
+        self.centres = np.array(centres).reshape(-1, 2)
+        self.reach = np.array(reach)
+
+    def may_meet(self, lane_a: str, lane_b: str) -> bool:
+        """Whether vehicles on two lanes can touch: the same edge, or lanes at a
+        common node (an internal lane is at its junction). Two roads that cross
+        in the plane without a node are at different levels (a bridge): cars
+        there overlap in x, y and never meet."""
+        return not self._nodes_of(lane_a).isdisjoint(self._nodes_of(lane_b))
+
+    def _nodes_of(self, lane: str) -> frozenset[str]:
+        nodes = self._lane_nodes.get(lane)
+        if nodes is None:
+            if lane.startswith(":"):
+                nodes = frozenset((lane[1:].rsplit("_", 2)[0],))
+            elif self.net.hasEdge(lane.rsplit("_", 1)[0]):
+                e = self.net.getEdge(lane.rsplit("_", 1)[0])
+                nodes = frozenset((e.getFromNode().getID(), e.getToNode().getID(), e.getID()))
+            else:
+                nodes = frozenset((lane,))
+            self._lane_nodes[lane] = nodes
+        return nodes
+
+    def near_junctions(self, pos: np.ndarray) -> list[np.ndarray]:
+        """Per controlled junction (in order), the indices of the positions
+        ``pos`` (n, 2) m within its scene's reach."""
+        if not len(pos):
+            return [np.zeros(0, dtype=int) for _ in self.junctions]
+        d2 = ((pos[None, :, :] - self.centres[:, None, :]) ** 2).sum(axis=-1)
+        inside = d2 < (self.reach**2)[:, None]
+        return [np.flatnonzero(row) for row in inside]
 
     def junctions_on_lane(self, lane: str) -> tuple[str, ...]:
         """The controlled junctions a vehicle on ``lane`` is near: those whose

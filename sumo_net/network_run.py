@@ -78,6 +78,9 @@ class NetworkLog:
     times: array = field(default_factory=lambda: array("d"))
     queued: dict[str, array] = field(default_factory=dict)
     distance: array = field(default_factory=lambda: array("d"))
+    #: (run time s, vehicle) of every teleport SUMO started (a stuck vehicle
+    #: jumps ahead on its route: a jam the run did not resolve)
+    teleports: list[tuple[float, str]] = field(default_factory=list)
 
     def crossing_table(self) -> pd.DataFrame:
         df = pd.DataFrame(self.crossings, columns=list(CROSSING_COLUMNS))
@@ -265,7 +268,14 @@ class _NetworkLoop:
 
     def _step(self, ses: SumoSession, roster: Roster, codes: np.ndarray, t: float) -> float:
         st = _States(*ses.read_states(roster.ids), t)
-        current, members = self._members(roster, st.lanes)
+        self.log.teleports += [(t, v) for v in ses.teleported()]
+        off = [k for k, lane in enumerate(st.lanes) if not lane]
+        if off:  # teleporting: off the road, SUMO reports no valid position or speed
+            pos, speed = st.pos.copy(), st.speed.copy()
+            pos[off] = np.nan
+            speed[off] = 0.0
+            st = _States(pos, st.heading, speed, st.lanes, st.lane_pos, t)
+        current, members = self._members(roster, st.lanes, st.pos)
         s = np.array(arc_lengths(current, st.lanes, st.lane_pos, st.pos))
         executing = np.zeros(roster.n, dtype=bool)
         driving = list(current)  # the movement a braid car is driven on (None: SUMO's)
@@ -300,9 +310,12 @@ class _NetworkLoop:
         )
         return spent
 
-    def _members(self, roster: Roster, lanes: list[str]) -> tuple[list, dict]:
+    def _members(self, roster: Roster, lanes: list[str], pos: np.ndarray) -> tuple[list, dict]:
         """Every vehicle's current movement (None: on none) and each junction's
-        members: (roster index, its movement there, whether it is current)."""
+        members: (roster index, its movement there or None, whether it is
+        current). A junction sees every car on its lanes or within its reach,
+        those without a movement there as a single junction sees other roads'
+        traffic (their bodies still bound the following speed)."""
         current: list[Movement | None] = [None] * roster.n
         members: dict[str, list[tuple[int, Movement, bool]]] = {}
         near = self.network.junctions_on_lane
@@ -326,6 +339,14 @@ class _NetworkLoop:
             for jid in near(lanes[k]):
                 if jid not in seen:  # on a junction's lanes without a movement there
                     members.setdefault(jid, []).append((k, None, False))
+        for j, inside in zip(self.network.junctions, self.network.near_junctions(pos), strict=True):
+            if not len(inside):
+                continue
+            mine = members.setdefault(j.id, [])
+            have = {k for k, _, _ in mine}
+            mine += [(k, None, False) for k in inside.tolist() if k not in have]
+            if not mine:
+                del members[j.id]
         return current, members
 
     def _log_queues(self, members: dict, speed: np.ndarray, s: np.ndarray, t: float) -> None:
@@ -456,6 +477,11 @@ class _NetworkLoop:
         """The footprint test's and SUMO's collisions of the step."""
         ids = roster.ids
         ii, jj = roster.overlaps(st.pos, st.heading)
+        if len(ii):  # not across levels: roads that cross without a node
+            meet = self.network.may_meet
+            pairs = zip(ii.tolist(), jj.tolist(), strict=True)
+            keep = [meet(st.lanes[i], st.lanes[j]) for i, j in pairs]
+            ii, jj = ii[keep], jj[keep]
         sumo_now = ses.collisions()
         if not len(ii) and not sumo_now:
             return

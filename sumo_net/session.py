@@ -362,6 +362,11 @@ class SumoSession:
         """Ids of the vehicles that left the network in the last step."""
         return self._api.simulation.getArrivedIDList()
 
+    def teleported(self) -> tuple[str, ...]:
+        """Ids of the vehicles SUMO started to teleport in the last step (stuck
+        longer than its time-to-teleport, or in a collision it resolves so)."""
+        return self._api.simulation.getStartingTeleportIDList()
+
     def expected(self) -> int:
         """Vehicles in the network plus those still waiting to be inserted."""
         return int(self._api.simulation.getMinExpectedNumber())

@@ -60,3 +60,21 @@ def test_follow_speed_caps_the_command_behind_a_car_ahead():
             4.7,
         )
     )
+
+
+def test_a_body_past_the_paths_end_on_its_line_is_still_ahead():
+    """On a network a junction's exit lane can be a few metres long: the car to
+    stop behind is on the next road, past the end of the ego's path, on the
+    path's last direction extended (as the rollouts drive on)."""
+    from braid_controller.following import FOLLOW_DECEL, follow_speed
+    from braid_controller.rollouts import FOLLOW_GAP
+
+    lane = Line(0, (0, -60), (0, 1), length=70, entry=57, lane="S")  # ends at y = 10
+    o = obs_for(0, [60.0, 0.0], [8, 0], [NEGOTIATION] * 2, [lane], ["S", ""], [0, -1])
+    o.scene.position = np.array([lane.point_at(60.0), [0.0, 16.0]])  # 6 m past the end
+    o.scene.heading = np.array([math.pi / 2, math.pi / 2])
+    o.scene.s = np.array([60.0, np.nan])  # no movement at this junction
+    room = (76.0 - 4.7 - 60.0) - FOLLOW_GAP
+    assert follow_speed(o, 4.7) == pytest.approx(math.sqrt(2 * FOLLOW_DECEL * room))
+    o.scene.position[1] = [3.0, 16.0]  # beside the extended line, 3 m off: not ahead
+    assert math.isinf(follow_speed(o, 4.7))

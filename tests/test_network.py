@@ -7,6 +7,7 @@ import json
 import math
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -300,3 +301,26 @@ def test_random_trips_run_on_the_network_loop_even_at_one_junction(tmp_path):
     text += "[run]\nduration = 10.0\n"
     sc = load_scenario(_write(tmp_path, text))
     assert is_network(sc) and sc.base.random_trips.trips_per_hour == pytest.approx(360.0)
+
+
+def test_roads_that_cross_without_a_node_never_meet():
+    """A10KW has a primary road over a motorway: cars there overlap in x, y."""
+    import sumo
+
+    p = Path(sumo.__file__).parent / "tools/game/A10KW/osm.net.xml"
+    if not p.is_file():
+        pytest.skip("eclipse-sumo does not ship A10KW")
+    n = load_network(p)
+    assert not n.may_meet("256366925_1", "240042212_0")  # the bridge
+    assert n.may_meet("256366925_1", "256366925_0")  # one road
+    lane = n.junctions[0].movements[0]
+    assert n.may_meet(lane.from_lane, lane.to_lane)  # through one junction
+    assert n.may_meet(lane.via_lanes[0], lane.from_lane)
+
+
+def test_a_junction_sees_the_cars_within_its_reach(grid):
+    a0 = grid.centres[grid.junction_ids.index("A0")]
+    pos = np.array([a0, a0 + [0.0, 60.0], a0 + [75.0, 0.0], [1e6, 1e6]])
+    near = dict(zip(grid.junction_ids, grid.near_junctions(pos), strict=True))
+    assert list(near["A0"]) == [0, 1, 2] and list(near["B0"]) == [2]
+    assert all(3 not in v for v in near.values())

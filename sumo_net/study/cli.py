@@ -261,6 +261,11 @@ def _print_network(m: dict, f, most: int = 12) -> None:
         f"{f('travel_time_mean_s')} s, delay (SUMO timeLoss) mean {f('delay_mean_s')} s, "
         f"p95 {f('delay_p95_s')} s"
     )
+    if m.get("teleports"):
+        print(
+            f"  teleports              : {m['teleports']} (SUMO moved cars stuck for its "
+            "time-to-teleport ahead on their routes: jams the run did not resolve)"
+        )
     print(
         f"  distance               : {f('vehicle_km', '.1f')} vehicle-km, collisions per "
         f"million vehicle-km {f('collisions_per_million_veh_km', '.1f')}"

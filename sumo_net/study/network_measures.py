@@ -56,6 +56,7 @@ def network_measures(rec: RunRecord) -> dict:
     out["travel_time_mean_s"] = float(trips.duration.mean()) if len(trips) else math.nan
     out.update(sumo_delays(rec.tripinfo, arrived))
     out.pop("los", None)  # a level of service is a junction's, not a network's
+    out["teleports"] = sum(1 for t, _ in log.teleports if window.holds(t))
     km = _vehicle_km(log, window)
     out["vehicle_km"] = km
     out.update(safety_measures(rec, n))

@@ -16,6 +16,7 @@ NETWORK_MEANS = (
     "throughput_veh_h",
     "trips_completed",
     "trips_not_completed",
+    "teleports",
     "travel_time_mean_s",
     "delay_mean_s",
     "junction_delay_worst_s",
@@ -63,16 +64,17 @@ def network_markdown(summary: pd.DataFrame) -> str:
 
     lines = [
         "| scenario | condition | runs | junctions | throughput veh/h | trips completed "
-        "(not) | travel time s | delay s | worst junction delay s | collisions /1000 "
+        "(not) | teleports | travel time s | delay s | worst junction delay s | collisions /1000 "
         "junction, rear-end | per million veh-km | SSM PET<2 /1000 | decision p99 ms | "
         "wall s / sim s |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in summary.to_dict("records"):
         lines.append(
             f"| {r['scenario']} | {r['condition']} | {r['runs']} | "
             f"{f(r['junctions_controlled'], '.0f')} | {f(r['throughput_veh_h'], '.0f')} | "
             f"{f(r['trips_completed'], '.0f')} ({f(r['trips_not_completed'], '.0f')}) | "
+            f"{f(r['teleports'], '.0f')} | "
             f"{f(r['travel_time_mean_s'])} | {f(r['delay_mean_s'])} | "
             f"{f(r['junction_delay_worst_s'])} | {f(r['collisions_per_1000.junction'])}, "
             f"{f(r['collisions_per_1000.rear_end'])} | "
