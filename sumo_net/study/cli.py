@@ -162,7 +162,8 @@ def cmd_run(args) -> int:
         controlled = getattr(j, "junction_ids", None) or (j.id,)
         wrote.append(write_run_info(out, j.net_path, list(controlled)))
         if "junctions" in outcome.measures:
-            wrote.append(network_map(j.net_path, outcome.measures["junctions"], out / "map.png"))
+            per = outcome.measures["junctions"]
+            wrote.append(network_map(j.net_path, per, out / "map.png", j.vclass))
         print(f"{sc.name} experiment {args.index}/{sc.size} under {cond} (seed {exp.seed})")
         if exp.vehicles:
             wrote.append(spacetime_figure(res, j, exp.vehicles[0].id, out / "spacetime.png"))

@@ -33,12 +33,15 @@ def _plt():
     return plt
 
 
-def _draw_roads(ax, net) -> None:
-    """Every normal edge's lanes as thin grey lines."""
+def _draw_roads(ax, net, vclass: str = "passenger") -> None:
+    """Every normal edge's lanes that ``vclass`` may use as thin grey lines
+    (footpaths and rails left out)."""
     for e in net.getEdges():
         if e.getFunction():
             continue
         for lane in e.getLanes():
+            if not lane.allows(vclass):
+                continue
             xy = np.array(lane.getShape())
             ax.plot(xy[:, 0], xy[:, 1], color="0.75", lw=0.8, zorder=1)
     ax.set_aspect("equal")
@@ -46,10 +49,13 @@ def _draw_roads(ax, net) -> None:
     ax.set_yticks([])
 
 
-def network_map(net_path: Path, per_junction: dict[str, dict], path: Path) -> Path:
-    """The network with each controlled junction a disc: left coloured by its
-    mean delay (s), right by its conflicts (our collisions plus SSM conflict
-    pairs with PET < 2 s); junctions without crossings are hollow."""
+def network_map(
+    net_path: Path, per_junction: dict[str, dict], path: Path, vclass: str = "passenger"
+) -> Path:
+    """The network (the roads ``vclass`` may use) with each controlled junction
+    a disc: left coloured by its mean delay (s), right by its conflicts (our
+    collisions plus SSM conflict pairs with PET < 2 s); junctions without
+    crossings are hollow."""
     plt = _plt()
     net = read_net(Path(net_path))
     fig, axes = plt.subplots(1, 2, figsize=(12, 6))
@@ -60,7 +66,7 @@ def network_map(net_path: Path, per_junction: dict[str, dict], path: Path) -> Pa
     ids = [j for j in per_junction if net.hasNode(j)]
     xy = np.array([net.getNode(j).getCoord()[:2] for j in ids]) if ids else np.zeros((0, 2))
     for ax, (title, value, cmap) in zip(axes, panels, strict=True):
-        _draw_roads(ax, net)
+        _draw_roads(ax, net, vclass)
         vals = np.array([_number(value(per_junction[j])) for j in ids])
         ok = np.isfinite(vals)
         if ok.any():
