@@ -267,6 +267,9 @@ def test_braid_cars_obey_a_signal_the_network_leaves_to_sumo(tmp_path):
          "--no-turnarounds", "true", "-o", str(net)],
         check=True, capture_output=True,
     )  # fmt: skip
+    with pytest.raises(NetworkError, match="B0 are controlled by traffic lights"):
+        load_network(net, ["A0", "B0"])  # listed, it must be unsignalized
+    assert load_network(net, ["A0", "B0"], unsignalize=True).junction_ids == ("A0", "B0")
     text = f"""
 name = "tls"
 [network]
