@@ -152,24 +152,8 @@ def write_routes(path: Path, vehicles: Sequence[DemandVehicle]) -> Path:
     """A SUMO route file with the vehicles' types, one route per movement and the
     vehicles in departure order (SUMO wants them sorted)."""
     root = ET.Element("routes")
-    types = {v.vtype.id: v.vtype for v in vehicles}
-    for vt in types.values():
-        ET.SubElement(
-            root,
-            "vType",
-            {
-                "id": vt.id,
-                "vClass": vt.vclass,
-                "length": repr(vt.length),
-                "width": repr(vt.width),
-                "maxSpeed": repr(vt.max_speed),
-                "accel": repr(vt.accel),
-                "decel": repr(vt.decel),
-                "emergencyDecel": repr(vt.emergency_decel),
-                "minGap": repr(vt.min_gap),
-                "speedDev": "0",
-            },
-        )
+    for vt in {v.vtype.id: v.vtype for v in vehicles}.values():
+        vtype_element(root, vt)
     for m in sorted({v.movement for v in vehicles}, key=lambda m: m.index):
         ET.SubElement(root, "route", {"id": route_id(m), "edges": f"{m.from_edge} {m.to_edge}"})
     for v in sorted(vehicles, key=lambda v: (v.depart, v.id)):
@@ -193,6 +177,27 @@ def write_routes(path: Path, vehicles: Sequence[DemandVehicle]) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     ET.ElementTree(root).write(path, encoding="utf-8", xml_declaration=True)
     return path
+
+
+def vtype_element(parent: ET.Element, vt: VehicleType) -> ET.Element:
+    """A ``<vType>`` of ours under ``parent`` (no speed deviation: desired
+    speeds are drawn)."""
+    return ET.SubElement(
+        parent,
+        "vType",
+        {
+            "id": vt.id,
+            "vClass": vt.vclass,
+            "length": repr(vt.length),
+            "width": repr(vt.width),
+            "maxSpeed": repr(vt.max_speed),
+            "accel": repr(vt.accel),
+            "decel": repr(vt.decel),
+            "emergencyDecel": repr(vt.emergency_decel),
+            "minGap": repr(vt.min_gap),
+            "speedDev": "0",
+        },
+    )
 
 
 def route_id(m: Movement) -> str:

@@ -21,7 +21,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from .demand import arrivals
+from .demand import arrivals, vtype_element
 from .errors import NetworkError
 from .network import Network
 from .specs import VehicleType
@@ -123,26 +123,6 @@ def draw_network_flow(flow: NetworkFlow, network: Network, seed: int) -> list[Ro
         speed = lo + (hi - lo) * uk
         out.append(RoutedVehicle(f"{flow.id}.{k}", flow.id, t, route, speed, flow.vtype, limit))
     return out
-
-
-def vtype_element(parent: ET.Element, vt: VehicleType) -> ET.Element:
-    """A ``<vType>`` of ours (no speed deviation: desired speeds are drawn)."""
-    return ET.SubElement(
-        parent,
-        "vType",
-        {
-            "id": vt.id,
-            "vClass": vt.vclass,
-            "length": repr(vt.length),
-            "width": repr(vt.width),
-            "maxSpeed": repr(vt.max_speed),
-            "accel": repr(vt.accel),
-            "decel": repr(vt.decel),
-            "emergencyDecel": repr(vt.emergency_decel),
-            "minGap": repr(vt.min_gap),
-            "speedDev": "0",
-        },
-    )
 
 
 def write_network_routes(path: Path, vehicles: Sequence[RoutedVehicle]) -> Path:

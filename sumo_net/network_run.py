@@ -34,13 +34,12 @@ import pandas as pd
 
 from braid_controller.observation import Observation, Scene
 
-from .collisions import CollisionLog
 from .fleet import Fleet, LiveVehicle, Roster
 from .junction import Movement, arc_lengths
 from .network import Network
 from .recorder import Recorder
 from .result import RunResult
-from .runtime import RunConfig, checked_command
+from .runtime import RunConfig, StepLoop, checked_command
 from .session import STRATEGIC_LANE_CHANGES, SumoSession
 from .specs import ControllerFactory, SumoNative
 
@@ -181,55 +180,29 @@ class NetworkFleet(Fleet):
         pass  # signalized junctions of a network are SUMO's (see load_network)
 
 
-class _NetworkLoop:
+class _NetworkLoop(StepLoop):
     """The step loop of one network run and what it accumulates."""
 
     def __init__(self, network: Network, dt: float, recorder: Recorder) -> None:
+        super().__init__(dt, recorder)
         self.network = network
-        self.dt = dt
-        self.recorder = recorder
-        self.collisions = CollisionLog()
-        self.faults: list[dict] = []
         self.log = NetworkLog(network.junction_ids)
         for j in network.junction_ids:
             self.log.queued[j] = array("H")
         # vehicle id -> {leg index: (reached s, s at that time)} until its rear clears
         self._pending: dict[str, dict[int, tuple[float, float]]] = {}
 
-    def run(self, ses: SumoSession, fleet: NetworkFleet, cfg: RunConfig) -> tuple[float, bool]:
-        clock = time.perf_counter
-        roster: Roster | None = None
-        codes = np.zeros(0, dtype=np.intp)
-        step, t = 0, 0.0
-        self.fleet = fleet
-        end = min(cfg.time_limit, cfg.end_time) if cfg.end_time is not None else cfg.time_limit
-        next_report = clock() + cfg.progress_every
-        while True:
-            c0 = clock()
-            ses.step()
-            c1 = clock()
-            step += 1
-            t = round((step - 1) * self.dt, 9)
-            new = fleet.update(ses, t)
-            if new is not roster:
-                roster, codes = new, self.recorder.codes(new.ids)
-                self._driven = {d.k: d for d in roster.driven}
-                for vid in list(self._pending):
-                    if vid not in fleet.live:
-                        del self._pending[vid]
-            decide_time = self._step(ses, roster, codes, t) if roster.n else 0.0
-            if not roster.n:
-                self._log_empty(t)
-            c2 = clock()
-            self.recorder.time_step(c1 - c0, c2 - c1 - decide_time)
-            if cfg.progress is not None and c2 >= next_report:
-                cfg.progress(t, roster.n, len(fleet.arrival_time))
-                next_report = c2 + cfg.progress_every
-            if fleet.done and ses.expected() == 0:
-                return t, False
-            if t >= end - 1e-9:
-                scheduled = cfg.end_time is not None and cfg.end_time <= cfg.time_limit
-                return t, not scheduled and not fleet.done
+    def roster_changed(self, roster: Roster) -> None:
+        self._driven = {d.k: d for d in roster.driven}
+        for vid in list(self._pending):
+            if vid not in self.fleet.live:
+                del self._pending[vid]
+
+    def idle(self, t: float) -> None:
+        self._log_empty(t)
+
+    def step_once(self, ses: SumoSession, roster: Roster, codes: np.ndarray, t: float) -> float:
+        return self._step(ses, roster, codes, t)
 
     def _log_empty(self, t: float) -> None:
         self.log.times.append(t)

@@ -125,16 +125,27 @@ def _inputs(junction: Junction, cfg: RunConfig, fleet: Fleet) -> dict:
     }
 
 
-class _Loop:
-    """The step loop of one run and what it accumulates (collisions, faults,
-    the recorder)."""
+class StepLoop:
+    """The step loop of a run, shared by one junction's (:class:`_Loop`) and a
+    network's (:mod:`sumo_net.network_run`): SUMO's step, the fleet's update,
+    the work of the step (:meth:`step_once`), timings, progress and the end.
+    What it accumulates: collisions, faults, the recorder."""
 
-    def __init__(self, junction: Junction, dt: float, recorder: Recorder) -> None:
-        self.movements = junction.movement_tuple
+    def __init__(self, dt: float, recorder: Recorder) -> None:
         self.dt = dt
         self.recorder = recorder
         self.collisions = CollisionLog()
         self.faults: list[dict] = []
+
+    def step_once(self, ses: SumoSession, roster: Roster, codes: np.ndarray, t: float) -> float:
+        """The step's work with vehicles in; returns the time spent in decide."""
+        raise NotImplementedError
+
+    def roster_changed(self, roster: Roster) -> None:
+        """A vehicle departed or arrived (a hook: nothing here)."""
+
+    def idle(self, t: float) -> None:
+        """A step with no vehicle in the network (a hook: nothing here)."""
 
     def run(self, ses: SumoSession, fleet: Fleet, cfg: RunConfig) -> tuple[float, bool]:
         """Step until every vehicle has arrived, ``cfg.end_time`` or
@@ -156,7 +167,12 @@ class _Loop:
             new = fleet.update(ses, t)
             if new is not roster:
                 roster, codes = new, self.recorder.codes(new.ids)
-            decide_time = self._step(ses, roster, codes, t) if roster.n else 0.0
+                self.roster_changed(roster)
+            if roster.n:
+                decide_time = self.step_once(ses, roster, codes, t)
+            else:
+                decide_time = 0.0
+                self.idle(t)
             c2 = clock()
             self.recorder.time_step(c1 - c0, c2 - c1 - decide_time)
             if cfg.progress is not None and c2 >= next_report:
@@ -167,6 +183,17 @@ class _Loop:
             if t >= end - 1e-9:
                 scheduled = cfg.end_time is not None and cfg.end_time <= cfg.time_limit
                 return t, not scheduled and not fleet.done
+
+
+class _Loop(StepLoop):
+    """The step loop of a run on one junction: every vehicle in one scene."""
+
+    def __init__(self, junction: Junction, dt: float, recorder: Recorder) -> None:
+        super().__init__(dt, recorder)
+        self.movements = junction.movement_tuple
+
+    def step_once(self, ses: SumoSession, roster: Roster, codes: np.ndarray, t: float) -> float:
+        return self._step(ses, roster, codes, t)
 
     def _step(self, ses: SumoSession, roster: Roster, codes: np.ndarray, t: float) -> float:
         """States, collisions, decisions and recording of one step; returns the
@@ -286,6 +313,7 @@ __all__ = [
     "Collision",
     "RunConfig",
     "RunResult",
+    "StepLoop",
     "SumoNative",
     "VehicleSpec",
     "VehicleType",
