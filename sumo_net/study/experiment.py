@@ -359,7 +359,9 @@ def _run(
     progress: Progress | None,
 ) -> None:
     if is_network(exp.scenario):
-        _run_network(exp, condition_name, work, out, keep_result=keep_result, progress=progress)
+        _run_network(
+            exp, condition_name, work, out, keep_result=keep_result, gui=gui, progress=progress
+        )
         return
     setup = exp.setup
     cond = condition(condition_name)
@@ -430,6 +432,7 @@ def _run_network(
     out: Outcome,
     *,
     keep_result: bool,
+    gui: bool,
     progress: Progress | None,
 ) -> None:
     """One experiment on a network of junctions (see :mod:`sumo_net.network_run`)."""
@@ -441,7 +444,7 @@ def _run_network(
     end = window_end(setup) or 0.0
     routes, offered = _network_routes(exp, n, flows, ours, work)
     factory = DemandDrivers(exp, cond, {v.id: v for v in ours})
-    cfg = _run_config(exp, None, work, routes, gui=False, progress=progress)
+    cfg = _run_config(exp, None, work, routes, gui=gui, progress=progress)
     res = run_network(n, cfg, controller_factory=factory)
     res.inputs["vehicle_length"] = setup.vtypes["car"].length
     window = Window(setup.warmup, end if end else res.end_time)
