@@ -327,3 +327,29 @@ def test_a_junction_sees_the_cars_within_its_reach(grid):
     near = dict(zip(grid.junction_ids, grid.near_junctions(pos), strict=True))
     assert list(near["A0"]) == [0, 1, 2] and list(near["B0"]) == [2]
     assert all(3 not in v for v in near.values())
+
+
+def test_one_junction_named_with_a_flow_beyond_it_says_how_to_route(tmp_path):
+    from sumo_net.study.networks import check_network
+
+    net = build_grid(rows=1, columns=2)
+    text = f"""
+name = "one"
+[network]
+kind = "file"
+path = "{net}"
+junction = "A0"
+[[flows]]
+from = "left0A0"
+to = "B0right0"
+rate = 100.0
+[run]
+duration = 10.0
+"""
+    sc = load_scenario(_write(tmp_path, text))
+    assert not is_network(sc)
+    with pytest.raises(ScenarioError, match=r"network.junctions = \['A0', \.\.\.\]"):
+        check_network(sc)
+    routed = text.replace('junction = "A0"', 'junctions = ["A0"]')
+    n = check_network(load_scenario(_write(tmp_path, routed, "routed.toml")))
+    assert n.junction_ids == ("A0",)

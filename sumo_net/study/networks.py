@@ -180,7 +180,13 @@ def check_network(sc: Scenario) -> Junction | Network:
         try:
             moves = flow_movements(j, f.origin, f.to, f.turns, f.lane)
         except NetworkError as exc:
-            raise v.fail(key, str(exc)) from exc
+            hint = ""
+            if sc.network.kind == "file":
+                hint = (
+                    "; to route flows through several junctions of the network, list them "
+                    f"(network.junctions = [{j.id!r}, ...]) instead of network.junction"
+                )
+            raise v.fail(key, str(exc) + hint) from exc
         if f.speed is not None:
             for m, _ in moves:
                 _check_speed(v, f"{key}.speed", f.speed, m)
