@@ -4,7 +4,8 @@ As on one junction (:mod:`sumo_net.runtime`), SUMO steps the vehicles and every
 braid vehicle's controller sets its speed, but each junction has its own scene:
 the vehicles whose current movement crosses it (on its approach, in its box or
 on its exit lane) and, seen but not deciding there, those that have left it and
-are still on its exit lane while they approach the next one. A braid vehicle
+are still on its exit lane while they approach the next one, and every other car
+on its lanes or within its reach (no movement there: s NaN). A braid vehicle
 decides at the junction it is approaching, from that junction's scene alone
 (decisions at different junctions are independent, so a decision's cost does
 not grow with the network), and is handed to SUMO's own driver (car-following,
@@ -15,7 +16,8 @@ still sees it).
 
 What a run logs per junction (:class:`NetworkLog`): each vehicle's time from
 reaching a junction's approach until its rear has left the box, the vehicles
-queued on the approaches at every step, and the distance driven.
+queued on the approaches at every step, the distance driven and SUMO's
+teleports.
 
 Clock and units as in :mod:`sumo_net.runtime`: run time t = sim time - step
 length; s, m, m/s.
