@@ -105,35 +105,15 @@ def run_network(
         raise ValueError(f"time_limit must be > 0 s, got {cfg.time_limit}")
     fleet = NetworkFleet(network, controller_factory)
     dt = float(cfg.options.step_length)
-    wall0 = time.perf_counter()
     loop = _NetworkLoop(network, dt, Recorder(cfg.record_trajectories, cfg.spool))
-    with SumoSession(network.net_path, cfg.options) as ses:
-        t, timeout = loop.run(ses, fleet, cfg)
-        unfinished, waiting = ses.unfinished()
-    return RunResult(
-        trajectories=loop.recorder.table(),
-        depart_time=fleet.depart_time,
-        arrival_time=fleet.arrival_time,
-        collisions=loop.collisions.ours,
-        sumo_collisions=loop.collisions.sumo,
-        timeout=timeout,
-        faults=loop.faults,
-        inputs={
-            "net": str(network.net_path),
-            "junctions": list(network.junction_ids),
-            "seed": cfg.options.seed,
-            "step_length": dt,
-            "time_limit": cfg.time_limit,
-        },
-        end_time=t,
-        wall_time=time.perf_counter() - wall0,
-        timing=loop.recorder.timing(),
-        movement_of=fleet.movement_of,
-        unfinished=unfinished,
-        waiting=waiting,
-        trajectory_file=cfg.spool if loop.recorder.spool is not None else None,
-        network=loop.log,
-    )
+    inputs = {
+        "net": str(network.net_path),
+        "junctions": list(network.junction_ids),
+        "seed": cfg.options.seed,
+        "step_length": dt,
+        "time_limit": cfg.time_limit,
+    }
+    return loop.simulate(network.net_path, fleet, cfg, inputs, network=loop.log)
 
 
 class _States(NamedTuple):

@@ -77,30 +77,10 @@ def run(
     if not (cfg.time_limit > 0):
         raise ValueError(f"time_limit must be > 0 s, got {cfg.time_limit}")
     fleet = Fleet(junction, vehicles, controller_factory)
-    dt = float(cfg.options.step_length)
-    wall0 = time.perf_counter()
-    loop = _Loop(junction, dt, Recorder(cfg.record_trajectories, cfg.spool))
-    with SumoSession(junction.net_path, cfg.options) as ses:
-        fleet.insert(ses)
-        t, timeout = loop.run(ses, fleet, cfg)
-        unfinished, waiting = ses.unfinished()
-    return RunResult(
-        trajectories=loop.recorder.table(),
-        depart_time=fleet.depart_time,
-        arrival_time=fleet.arrival_time,
-        collisions=loop.collisions.ours,
-        sumo_collisions=loop.collisions.sumo,
-        timeout=timeout,
-        faults=loop.faults,
-        inputs=_inputs(junction, cfg, fleet),
-        end_time=t,
-        wall_time=time.perf_counter() - wall0,
-        timing=loop.recorder.timing(),
-        movement_of=fleet.movement_of,
-        unfinished=unfinished,
-        waiting=waiting,
-        trajectory_file=cfg.spool if loop.recorder.spool is not None else None,
+    loop = _Loop(
+        junction, float(cfg.options.step_length), Recorder(cfg.record_trajectories, cfg.spool)
     )
+    return loop.simulate(junction.net_path, fleet, cfg, _inputs(junction, cfg, fleet))
 
 
 def _inputs(junction: Junction, cfg: RunConfig, fleet: Fleet) -> dict:
@@ -146,6 +126,36 @@ class StepLoop:
 
     def idle(self, t: float) -> None:
         """A step with no vehicle in the network (a hook: nothing here)."""
+
+    def simulate(
+        self, net_path: Path, fleet: Fleet, cfg: RunConfig, inputs: dict, **extra: object
+    ) -> RunResult:
+        """Open SUMO on ``net_path``, insert the fleet's specs, step to the end
+        (:meth:`run`), close SUMO and return the run's result (``inputs``: what
+        it was asked to do; ``extra``: further RunResult fields)."""
+        wall0 = time.perf_counter()
+        with SumoSession(net_path, cfg.options) as ses:
+            fleet.insert(ses)
+            t, timeout = self.run(ses, fleet, cfg)
+            unfinished, waiting = ses.unfinished()
+        return RunResult(
+            trajectories=self.recorder.table(),
+            depart_time=fleet.depart_time,
+            arrival_time=fleet.arrival_time,
+            collisions=self.collisions.ours,
+            sumo_collisions=self.collisions.sumo,
+            timeout=timeout,
+            faults=self.faults,
+            inputs=inputs,
+            end_time=t,
+            wall_time=time.perf_counter() - wall0,
+            timing=self.recorder.timing(),
+            movement_of=fleet.movement_of,
+            unfinished=unfinished,
+            waiting=waiting,
+            trajectory_file=cfg.spool if self.recorder.spool is not None else None,
+            **extra,
+        )
 
     def run(self, ses: SumoSession, fleet: Fleet, cfg: RunConfig) -> tuple[float, bool]:
         """Step until every vehicle has arrived, ``cfg.end_time`` or
@@ -302,8 +312,7 @@ def checked_command(faults: list[dict], x: LiveVehicle, u: object, limit: float,
             "time": t,
             "vehicle": x.id,
             "value": repr(v),
-            "reason": f"command must be finite and in [0, {limit:g}] m/s; "
-            f"held {x.command:g} m/s",
+            "reason": f"command must be finite and in [0, {limit:g}] m/s; held {x.command:g} m/s",
         }
     )
     return x.command

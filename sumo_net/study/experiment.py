@@ -132,14 +132,15 @@ def experiment_junction(exp: Experiment, condition_name: str) -> Junction:
     return junction_of(exp.scenario, condition(condition_name).junction_type)
 
 
-def flows_of(setup: Setup, junction: Junction) -> list[Flow]:
-    """The scenario's flows resolved on the junction; a flow without ``end``
-    runs until the measurement window closes."""
+def _flows_with(setup: Setup, make, resolve) -> list:
+    """The scenario's flows as ``make(id, resolve(flow), rate, begin, end,
+    arrivals, speed, type)``; a flow without ``end`` runs until the
+    measurement window closes."""
     end = setup.warmup + (setup.duration or 0.0)
     return [
-        Flow(
+        make(
             f.id,
-            flow_movements(junction, f.origin, f.to, f.turns, f.lane),
+            resolve(f),
             f.rate,
             f.begin,
             min(f.end, end) if f.end is not None else end,
@@ -149,6 +150,13 @@ def flows_of(setup: Setup, junction: Junction) -> list[Flow]:
         )
         for f in setup.flows
     ]
+
+
+def flows_of(setup: Setup, junction: Junction) -> list[Flow]:
+    """The scenario's flows resolved on the junction (movements and shares)."""
+    return _flows_with(
+        setup, Flow, lambda f: flow_movements(junction, f.origin, f.to, f.turns, f.lane)
+    )
 
 
 def demand_offered(flows: list[Flow], window: Window) -> float:
@@ -407,22 +415,10 @@ def _run(
 
 
 def network_flows_of(setup: Setup, network: Network) -> list[NetworkFlow]:
-    """The scenario's flows routed on the network (a flow without ``end`` runs
-    until the measurement window closes)."""
-    end = setup.warmup + (setup.duration or 0.0)
-    return [
-        NetworkFlow(
-            f.id,
-            flow_routes(network, f.origin, f.to, f.turns, f.via),
-            f.rate,
-            f.begin,
-            min(f.end, end) if f.end is not None else end,
-            f.arrivals,
-            f.speed,
-            sumo_type(setup.vtypes[f.vtype], "bj.flow."),
-        )
-        for f in setup.flows
-    ]
+    """The scenario's flows routed on the network (routes and shares)."""
+    return _flows_with(
+        setup, NetworkFlow, lambda f: flow_routes(network, f.origin, f.to, f.turns, f.via)
+    )
 
 
 def _run_network(
