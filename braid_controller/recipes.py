@@ -36,6 +36,7 @@ from .config import BraidConfig
 from .following import FollowCap
 from .modelling import Modelling
 from .objective import PAPER_OBJECTIVE, CollisionRisk, Term
+from .pass_order import PassOrder
 from .schedule import Schedule
 from .stop_line import StopLine
 
@@ -50,6 +51,7 @@ PART_TYPES: tuple[type, ...] = (
     CollisionRisk,
     StopLine,
     BoxOrder,
+    PassOrder,
     FollowCap,
 )
 #: BraidConfig fields that define the paper's conditions (set by the recipe, never by a user).
@@ -210,6 +212,16 @@ BRAID_CONDITIONS["C7"] = replace(
         decide_in_box=True, hold_max=1.0, hold_risk=1.0, hold_near=20.0, hold_queued=True
     ),
     filters=(StopLine(stop_risk=0.6), BoxOrder(), FollowCap()),
+)
+# C8: C7's decision with an order of passage instead of the stop line and the box
+# order (issue 19: EXPERIMENTS.md, "C8").
+BRAID_CONDITIONS["C8"] = replace(
+    BRAID_CONDITIONS["C7"],
+    description="braid inference for real traffic: C7's decision, and instead of a stop "
+    "line an order of passage every car derives from what it observes (in the box "
+    "first, then one car per approach lane in turn, nearest first); a car later in "
+    "the order slows to pass behind an earlier one whose path it crosses",
+    filters=(PassOrder(), FollowCap()),
 )
 CONDITIONS = tuple(BRAID_CONDITIONS)
 #: The condition a scenario or a tool uses when none is named: the paper's full method.

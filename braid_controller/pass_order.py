@@ -1,0 +1,181 @@
+"""Who passes first, before and inside the junction: a command filter (C8).
+
+C6 and C7 stop a car at the line whenever the rollouts' collision mass of its
+chosen speed is high, and release it when the junction is quiet or its patience
+runs out (``stop_line.py``). The rollouts move every other car at a constant
+speed from now on, so two cars standing at their lines look like imminent
+crossers to each other and both wait (EXPERIMENTS.md, "Where C6's delay goes"):
+conflicting movements were served one car at a time, after a pause.
+
+This filter replaces that wait by an order that every car computes alike from
+what every car observes, so that the second of two cars whose paths cross
+passes *behind* the first instead of stopping:
+
+* **The order.** Every car near the junction gets a key: cars in the box come
+  first (deepest first), then the cars before it by their place in their lane's
+  queue (the first car of each approach lane, then the second ones, ...: one car
+  of each approach in turn, as at an all-way stop), then by the time they would
+  need to reach the box entry at :data:`REFERENCE_SPEED` (their distance to it,
+  unless they drive faster), ties (:data:`TIE` s) by vehicle id. Positions,
+  speeds, approach lanes and ids are in every observation, so every car derives
+  the same order and no message is needed.
+* **Yielding.** For every car earlier in the order whose paths can meet the
+  ego's (its revealed path, or any path from its approach lane while it is
+  unrevealed) and that has not cleared the crossing (its rear past its band, the
+  stretch where the two centre lines are within two half widths,
+  :class:`~braid_controller.box_order.Crossings`), the ego reaches its own band
+  no sooner than ``order_gap`` s after the other's rear leaves the other's band
+  at the other's speed now: it slows to pass behind. An earlier car that stands
+  has not started: the ego stops before the box entry (or, in the box, before its
+  band) until it moves.
+* **Commitment.** A car whose front is in its band for a pair keeps going (it
+  cannot stop short of the crossing any more); for that pair it is first.
+
+The braid decision still picks the ego's speed option (C7's schedule, modelling
+and objective); this filter only caps it, as the following cap does after it.
+
+Units: m, s, m/s.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .box_order import crossings
+from .config import BraidConfig
+from .decision import Decision
+from .following import FOLLOW_DECEL
+from .observation import EXECUTION, Observation, Scene
+from .step_work import step_work
+
+#: The speed (m/s) at which a car's distance to the box entry is turned into the
+#: order's time (50 km/h: a town's limit); a car driving faster counts at its speed.
+REFERENCE_SPEED = 13.89
+#: Keys closer than this (s) are a tie, broken by vehicle id.
+TIE = 0.05
+#: Below this speed (m/s) an earlier car counts as not started.
+STOPPED = 0.5
+#: Where a car waiting for an earlier one that has not started stops: this far
+#: (m) before the box entry, or before its band once in the box.
+STOP_MARGIN = 1.0
+
+
+@dataclass(frozen=True)
+class PassOrder:
+    """order_gap: s between the earlier car's rear leaving its band and the
+    ego's front reaching its own (a post-encroachment time; 0.5 s at the
+    paper's speeds is 4-5 m)."""
+
+    order_gap: float = 0.5
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.order_gap) and self.order_gap >= 0.0):
+            raise ValueError("PassOrder: order_gap must be a finite number of s >= 0")
+
+    def build(self, config: BraidConfig) -> _PassOrderFilter:
+        return _PassOrderFilter(self.order_gap, config.vehicle_length)
+
+
+class OrderKeys:
+    """Every car's place in the order of one scene (computed once per step and
+    shared by every ego): ``rank[j]`` (0: in the box; 1 + place in its lane's
+    queue before it), ``time[j]`` (s, see the module), ``cands[j]`` (the
+    movements car j can be on; empty: no path through this junction)."""
+
+    def __init__(self, scene: Scene) -> None:
+        n = len(scene.ids)
+        known = scene.known_movement
+        self.rank = np.zeros(n, dtype=int)
+        self.time = np.full(n, math.inf)
+        self.cands: list[list[int]] = []
+        lanes: dict[str, list[tuple[float, int]]] = {}
+        for j in range(n):
+            m = int(known[j])
+            if m >= 0:
+                c = [m]
+            elif scene.approach[j]:
+                c = [mv.index for mv in scene.movements if mv.from_lane == scene.approach[j]]
+            else:
+                c = []
+            self.cands.append(c)
+            s = float(scene.s[j])
+            if not c or not math.isfinite(s):
+                continue
+            d = scene.movements[c[0]].entry_s - s
+            self.time[j] = d / max(float(scene.speed[j]), REFERENCE_SPEED)
+            if scene.zone[j] < EXECUTION:
+                lanes.setdefault(scene.approach[j], []).append((-s, j))
+        for queue in lanes.values():
+            for place, (_, j) in enumerate(sorted(queue)):
+                self.rank[j] = 1 + place
+        self.ids = scene.ids
+
+    def earlier(self, j: int, k: int) -> bool:
+        """Whether car j comes before car k in the order."""
+        if self.rank[j] != self.rank[k]:
+            return bool(self.rank[j] < self.rank[k])
+        tj, tk = self.time[j], self.time[k]
+        if abs(tj - tk) < TIE:
+            return self.ids[j] < self.ids[k]
+        return bool(tj < tk)
+
+
+def order_keys(scene: Scene) -> OrderKeys:
+    """The :class:`OrderKeys` of ``scene``, computed once per step."""
+    return step_work(scene).memo("pass order", lambda: OrderKeys(scene))
+
+
+class _PassOrderFilter:
+    def __init__(self, gap: float, length: float) -> None:
+        self.gap = gap
+        self.length = length
+
+    def __call__(self, obs: Observation, u: float, last: Decision | None) -> float:
+        k = obs.ego
+        mine = obs.movements[obs.own_movement]
+        s_me = float(obs.s[k])
+        if not math.isfinite(s_me) or s_me >= mine.exit_s:
+            return u
+        keys = order_keys(obs.scene)
+        cr = crossings(obs.movements)
+        own = mine.index
+        in_box = obs.zone[k] >= EXECUTION
+        cap = u
+        for j in range(obs.n):
+            if j == k or not keys.cands[j] or not math.isfinite(keys.time[j]):
+                continue
+            s_j = float(obs.s[j])
+            earlier = None  # computed once, only for a pair whose paths meet
+            for m in keys.cands[j]:
+                mine_in = cr.enter[own, m]
+                if not math.isfinite(mine_in) or s_me >= mine_in:
+                    continue  # no crossing, or the ego is in its band: it goes on
+                theirs_in, theirs_out = cr.enter[m, own], cr.leave[m, own]
+                if s_j - self.length > theirs_out:
+                    continue  # j's rear has left the crossing
+                if s_j < theirs_in:  # j is not committed: the order decides
+                    if earlier is None:
+                        earlier = keys.earlier(j, k)
+                    if not earlier:
+                        continue
+                cap = min(cap, self._behind(obs, j, mine_in - s_me, theirs_out - s_j, in_box))
+        return cap
+
+    def _behind(self, obs: Observation, j: int, d_me: float, d_clear: float, in_box: bool) -> float:
+        """The ego's highest speed (m/s) to reach its band (``d_me`` m ahead)
+        after car j, ``d_clear`` m from its band's end with its front, has
+        cleared it: at j's speed now plus the gap; if j stands, stop before the
+        box entry (before the band once in the box)."""
+        v_j = float(obs.speed[j])
+        if v_j < STOPPED:
+            mine = obs.movements[obs.own_movement]
+            s_me = float(obs.s[obs.ego])
+            stop = (s_me + d_me if in_box else mine.entry_s) - STOP_MARGIN
+            return math.sqrt(2.0 * FOLLOW_DECEL * max(stop - s_me, 0.0))
+        if d_me <= STOP_MARGIN:
+            return 0.0
+        t_clear = (d_clear + self.length) / v_j
+        return d_me / (t_clear + self.gap)

@@ -1,0 +1,88 @@
+"""The order of passage (braid_controller.pass_order)."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+from scenes import Line, obs_for
+
+from braid_controller.config import BraidConfig
+from braid_controller.observation import EXECUTION, NEGOTIATION
+from braid_controller.pass_order import STOP_MARGIN, OrderKeys, PassOrder
+
+NORTH = Line(0, (0, -60), (0, 1), length=120, entry=57, lane="S")  # crosses EAST at s = 60
+EAST = Line(1, (-60, 0), (1, 0), length=120, entry=57, lane="W")
+NORTH2 = Line(2, (3.0, -60), (0, 1), length=120, entry=57, lane="S2")  # beside NORTH
+
+N, E = NORTH, EAST
+LEN = BraidConfig().vehicle_length
+# EAST's band around the crossing with NORTH (Crossings, TOUCH = 1.8 m)
+BAND_IN, BAND_OUT = 58.25, 61.75
+
+
+def scene(s, v, zones=None, ids=None, lanes=("S", "W"), known=None):
+    n = len(s)
+    zones = zones or [EXECUTION if x >= 57 else NEGOTIATION for x in s]
+    known = known if known is not None else [-1] * n
+    return obs_for(0, s, v, list(zones), [NORTH, EAST, NORTH2], list(lanes), known, ids=ids)
+
+
+def f():
+    return PassOrder().build(BraidConfig())
+
+
+def test_the_nearer_car_goes_and_the_later_one_slows_to_pass_behind():
+    # the ego (N) 20 m from the entry, the other (E) 10 m: the other goes first
+    u = f()(scene([37.0, 47.0], [8.0, 8.0], known=[0, -1]), 8.0, None)
+    t_clear = (BAND_OUT - 47.0 + LEN) / 8.0
+    assert u == pytest.approx((BAND_IN - 37.0) / (t_clear + 0.5))
+    assert 0 < u < 8.0
+    # the ego is the nearer one: it goes at its command
+    assert f()(scene([47.0, 37.0], [8.0, 8.0], known=[0, -1]), 8.0, None) == 8.0
+
+
+def test_an_earlier_car_that_stands_holds_the_later_one_before_the_entry():
+    u = f()(scene([50.0, 55.0], [6.0, 0.0], known=[0, -1]), 8.0, None)
+    assert u == pytest.approx(math.sqrt(2 * 4.5 * (57.0 - STOP_MARGIN - 50.0)))
+    assert f()(scene([56.0, 56.8], [0.0, 0.0], known=[0, -1]), 8.0, None) == 0.0
+
+
+def test_the_first_car_of_each_lane_goes_before_the_cars_queued_behind():
+    # the other is nearer but second on its lane (a car of lane W ahead of it):
+    # the ego, first on its own lane, goes before it
+    o = obs_for(
+        0,
+        [45.0, 50.0, 55.0],
+        [8.0, 6.0, 0.0],
+        [NEGOTIATION] * 3,
+        [NORTH, EAST, NORTH2],
+        ["S", "W", "W"],
+        [0, -1, -1],
+    )
+    keys = OrderKeys(o.scene)
+    assert list(keys.rank) == [1, 2, 1]
+    assert keys.earlier(0, 1) and keys.earlier(2, 0)
+
+
+def test_a_car_in_its_band_or_past_the_crossing_is_not_held():
+    # the ego is in its band: committed, it goes on whatever the order
+    assert f()(scene([59.0, 58.9], [8.0, 8.0], known=[0, 1]), 8.0, None) == 8.0
+    # the other's rear has left its band: nothing to yield to
+    assert f()(scene([50.0, BAND_OUT + LEN + 0.1], [8.0, 8.0], known=[0, 1]), 8.0, None) == 8.0
+    # the other is in its band (committed) although the ego is deeper in the box
+    u = f()(scene([57.5, 58.5], [8.0, 8.0], known=[0, 1]), 8.0, None)
+    assert u < 8.0
+
+
+def test_paths_that_do_not_meet_do_not_wait_for_each_other():
+    o = scene([50.0, 55.0], [8.0, 0.0], lanes=("S", "S2"), known=[0, 2])
+    assert f()(o, 8.0, None) == 8.0
+
+
+def test_every_car_derives_the_same_order():
+    o = scene([50.0, 50.0], [8.0, 8.0], ids=["a", "b"], known=[0, -1])
+    keys = OrderKeys(o.scene)
+    assert keys.earlier(0, 1) and not keys.earlier(1, 0)  # a tie: by id
+    with pytest.raises(ValueError, match="order_gap"):
+        PassOrder(order_gap=-1.0)
