@@ -14,9 +14,10 @@ passes *behind* the first instead of stopping:
 * **The order.** Every car near the junction gets a key: cars in the box come
   first (deepest first), then the cars before it by their place in their lane's
   queue (the first car of each approach lane, then the second ones, ...: one car
-  of each approach in turn, as at an all-way stop), then by the time they would
-  need to reach the box entry at :data:`REFERENCE_SPEED` (their distance to it,
-  unless they drive faster), ties (:data:`TIE` s) by vehicle id. Positions,
+  of each approach in turn, as at an all-way stop), then by the time they need
+  to reach the box entry at their speed now (a car slower than :data:`CRAWL`
+  counts at it: a car standing at its line goes before one still a few seconds
+  away), ties (:data:`TIE` s) by vehicle id. Positions,
   speeds, approach lanes and ids are in every observation, so every car derives
   the same order and no message is needed.
 * **Yielding.** For every car earlier in the order whose paths can meet the
@@ -51,9 +52,10 @@ from .following import FOLLOW_DECEL
 from .observation import EXECUTION, Observation, Scene
 from .step_work import step_work
 
-#: The speed (m/s) at which a car's distance to the box entry is turned into the
-#: order's time (50 km/h: a town's limit); a car driving faster counts at its speed.
-REFERENCE_SPEED = 13.89
+#: Below this speed (m/s) a car's time to the box entry counts at this speed.
+#: With a distance-only order (every car at 13.9 m/s) a car far away that had
+#: chosen its slow option held the faster cars behind it for tens of metres (T2).
+CRAWL = 1.0
 #: Keys closer than this (s) are a tie, broken by vehicle id.
 TIE = 0.05
 #: Below this speed (m/s) an earlier car counts as not started.
@@ -61,6 +63,10 @@ STOPPED = 0.5
 #: Where a car waiting for an earlier one that has not started stops: this far
 #: (m) before the box entry, or before its band once in the box.
 STOP_MARGIN = 1.0
+#: An earlier car that clears the crossing within this time (s) at its speed now
+#: is passed behind by slowing; one that needs longer only keeps the ego able to
+#: stop before its band.
+PLAN_AHEAD = 4.0
 
 
 @dataclass(frozen=True)
@@ -105,7 +111,7 @@ class OrderKeys:
             if not c or not math.isfinite(s):
                 continue
             d = scene.movements[c[0]].entry_s - s
-            self.time[j] = d / max(float(scene.speed[j]), REFERENCE_SPEED)
+            self.time[j] = d / max(float(scene.speed[j]), CRAWL)
             if scene.zone[j] < EXECUTION:
                 lanes.setdefault(scene.approach[j], []).append((-s, j))
         for queue in lanes.values():
@@ -167,15 +173,21 @@ class _PassOrderFilter:
     def _behind(self, obs: Observation, j: int, d_me: float, d_clear: float, in_box: bool) -> float:
         """The ego's highest speed (m/s) to reach its band (``d_me`` m ahead)
         after car j, ``d_clear`` m from its band's end with its front, has
-        cleared it: at j's speed now plus the gap; if j stands, stop before the
-        box entry (before the band once in the box)."""
+        cleared it: at j's speed now plus the gap. If j stands (it has not
+        started) the ego stops before the box entry (before its band once in
+        the box); if j would clear only after PLAN_AHEAD s, the ego keeps the
+        speed from which it can still stop before its band, and plans to pass
+        behind once j is nearer (a car far away and slow says little about
+        when it will have passed)."""
         v_j = float(obs.speed[j])
+        s_me = float(obs.s[obs.ego])
         if v_j < STOPPED:
             mine = obs.movements[obs.own_movement]
-            s_me = float(obs.s[obs.ego])
             stop = (s_me + d_me if in_box else mine.entry_s) - STOP_MARGIN
             return math.sqrt(2.0 * FOLLOW_DECEL * max(stop - s_me, 0.0))
         if d_me <= STOP_MARGIN:
             return 0.0
         t_clear = (d_clear + self.length) / v_j
+        if t_clear > PLAN_AHEAD:
+            return math.sqrt(2.0 * FOLLOW_DECEL * (d_me - STOP_MARGIN))
         return d_me / (t_clear + self.gap)

@@ -43,8 +43,11 @@ def test_the_nearer_car_goes_and_the_later_one_slows_to_pass_behind():
 
 
 def test_an_earlier_car_that_stands_holds_the_later_one_before_the_entry():
-    u = f()(scene([50.0, 55.0], [6.0, 0.0], known=[0, -1]), 8.0, None)
+    # the other stands 1 m before the entry (1 s at CRAWL), the ego 2.3 s away
+    u = f()(scene([50.0, 56.0], [3.0, 0.0], known=[0, -1]), 8.0, None)
     assert u == pytest.approx(math.sqrt(2 * 4.5 * (57.0 - STOP_MARGIN - 50.0)))
+    # the ego 0.7 s away at its speed now goes first
+    assert f()(scene([50.0, 56.0], [10.0, 0.0], known=[0, -1]), 8.0, None) == 8.0
     assert f()(scene([56.0, 56.8], [0.0, 0.0], known=[0, -1]), 8.0, None) == 0.0
 
 
@@ -53,7 +56,7 @@ def test_the_first_car_of_each_lane_goes_before_the_cars_queued_behind():
     # the ego, first on its own lane, goes before it
     o = obs_for(
         0,
-        [45.0, 50.0, 55.0],
+        [45.0, 50.0, 56.0],
         [8.0, 6.0, 0.0],
         [NEGOTIATION] * 3,
         [NORTH, EAST, NORTH2],
