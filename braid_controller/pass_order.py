@@ -72,17 +72,32 @@ PLAN_AHEAD = 4.0
 @dataclass(frozen=True)
 class PassOrder:
     """order_gap: s between the earlier car's rear leaving its band and the
-    ego's front reaching its own (a post-encroachment time; 0.5 s at the
-    paper's speeds is 4-5 m)."""
+        ego's front reaching its own (a post-encroachment time; 0.5 s at the
+        paper's speeds is 4-5 m).
+    commit_decel: m/s^2; a car that could stop before its band only braking
+        harder than this is committed and goes first, whatever the order (a car
+        does not pull out in front of one that would have to brake hard:
+        SUMO's drivers in mixed traffic keep their right of way; inf: only a
+        car already in its band is committed).
+    box_clear: a car waits before the box entry while a car before it in the
+        order whose path meets its own is in the box and has not cleared the
+        crossing, instead of entering to pass behind it (with SUMO's drivers,
+        who stop in the box where the order would not, cars that had entered
+        behind one another locked the box in a ring).
+    """
 
     order_gap: float = 0.5
+    commit_decel: float = 3.0
+    box_clear: bool = True
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.order_gap) and self.order_gap >= 0.0):
             raise ValueError("PassOrder: order_gap must be a finite number of s >= 0")
+        if not self.commit_decel > 0.0:
+            raise ValueError("PassOrder: commit_decel must be > 0 m/s^2 (inf: off)")
 
     def build(self, config: BraidConfig) -> _PassOrderFilter:
-        return _PassOrderFilter(self.order_gap, config.vehicle_length)
+        return _PassOrderFilter(self, config.vehicle_length)
 
 
 class OrderKeys:
@@ -135,8 +150,14 @@ def order_keys(scene: Scene) -> OrderKeys:
 
 
 class _PassOrderFilter:
-    def __init__(self, gap: float, length: float) -> None:
-        self.gap = gap
+    def __init__(self, params: PassOrder, length: float) -> None:
+        self.gap = params.order_gap
+        self.commit_decel = params.commit_decel
+        self.box_clear = params.box_clear
+        # a yielding car brakes no harder than commitment allows, or it would look
+        # committed (to others and to itself) while it still means to stop: a
+        # SUMO driver then took the crossing it was yielding (mixed traffic, 600 veh/h)
+        self.brake = min(FOLLOW_DECEL, params.commit_decel)
         self.length = length
 
     def __call__(self, obs: Observation, u: float, last: Decision | None) -> float:
@@ -154,7 +175,6 @@ class _PassOrderFilter:
             if j == k or not keys.cands[j] or not math.isfinite(keys.time[j]):
                 continue
             s_j = float(obs.s[j])
-            earlier = None  # computed once, only for a pair whose paths meet
             for m in keys.cands[j]:
                 mine_in = cr.enter[own, m]
                 if not math.isfinite(mine_in) or s_me >= mine_in:
@@ -162,13 +182,25 @@ class _PassOrderFilter:
                 theirs_in, theirs_out = cr.enter[m, own], cr.leave[m, own]
                 if s_j - self.length > theirs_out:
                     continue  # j's rear has left the crossing
-                if s_j < theirs_in:  # j is not committed: the order decides
-                    if earlier is None:
-                        earlier = keys.earlier(j, k)
-                    if not earlier:
-                        continue
+                d_j = theirs_in - s_j
+                if d_j > 0 and not self._after(obs, j, keys, d_j, mine_in - s_me):
+                    continue  # the ego goes first
                 cap = min(cap, self._behind(obs, j, mine_in - s_me, theirs_out - s_j, in_box))
         return cap
+
+    def _after(self, obs: Observation, j: int, keys: OrderKeys, d_j: float, d_me: float) -> bool:
+        """Whether the ego passes after car j, neither in its band yet (``d_j``,
+        ``d_me``: m before their bands): the one of the two that can no longer
+        stop before its band at ``commit_decel`` goes first; otherwise (both or
+        neither) the order."""
+        j_committed = self._committed(float(obs.speed[j]), d_j)
+        if j_committed != self._committed(float(obs.speed[obs.ego]), d_me):
+            return j_committed
+        return keys.earlier(j, obs.ego)
+
+    def _committed(self, v: float, d: float) -> bool:
+        b = self.commit_decel
+        return math.isfinite(b) and v * v > 2.0 * b * (d - STOP_MARGIN)
 
     def _behind(self, obs: Observation, j: int, d_me: float, d_clear: float, in_box: bool) -> float:
         """The ego's highest speed (m/s) to reach its band (``d_me`` m ahead)
@@ -181,13 +213,13 @@ class _PassOrderFilter:
         when it will have passed)."""
         v_j = float(obs.speed[j])
         s_me = float(obs.s[obs.ego])
-        if v_j < STOPPED:
+        if v_j < STOPPED or (self.box_clear and not in_box and obs.zone[j] >= EXECUTION):
             mine = obs.movements[obs.own_movement]
             stop = (s_me + d_me if in_box else mine.entry_s) - STOP_MARGIN
-            return math.sqrt(2.0 * FOLLOW_DECEL * max(stop - s_me, 0.0))
+            return math.sqrt(2.0 * self.brake * max(stop - s_me, 0.0))
         if d_me <= STOP_MARGIN:
             return 0.0
         t_clear = (d_clear + self.length) / v_j
         if t_clear > PLAN_AHEAD:
-            return math.sqrt(2.0 * FOLLOW_DECEL * (d_me - STOP_MARGIN))
+            return math.sqrt(2.0 * self.brake * (d_me - STOP_MARGIN))
         return d_me / (t_clear + self.gap)

@@ -45,7 +45,7 @@ def test_the_nearer_car_goes_and_the_later_one_slows_to_pass_behind():
 def test_an_earlier_car_that_stands_holds_the_later_one_before_the_entry():
     # the other stands 1 m before the entry (1 s at CRAWL), the ego 2.3 s away
     u = f()(scene([50.0, 56.0], [3.0, 0.0], known=[0, -1]), 8.0, None)
-    assert u == pytest.approx(math.sqrt(2 * 4.5 * (57.0 - STOP_MARGIN - 50.0)))
+    assert u == pytest.approx(math.sqrt(2 * 3.0 * (57.0 - STOP_MARGIN - 50.0)))  # commit_decel
     # the ego 0.7 s away at its speed now goes first
     assert f()(scene([50.0, 56.0], [10.0, 0.0], known=[0, -1]), 8.0, None) == 8.0
     assert f()(scene([56.0, 56.8], [0.0, 0.0], known=[0, -1]), 8.0, None) == 0.0
@@ -89,3 +89,29 @@ def test_every_car_derives_the_same_order():
     assert keys.earlier(0, 1) and not keys.earlier(1, 0)  # a tie: by id
     with pytest.raises(ValueError, match="order_gap"):
         PassOrder(order_gap=-1.0)
+
+
+def test_a_car_that_cannot_stop_comfortably_goes_first_whatever_the_order():
+    # the ego stands 1 m before the entry (first in the order: 1 s at CRAWL); the
+    # other is 1.2 s away at 10 m/s, 12 m before its band: braking at 3 m/s^2 it
+    # would need 16.7 m, so it is committed and the ego waits for it
+    o = scene([56.0, 46.25], [0.0, 10.0], known=[0, -1])
+    keys = OrderKeys(o.scene)
+    assert keys.earlier(0, 1)
+    assert f()(o, 8.0, None) < 8.0
+    # without commitment by braking (inf) the order alone decides: the ego goes
+    g = PassOrder(commit_decel=math.inf).build(BraidConfig())
+    assert g(o, 8.0, None) == 8.0
+    with pytest.raises(ValueError, match="commit_decel"):
+        PassOrder(commit_decel=0.0)
+
+
+def test_a_car_waits_before_the_box_while_an_earlier_one_in_it_has_not_cleared():
+    # the other is in the box, moving, 1 m before its band; the ego 5 m before the entry
+    o = scene([52.0, 57.25], [6.0, 6.0], known=[0, 1])
+    u = f()(o, 8.0, None)
+    assert u == pytest.approx(math.sqrt(2 * 3.0 * (57.0 - STOP_MARGIN - 52.0)))
+    # without box_clear it times its arrival at its band to pass behind instead
+    g = PassOrder(box_clear=False).build(BraidConfig())
+    t_clear = (BAND_OUT - 57.25 + LEN) / 6.0
+    assert g(o, 8.0, None) == pytest.approx((BAND_IN - 52.0) / (t_clear + 0.5))
