@@ -203,7 +203,7 @@ BRAID_CONDITIONS: dict[str, Recipe] = {
 # cross (issues 18 and 19: EXPERIMENTS.md, "C7").
 BRAID_CONDITIONS["C7"] = replace(
     BRAID_CONDITIONS["C6"],
-    description="braid inference for real traffic, the recommended condition: C6 deciding "
+    description="braid inference for real traffic: C6 deciding "
     "when it matters (a car keeps its command "
     "while its situation is unchanged; a car queued behind another keeps up at its "
     "desired speed until it is first), and cars in the junction whose paths cross pass "
@@ -217,10 +217,17 @@ BRAID_CONDITIONS["C7"] = replace(
 # order (issue 19: EXPERIMENTS.md, "C8").
 BRAID_CONDITIONS["C8"] = replace(
     BRAID_CONDITIONS["C7"],
-    description="braid inference for real traffic: C7's decision, and instead of a stop "
+    description="braid inference for real traffic, the recommended condition: C7's decision, "
+    "and instead of a stop "
     "line an order of passage every car derives from what it observes (in the box "
     "first, then one car per approach lane in turn, nearest first); a car later in "
-    "the order slows to pass behind an earlier one whose path it crosses",
+    "the order slows to pass behind an earlier one whose path it crosses; in the junction "
+    "it keeps its command under the order and the following cap",
+    # the order and the following cap act every step in the box, so a car no longer
+    # re-decides there (3x fewer decisions on T2 at the same times)
+    schedule=Schedule(
+        decide_in_box=False, hold_max=1.0, hold_risk=1.0, hold_near=20.0, hold_queued=True
+    ),
     filters=(PassOrder(), FollowCap()),
 )
 CONDITIONS = tuple(BRAID_CONDITIONS)
