@@ -199,8 +199,11 @@ class _PassOrderFilter:
         return keys.earlier(j, obs.ego)
 
     def _committed(self, v: float, d: float) -> bool:
+        # a car that stands is never committed: it has stopped (counting cars that
+        # stood within STOP_MARGIN of their bands as committed locked four first
+        # cars at their lines, each yielding to the next)
         b = self.commit_decel
-        return math.isfinite(b) and v * v > 2.0 * b * (d - STOP_MARGIN)
+        return math.isfinite(b) and v >= STOPPED and v * v > 2.0 * b * (d - STOP_MARGIN)
 
     def _behind(self, obs: Observation, j: int, d_me: float, d_clear: float, in_box: bool) -> float:
         """The ego's highest speed (m/s) to reach its band (``d_me`` m ahead)

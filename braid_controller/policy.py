@@ -137,7 +137,9 @@ class BraidController:
             if v > self._v_seen.get(vid, -1.0):
                 self._v_seen[vid] = v
         if self.recipe.schedule.holds(obs):
-            pass  # hold the speed the junction was entered with
+            if self.recipe.schedule.box_desired:
+                self.command = self.v_high  # the filters keep the box safe (C8)
+            # else: hold the speed the junction was entered with
         elif self.w >= 1.0:
             self.command = self.v_high  # C_d alone: the desired speed
         elif self._clock.due(obs, self.last):

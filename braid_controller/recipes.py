@@ -222,11 +222,17 @@ BRAID_CONDITIONS["C8"] = replace(
     "line an order of passage every car derives from what it observes (in the box "
     "first, then one car per approach lane in turn, nearest first); a car later in "
     "the order slows to pass behind an earlier one whose path it crosses; in the junction "
-    "it keeps its command under the order and the following cap",
+    "it drives at its desired speed under the order and the following cap",
     # the order and the following cap act every step in the box, so a car no longer
-    # re-decides there (3x fewer decisions on T2 at the same times)
+    # re-decides there (3x fewer decisions on T2 at the same times) and drives at its
+    # desired speed under them
     schedule=Schedule(
-        decide_in_box=False, hold_max=1.0, hold_risk=1.0, hold_near=20.0, hold_queued=True
+        decide_in_box=False,
+        box_desired=True,
+        hold_max=1.0,
+        hold_risk=1.0,
+        hold_near=20.0,
+        hold_queued=True,
     ),
     filters=(PassOrder(), FollowCap()),
 )

@@ -52,6 +52,11 @@ class Schedule:
     hold_queued: with ``hold_max``, a car behind another before the junction on
         its approach lane decides only every ``hold_max`` s and drives at its
         desired speed under the following cap meanwhile (see the module; C7).
+    box_desired: without ``decide_in_box``, a car in the junction drives at its
+        desired speed (under the command filters) instead of the command it
+        entered with (C8: its order of passage acts in the box every step; a car
+        that entered at its slow option crawled through the box, 2.5 s control
+        delay at 150 veh/h per approach against 1.7 s re-deciding there).
     """
 
     decide_in_box: bool = False
@@ -60,6 +65,7 @@ class Schedule:
     hold_risk: float = 0.05
     hold_near: float = 0.0
     hold_queued: bool = False
+    box_desired: bool = False
 
     def __post_init__(self) -> None:
         if not (isinstance(self.decision_period, int) and self.decision_period >= 1):
@@ -72,6 +78,8 @@ class Schedule:
             raise ValueError("Schedule: hold_near must be >= 0 (m)")
         if not isinstance(self.hold_queued, bool):
             raise ValueError("Schedule: hold_queued must be true or false")
+        if not isinstance(self.box_desired, bool):
+            raise ValueError("Schedule: box_desired must be true or false")
 
     def holds(self, obs: Observation) -> bool:
         """Whether the ego keeps the speed it entered the junction with."""

@@ -115,3 +115,22 @@ def test_a_car_waits_before_the_box_while_an_earlier_one_in_it_has_not_cleared()
     g = PassOrder(box_clear=False).build(BraidConfig())
     t_clear = (BAND_OUT - 57.25 + LEN) / 6.0
     assert g(o, 8.0, None) == pytest.approx((BAND_IN - 52.0) / (t_clear + 0.5))
+
+
+def test_a_car_standing_close_to_its_band_is_not_committed():
+    # an east path whose box starts at 58 m, its band at 58.25 m; both cars stand
+    # 0.1 m before their entries (a tie, the ego "a" first): the other, 0.35 m
+    # before its band, has stopped and is not committed, so the ego goes
+    east = Line(1, (-60, 0), (1, 0), length=120, entry=58, lane="W")
+    o = obs_for(
+        0,
+        [56.9, 57.9],
+        [0.0, 0.0],
+        [NEGOTIATION] * 2,
+        [NORTH, east],
+        ["S", "W"],
+        [0, -1],
+        ids=["a", "b"],
+    )
+    assert OrderKeys(o.scene).earlier(0, 1)
+    assert f()(o, 8.0, None) == 8.0

@@ -125,3 +125,21 @@ def test_a_queued_car_keeps_up_at_its_desired_speed():
     ctl.command = ctl.v_low  # say it chose the lower speed
     ctl.decide(obs(0.1, 30.8, 45.8))  # queued behind the car ahead: no decision
     assert ctl.counts.decisions == 1 and ctl.command == ctl.v_high
+
+
+def test_box_desired_drives_at_the_desired_speed_in_the_box_without_deciding():
+    from braid_controller.policy import make_controller
+
+    with pytest.raises(ValueError, match="box_desired"):
+        Schedule(box_desired=1)
+    mv = [Line(0, (1.8, -50), (0, 1), lane="S"), Line(1, (50, 1.8), (-1, 0), lane="E")]
+    inside = obs_for(0, [50.5, 10], [4, 8], [EXECUTION, NEGOTIATION], mv, ["S", "E"], [0, -1])
+    c8 = make_controller("C8", 8.0, 0.7)
+    c8.command = 4.0  # as if it had entered at its slow option
+    assert c8.decide(inside) == 8.0 and c8.counts.decisions == 0
+    c7 = make_controller("C7", 8.0, 0.7)  # C7 decides in the box
+    c7.decide(inside)
+    assert c7.counts.decisions == 1
+    paper = make_controller("C2", 8.0, 0.7)  # the paper holds the entry command
+    paper.command = 4.0
+    assert paper.decide(inside) == 4.0 and paper.counts.decisions == 0

@@ -41,8 +41,13 @@ PHASES = (
     ("braid ids (Dynnikov coordinates, memo)", [("belief.py", "_braid_of_words")]),
     ("objective", [("objective.py", "total_cost")]),
     (
-        "filters (stop line, follow cap)",
-        [("stop_line.py", "__call__"), ("following.py", "__call__")],
+        "filters (stop line, box order, order of passage, follow cap)",
+        [
+            ("stop_line.py", "__call__"),
+            ("box_order.py", "__call__"),
+            ("pass_order.py", "__call__"),
+            ("following.py", "__call__"),
+        ],
     ),
 )
 
