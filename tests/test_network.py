@@ -115,7 +115,7 @@ def _short(tmp_path: Path, name: str, duration: float, warmup: float = 0.0) -> P
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("condition", ["C7", "SUMO-priority"])
+@pytest.mark.parametrize("condition", ["C8", "SUMO-priority"])
 def test_a_corridor_runs_with_measures_per_junction(tmp_path, condition):
     out = tmp_path / "out"
     args = ["run", str(_short(tmp_path, "corridor", 60.0, 10.0)), "--condition", condition]
@@ -129,7 +129,7 @@ def test_a_corridor_runs_with_measures_per_junction(tmp_path, condition):
     assert m["sumo_collisions_per_1000.junction"] == 0
     assert m["vehicles_entered"] > 10 and m["vehicle_km"] > 1
     assert m["trips_completed"] + m["trips_not_completed"] >= m["vehicles_entered"] - 5
-    assert (m["braid_vehicles"] > 0) == (condition == "C7")
+    assert (m["braid_vehicles"] > 0) == (condition == "C8")
     crossings = pd.read_csv(out / "crossings.csv")
     # through traffic on the main road crosses both junctions, in order
     both = crossings.groupby("vehicle").junction.agg(list)
@@ -138,7 +138,7 @@ def test_a_corridor_runs_with_measures_per_junction(tmp_path, condition):
     assert set(pd.read_csv(out / "junctions.csv").junction) == {"A0", "B0"}
     assert len(pd.read_csv(out / "unfinished.csv")) == m["trips_not_completed"]
     assert (out / "map.png").stat().st_size > 10_000
-    if condition == "C7":
+    if condition == "C8":
         decisions = pd.read_csv(out / "decisions.csv")
         assert len(decisions) > 100
         assert cli.main(["animate", str(out), "--end", "3", "--every", "1"]) == 0
