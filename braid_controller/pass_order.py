@@ -12,28 +12,37 @@ what every car observes, so that the second of two cars whose paths cross
 passes *behind* the first instead of stopping:
 
 * **The order.** Every car near the junction gets a key: cars in the box come
-  first (deepest first), then the cars before it by their place in their lane's
-  queue (the first car of each approach lane, then the second ones, ...: one car
-  of each approach in turn, as at an all-way stop), then by the time they need
-  to reach the box entry at their speed now (a car slower than :data:`CRAWL`
-  counts at it: a car standing at its line goes before one still a few seconds
-  away), ties (:data:`TIE` s) by vehicle id. Positions,
-  speeds, approach lanes and ids are in every observation, so every car derives
-  the same order and no message is needed.
-* **Yielding.** For every car earlier in the order whose paths can meet the
+  first (the one with the most negative time to the entry first), then the cars
+  before it by their place in their lane's queue (the first car of each approach
+  lane, then the second ones, ...: one car of each approach in turn, as at an
+  all-way stop), then by the time they need to reach the box entry at their
+  speed now (a car slower than :data:`CRAWL` counts at it: a car standing at its
+  line goes before one still a few seconds away), ties (:data:`TIE` s) by
+  vehicle id. Positions, speeds, approach lanes and ids are in every
+  observation, so every car derives the same order and no message is needed.
+* **Commitment.** A car whose front is in its band for a pair, or that moves and
+  could stop before its band only braking harder than ``commit_decel``, goes
+  first for that pair whatever the order (nobody pulls out in front of a car
+  that would have to brake hard; SUMO's drivers in mixed traffic keep their
+  right of way). A car that stands is never committed.
+* **Yielding.** For every car before it (or committed) whose paths can meet the
   ego's (its revealed path, or any path from its approach lane while it is
-  unrevealed) and that has not cleared the crossing (its rear past its band, the
-  stretch where the two centre lines are within two half widths,
-  :class:`~braid_controller.box_order.Crossings`), the ego reaches its own band
-  no sooner than ``order_gap`` s after the other's rear leaves the other's band
-  at the other's speed now: it slows to pass behind. An earlier car that stands
-  has not started: the ego stops before the box entry (or, in the box, before its
-  band) until it moves.
-* **Commitment.** A car whose front is in its band for a pair keeps going (it
-  cannot stop short of the crossing any more); for that pair it is first.
+  unrevealed, as the rollouts hypothesise) and that has not cleared the crossing
+  (its rear past its band, the stretch where the two centre lines are within two
+  half widths, :class:`~braid_controller.box_order.Crossings`), the ego reaches
+  its own band no sooner than ``order_gap`` s after the other's rear leaves the
+  other's band at the other's speed now: it slows to pass behind, planning so
+  only when the other clears within :data:`PLAN_AHEAD` s (until then it only
+  keeps able to stop before its band). An earlier car that stands has not
+  started: the ego stops before the box entry (or, in the box, before its band)
+  until it moves; with ``box_clear`` it also waits before the entry while the
+  other is in the box. A yielding car brakes at no more than ``commit_decel``,
+  or it would look committed while it means to stop.
 
-The braid decision still picks the ego's speed option (C7's schedule, modelling
-and objective); this filter only caps it, as the following cap does after it.
+The braid decision still picks the ego's speed option (C7's modelling, objective
+and hold schedule, before the box); this filter only caps it, as the following
+cap does after it. The keys are computed once per step for every car
+(:func:`order_keys`, on the step's shared work).
 
 Units: m, s, m/s.
 """
