@@ -223,15 +223,16 @@ BRAID_CONDITIONS["C8"] = replace(
     "first, then one car per approach lane in turn, nearest first); a car later in "
     "the order slows to pass behind an earlier one whose path it crosses; in the junction "
     "it drives at its desired speed under the order and the following cap",
-    # the order and the following cap act every step in the box, so a car no longer
-    # re-decides there (3x fewer decisions on T2 at the same times) and drives at its
-    # desired speed under them
+    # the order and the following cap act every step, so a car no longer re-decides
+    # in the box (it drives at its desired speed under them there) nor every step near
+    # its line (C7's hold_near served the stop line's fresh risk): T2 decisions
+    # 76,016 (C7) -> 6,623 at the same median max time
     schedule=Schedule(
         decide_in_box=False,
         box_desired=True,
         hold_max=1.0,
         hold_risk=1.0,
-        hold_near=20.0,
+        hold_near=0.0,
         hold_queued=True,
     ),
     filters=(PassOrder(), FollowCap()),
