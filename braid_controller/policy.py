@@ -271,7 +271,7 @@ def make_controller(
     inattentive: bool = False,
 ) -> BraidController:
     """The controller of one vehicle under a condition of
-    :data:`~braid_controller.recipes.BRAID_CONDITIONS` (``"C1"``..``"C7"``) with
+    :data:`~braid_controller.recipes.BRAID_CONDITIONS` (``"C1"``..``"C8"``) with
     a user's ``params`` (flat names: see
     :func:`~braid_controller.recipes.parameter_fields`), which win over the
     condition's own values but for what defines C1-C5."""

@@ -220,7 +220,8 @@ BRAID_CONDITIONS["C8"] = replace(
     description="braid inference for real traffic, the recommended condition: C7's decision, "
     "and instead of a stop "
     "line an order of passage every car derives from what it observes (in the box "
-    "first, then one car per approach lane in turn, nearest first); a car later in "
+    "first, then one car per approach lane in turn, the soonest at the entry first); a "
+    "car later in "
     "the order slows to pass behind an earlier one whose path it crosses; in the junction "
     "it drives at its desired speed under the order and the following cap",
     # the order and the following cap act every step, so a car no longer re-decides
