@@ -15,6 +15,7 @@ from .config import BraidConfig
 from .decision import Decision
 from .observation import Observation
 from .rollouts import FOLLOW_GAP
+from .step_work import step_work
 
 #: Braking (m/s^2) of the safe following speed (its margin: FOLLOW_GAP).
 FOLLOW_DECEL = 4.5
@@ -43,12 +44,11 @@ def follow_speed(obs: Observation, length: float, horizon: float = 60.0) -> floa
     path = obs.movements[obs.own_movement].polyline
     me = obs.ego
     h = obs.heading
-    back = np.stack((np.cos(h), np.sin(h)), axis=1)[:, None, :] * (BODY_POINTS * length)[:, None]
-    body = obs.position[:, None, :] - back  # (n, 3, 2)
-    s = path.project(body)  # (n, 3) arc length on the ego's path
+    # every car's body on this path is the same for every ego on the path: once a step
+    s, near = step_work(obs.scene).memo(
+        ("bodies on path", obs.own_movement, length), lambda: _bodies_on(obs, path, length)
+    )
     s_me = float(path.project(obs.position[me]))
-    near = np.hypot(*np.moveaxis(body - path.point_at(s), -1, 0)) < ON_PATH
-    _beyond_the_end(path, body, s, near)
     ahead = near & (s > s_me) & (s - s_me < horizon)
     ahead[me] = False
     if not ahead.any():
@@ -60,6 +60,19 @@ def follow_speed(obs: Observation, length: float, horizon: float = 60.0) -> floa
     vl = max(float(obs.speed[j]) * along, 0.0)
     room = gap - FOLLOW_GAP - vl * obs.step_length
     return math.sqrt(max(vl * vl + 2.0 * FOLLOW_DECEL * room, 0.0)) if room > 0 else 0.0
+
+
+def _bodies_on(obs: Observation, path, length: float) -> tuple[np.ndarray, np.ndarray]:
+    """Front, middle and rear of every car (from its position, heading and
+    ``length``) projected on ``path``: arc lengths (n, 3) and whether each point
+    is on the path (within ON_PATH, or past its end on its last direction)."""
+    h = obs.heading
+    back = np.stack((np.cos(h), np.sin(h)), axis=1)[:, None, :] * (BODY_POINTS * length)[:, None]
+    body = obs.position[:, None, :] - back  # (n, 3, 2)
+    s = path.project(body)  # (n, 3) arc length on the path
+    near = np.hypot(*np.moveaxis(body - path.point_at(s), -1, 0)) < ON_PATH
+    _beyond_the_end(path, body, s, near)
+    return s, near
 
 
 def _beyond_the_end(path, body: np.ndarray, s: np.ndarray, near: np.ndarray) -> None:

@@ -47,12 +47,15 @@ def test_follow_speed_caps_the_command_behind_a_car_ahead():
     assert c2.decide(stopped) in (4.0, 8.0)  # the paper's method has no such layer
     crossing = obs(6.0, 0.0)
     crossing.scene.heading = np.array([math.pi / 2, 0.0, math.pi])  # it crosses the path
+    crossing.scene.work = None  # a scene changed in place is another step's
     # an obstacle on the path ahead all the same, moving at 0 m/s along the path
     assert follow_speed(crossing, 4.7) == pytest.approx(math.sqrt(2 * FOLLOW_DECEL * 3.5))
     # its front has left the path (3 m to the east) but its rear still blocks it
     crossing.scene.position[1] = lane.point_at(26.0) + np.array([3.0, 0.0])
+    crossing.scene.work = None  # a scene changed in place is another step's
     assert follow_speed(crossing, 4.7) == pytest.approx(math.sqrt(2 * FOLLOW_DECEL * 3.5))
     crossing.scene.position[1] = lane.point_at(26.0) + np.array([7.0, 0.0])  # cleared
+    crossing.scene.work = None  # a scene changed in place is another step's
     assert math.isinf(follow_speed(crossing, 4.7))
     assert math.isinf(
         follow_speed(
@@ -77,4 +80,5 @@ def test_a_body_past_the_paths_end_on_its_line_is_still_ahead():
     room = (76.0 - 4.7 - 60.0) - FOLLOW_GAP
     assert follow_speed(o, 4.7) == pytest.approx(math.sqrt(2 * FOLLOW_DECEL * room))
     o.scene.position[1] = [3.0, 16.0]  # beside the extended line, 3 m off: not ahead
+    o.scene.work = None  # a scene changed in place is another step's
     assert math.isinf(follow_speed(o, 4.7))
