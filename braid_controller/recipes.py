@@ -224,16 +224,17 @@ BRAID_CONDITIONS["C8"] = replace(
     "car later in "
     "the order slows to pass behind an earlier one whose path it crosses; in the junction "
     "it drives at its desired speed under the order and the following cap",
-    # the order and the following cap act every step, so a car no longer re-decides
-    # in the box (it drives at its desired speed under them there) nor every step near
-    # its line (C7's hold_near served the stop line's fresh risk): T2 decisions
-    # 76,016 (C7) -> 6,623 at the same median max time
+    # the order and the following cap act every step in the box, so a car no longer
+    # re-decides there (it drives at its desired speed under them): T2 decisions
+    # 76,016 (C7) -> 24,987 at the same median max time. Holding near the line too
+    # (hold_near 0) cut them to 6,623 but locked the box in one 900 veh/h run
+    # (EXPERIMENTS.md, "C8")
     schedule=Schedule(
         decide_in_box=False,
         box_desired=True,
         hold_max=1.0,
         hold_risk=1.0,
-        hold_near=0.0,
+        hold_near=20.0,
         hold_queued=True,
     ),
     filters=(PassOrder(), FollowCap()),
