@@ -58,8 +58,14 @@ from .box_order import crossings
 from .config import BraidConfig
 from .decision import Decision
 from .following import FOLLOW_DECEL
+from .geometry import movements_from
 from .observation import EXECUTION, Observation, Scene
 from .step_work import step_work
+from .stop_line import STOP_MARGIN, STOPPED
+
+# shared with the stop line: a car below STOPPED counts as not started (standing);
+# a waiting car stops STOP_MARGIN before the box entry (before its band once in
+# the box)
 
 #: Below this speed (m/s) a car's time to the box entry counts at this speed.
 #: With a distance-only order (every car at 13.9 m/s) a car far away that had
@@ -67,11 +73,6 @@ from .step_work import step_work
 CRAWL = 1.0
 #: Keys closer than this (s) are a tie, broken by vehicle id.
 TIE = 0.05
-#: Below this speed (m/s) an earlier car counts as not started.
-STOPPED = 0.5
-#: Where a car waiting for an earlier one that has not started stops: this far
-#: (m) before the box entry, or before its band once in the box.
-STOP_MARGIN = 1.0
 #: An earlier car that clears the crossing within this time (s) at its speed now
 #: is passed behind by slowing; one that needs longer only keeps the ego able to
 #: stop before its band.
@@ -127,7 +128,7 @@ class OrderKeys:
             if m >= 0:
                 c = [m]
             elif scene.approach[j]:
-                c = [mv.index for mv in scene.movements if mv.from_lane == scene.approach[j]]
+                c = movements_from(scene.movements, scene.approach[j])
             else:
                 c = []
             self.cands.append(c)

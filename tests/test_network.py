@@ -177,15 +177,16 @@ def test_a_flow_that_cannot_be_routed_exits_2_and_writes_nothing(tmp_path, capsy
     assert not out.exists()
 
 
-@pytest.mark.slow
-def test_a_junction_that_does_not_exist_exits_2(tmp_path, capsys):
+def _through_both(junctions: str) -> str:
+    """A scenario on a corridor of two junctions (A0, B0) with a flow through
+    both, its junctions named by the ``[network]`` line ``junctions``."""
     net = build_grid(rows=1, columns=2)
-    text = f"""
-name = "x"
+    return f"""
+name = "corridor"
 [network]
 kind = "file"
 path = "{net}"
-junctions = ["A0", "Q7"]
+{junctions}
 [[flows]]
 from = "left0A0"
 to = "B0right0"
@@ -193,6 +194,11 @@ rate = 100.0
 [run]
 duration = 10.0
 """
+
+
+@pytest.mark.slow
+def test_a_junction_that_does_not_exist_exits_2(tmp_path, capsys):
+    text = _through_both('junctions = ["A0", "Q7"]')
     assert cli.main(["run", str(_write(tmp_path, text)), "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err
     assert "'Q7'" in err and "A0" in err and "network" in err
@@ -332,20 +338,7 @@ def test_a_junction_sees_the_cars_within_its_reach(grid):
 def test_one_junction_named_with_a_flow_beyond_it_says_how_to_route(tmp_path):
     from sumo_net.study.networks import check_network
 
-    net = build_grid(rows=1, columns=2)
-    text = f"""
-name = "one"
-[network]
-kind = "file"
-path = "{net}"
-junction = "A0"
-[[flows]]
-from = "left0A0"
-to = "B0right0"
-rate = 100.0
-[run]
-duration = 10.0
-"""
+    text = _through_both('junction = "A0"')
     sc = load_scenario(_write(tmp_path, text))
     assert not is_network(sc)
     with pytest.raises(ScenarioError, match=r"network.junctions = \['A0', \.\.\.\]"):
