@@ -24,7 +24,8 @@ passes *behind* the first instead of stopping:
   could stop before its band only braking harder than ``commit_decel``, goes
   first for that pair whatever the order (nobody pulls out in front of a car
   that would have to brake hard; SUMO's drivers in mixed traffic keep their
-  right of way). A car that stands is never committed.
+  right of way). A car that stands is never committed, and a car does not
+  count itself committed against one standing in the box.
 * **Yielding.** For every car before it (or committed) whose paths can meet the
   ego's (its revealed path, or any path from its approach lane while it is
   unrevealed, as the rollouts hypothesise) and that has not cleared the crossing
@@ -201,10 +202,20 @@ class _PassOrderFilter:
     def _after(self, obs: Observation, j: int, keys: OrderKeys, d_j: float, d_me: float) -> bool:
         """Whether the ego passes after car j, neither in its band yet (``d_j``,
         ``d_me``: m before their bands): the one of the two that can no longer
-        stop before its band at ``commit_decel`` goes first; otherwise (both or
-        neither) the order."""
-        j_committed = self._committed(float(obs.speed[j]), d_j)
-        if j_committed != self._committed(float(obs.speed[obs.ego]), d_me):
+        stop before its band at ``commit_decel`` goes first (the ego's own
+        commitment does not count against a car j standing in the box);
+        otherwise (both or neither) the order."""
+        v_j = float(obs.speed[j])
+        j_committed = self._committed(v_j, d_j)
+        # the ego's own commitment does not count against a car standing in the
+        # box: that car is an obstacle the following cap stops the ego for anyway
+        # (counted, a car entered over one standing in the box, was stopped a metre
+        # in, and the two locked it with their fronts on each other's paths: 900
+        # veh/h, hold_near 0); our cars can stop at once, SUMO's committed cars
+        # are still yielded to
+        standing_in_box = v_j < STOPPED and obs.zone[j] >= EXECUTION
+        me_committed = not standing_in_box and self._committed(float(obs.speed[obs.ego]), d_me)
+        if j_committed != me_committed:
             return j_committed
         return keys.earlier(j, obs.ego)
 

@@ -134,3 +134,24 @@ def test_a_car_standing_close_to_its_band_is_not_committed():
     )
     assert OrderKeys(o.scene).earlier(0, 1)
     assert f()(o, 8.0, None) == 8.0
+
+
+def test_a_car_does_not_count_itself_committed_against_one_standing_in_the_box():
+    # the other stands in the box 1 m before its band; the ego comes at 6 m/s,
+    # 4.25 m before its band: it could stop there only braking at 4.2 m/s^2, so
+    # it would count as committed, but not against a car standing in the box
+    # (900 veh/h, hold_near 0: the two locked the box): it stops before the entry
+    o = scene([54.0, 57.25], [6.0, 0.0], known=[0, 1])
+    u = f()(o, 8.0, None)
+    assert u == pytest.approx(math.sqrt(2 * 3.0 * max(57.0 - STOP_MARGIN - 54.0, 0.0)))
+    # against a car that stands before the box the ego still counts as
+    # committed and goes first
+    o = scene([54.0, 56.0], [6.0, 0.0], known=[0, 1])
+    assert f()(o, 8.0, None) == 8.0
+    # and against one moving in the box too (it can still yield): an east path
+    # whose box starts at 52 m, the other in it 4.25 m before its band at 1 m/s
+    east = Line(1, (-60, 0), (1, 0), length=120, entry=52, lane="W")
+    o = obs_for(
+        0, [54.0, 54.0], [6.0, 1.0], [NEGOTIATION, EXECUTION], [NORTH, east], ["S", "W"], [0, 1]
+    )
+    assert f()(o, 8.0, None) == 8.0
