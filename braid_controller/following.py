@@ -48,7 +48,9 @@ def follow_speed(obs: Observation, length: float, horizon: float = 60.0) -> floa
     s, near = step_work(obs.scene).memo(
         ("bodies on path", obs.own_movement, length), lambda: _bodies_on(obs, path, length)
     )
-    s_me = float(path.project(obs.position[me]))
+    # the ego's front is its first body point (BODY_POINTS[0] = 0): its projection
+    # is in the memo already (a second projection per call was 4 % of a C8 run)
+    s_me = float(s[me, 0])
     ahead = near & (s > s_me) & (s - s_me < horizon)
     ahead[me] = False
     if not ahead.any():
