@@ -59,38 +59,41 @@ def loop_coordinates(
     int64 -- equal rows iff equal braids -- and ``overflow`` (W,) bool: words whose
     coordinates grew too large to trust (compare those by normal form)."""
     W = len(gens)
-    a = np.zeros((W, n), dtype=np.int64)
-    b = np.full((W, n), -1, dtype=np.int64)
+    a = np.zeros(W * n, dtype=np.int64)  # flat (W, n): one gather per column pair
+    b = np.full(W * n, -1, dtype=np.int64)
     overflow = np.zeros(W, dtype=bool)
-    rows = np.arange(W)
+    base = np.arange(W, dtype=np.int64) * n
     L = int(lengths.max()) if W else 0
     for t in range(L):
         g = gens[:, t]
         live = np.flatnonzero(g)
         if not len(live):
             continue
-        r = rows[live]
         gi = g[live]
-        k = np.abs(gi)  # 0-based coordinate columns k-1 and k (puncture shift by one)
-        a1, a2 = a[r, k - 1], a[r, k]
-        b1, b2 = b[r, k - 1], b[r, k]
+        # 0-based coordinate columns k-1 and k (puncture shift by one), flat
+        i1 = base[live] + (np.abs(gi) - 1)
+        i2 = i1 + 1
+        a1, a2, b1, b2 = a[i1], a[i2], b[i1], b[i2]
+        # the two rules of the module docstring in one, so that both are not
+        # computed and selected: with s = +1 for sigma_j and -1 for its inverse,
+        # sc = s (a_(j-1) - a_j) + b_(j-1)- - b_j+ is c for sigma_j and -d for the
+        # inverse, and a' = a - s (...), b' = b +- min(sc, 0) (integers: exact)
+        s = np.sign(gi).astype(np.int64)
         b1p, b1n = np.maximum(b1, 0), np.minimum(b1, 0)
         b2p, b2n = np.maximum(b2, 0), np.minimum(b2, 0)
-        pos = gi > 0
-        c = a1 - a2 + np.where(pos, -b2p + b1n, b2p - b1n)
-        cp, cn = np.maximum(c, 0), np.minimum(c, 0)
-        a[r, k - 1] = np.where(
-            pos, a1 - b1p - np.maximum(b2p + c, 0), a1 + b1p + np.maximum(b2p - c, 0)
-        )
-        b[r, k - 1] = np.where(pos, b2 + cn, b2 - cp)
-        a[r, k] = np.where(
-            pos, a2 - b2n - np.minimum(b1n - c, 0), a2 + b2n + np.minimum(b1n + c, 0)
-        )
-        b[r, k] = np.where(pos, b1 - cn, b1 + cp)
+        sc = s * (a1 - a2) + (b1n - b2p)
+        scn = np.minimum(sc, 0)
+        a[i1] = a1 - s * (b1p + np.maximum(b2p + sc, 0))
+        b[i1] = b2 + scn
+        a[i2] = a2 - s * (b2n + np.minimum(b1n - sc, 0))
+        b[i2] = b1 - scn
         if t % 8 == 7 or t == L - 1:
-            big = (np.abs(a[r]).max(axis=1) > LIMIT) | (np.abs(b[r]).max(axis=1) > LIMIT)
+            r = live
+            a2d, b2d = a.reshape(W, n), b.reshape(W, n)
+            big = (np.abs(a2d[r]).max(axis=1) > LIMIT) | (np.abs(b2d[r]).max(axis=1) > LIMIT)
             if big.any():
                 overflow[r[big]] = True
-                a[r[big]] = 0  # stop their growth; the caller does not use them
-                b[r[big]] = -1
+                a2d[r[big]] = 0  # stop their growth; the caller does not use them
+                b2d[r[big]] = -1
+    a, b = a.reshape(W, n), b.reshape(W, n)
     return np.concatenate((a, b), axis=1), overflow
