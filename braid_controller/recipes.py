@@ -63,11 +63,13 @@ class Recipe:
     """One braid condition: its one-line ``description`` (the command line and
     the report show it), whether it is one of the ``paper``'s, what it sets of
     the paper's method (``w``: None keeps the configured weight; ``clustering``;
-    ``true_paths``) and its parts."""
+    ``true_paths``; ``method``: other BraidConfig values, (name, value) pairs,
+    that a user's parameters override) and its parts."""
 
     description: str
     paper: bool = False
     w: float | None = None
+    method: tuple[tuple[str, Any], ...] = ()
     clustering: bool = True
     true_paths: bool = False
     schedule: Schedule = Schedule()
@@ -91,7 +93,7 @@ class Recipe:
         params = dict(params or {})
         check_params(params)
         own = {f.name for f in fields(BraidConfig)}
-        cfg = BraidConfig(**{k: v for k, v in params.items() if k in own})
+        cfg = BraidConfig(**{**dict(self.method), **{k: v for k, v in params.items() if k in own}})
         w = cfg.w if self.w is None else self.w
         cfg = replace(cfg, w=w, clustering=self.clustering, true_paths=self.true_paths)
         rest = {k: v for k, v in params.items() if k not in own}
@@ -225,18 +227,25 @@ BRAID_CONDITIONS["C8"] = replace(
     "the order slows to pass behind an earlier one whose path it crosses; in the junction "
     "it drives at its desired speed under the order and the following cap",
     # the order and the following cap act every step in the box, so a car no longer
-    # re-decides there (it drives at its desired speed under them): T2 decisions
-    # 76,016 (C7) -> 24,987 at the same median max time. Holding near the line too
-    # (hold_near 0) cut them to 6,623 but locked the box in one 900 veh/h run
-    # (EXPERIMENTS.md, "C8")
+    # re-decides there (it drives at its desired speed under them), and they act
+    # every step before it, so a car holds its command near the line too (hold_near
+    # 0): T2 decisions 76,016 (C7) -> 6,259. The order keeps the cars apart, so the
+    # objective is the paper's (the collision-risk term at weight 0: with it cars
+    # took their slow option far out, T2 21.1 s -> 19.6 s without). EXPERIMENTS.md, "C8"
     schedule=Schedule(
         decide_in_box=False,
         box_desired=True,
         hold_max=1.0,
         hold_risk=1.0,
-        hold_near=20.0,
+        hold_near=0.0,
         hold_queued=True,
     ),
+    terms=(*PAPER_OBJECTIVE, CollisionRisk(risk_weight=0.0)),
+    # the slow option at 0.85 v_high instead of the paper's 0.5: the order makes a
+    # car that yields slow as much as it must (it passes behind), so the option
+    # says whom to let go first, not how slowly to drive; chosen on T2 and S3
+    # among 0.5, 0.75 and 0.85 (T2 19.6 / 18.9 / 18.6 s; SUMO-priority 18.6)
+    method=(("v_low_ratio", 0.85),),
     filters=(PassOrder(), FollowCap()),
 )
 CONDITIONS = tuple(BRAID_CONDITIONS)

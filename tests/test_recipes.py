@@ -55,6 +55,13 @@ def test_a_users_parameters_survive_a_condition_that_sets_them():
     assert c4.config.clustering is False
 
 
+def test_a_recipe_sets_values_of_the_method_that_a_user_overrides():
+    assert make_controller("C8", 8.0, 0.7).config.v_low_ratio == 0.85
+    assert make_controller("C8", 8.0, 0.7, {"v_low_ratio": 0.5}).config.v_low_ratio == 0.5
+    assert make_controller("C2", 8.0, 0.7).config.v_low_ratio == BraidConfig().v_low_ratio
+    assert all(not r.method for r in BRAID_CONDITIONS.values() if r.paper)
+
+
 def test_parameters_are_one_flat_namespace_checked_by_their_owner():
     fields = parameter_fields()
     assert {"w", "rollout_budget", "stop_risk", "risk_weight", "interaction"} <= fields.keys()
