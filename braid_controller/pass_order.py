@@ -37,8 +37,11 @@ passes *behind* the first instead of stopping:
   keeps able to stop before its band). An earlier car that stands has not
   started: the ego stops before the box entry (or, in the box, before its band)
   until it moves; with ``box_clear`` it also waits before the entry while the
-  other is in the box. A yielding car brakes at no more than ``commit_decel``,
-  or it would look committed while it means to stop.
+  other is in the box, and with ``enter_clear`` it times its arrival at the
+  entry, not only at its band, after the other's clearing: it never enters the
+  box while an earlier car on its path has not passed. A yielding car brakes at
+  no more than ``commit_decel``, or it would look committed while it means to
+  stop.
 
 The braid decision still picks the ego's speed option (C7's modelling, objective
 and hold schedule, before the box); this filter only caps it, as the following
@@ -95,11 +98,19 @@ class PassOrder:
         crossing, instead of entering to pass behind it (with SUMO's drivers,
         who stop in the box where the order would not, cars that had entered
         behind one another locked the box in a ring).
+    enter_clear: a car before the box reaches its entry no sooner than an
+        earlier car whose path meets its own has cleared the crossing (at that
+        car's speed now), so that it never stands in the box waiting for a car
+        that stopped on its path: it passes behind by timing its entry, not by
+        entering and slowing there (mixed traffic, 600 veh/h, 20 % braid cars: a
+        braid car entered to pass behind a SUMO left-turner, which stopped in
+        the box for the oncoming car, which waited for the braid car: 0 veh/h).
     """
 
     order_gap: float = 0.5
     commit_decel: float = 3.0
     box_clear: bool = True
+    enter_clear: bool = True
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.order_gap) and self.order_gap >= 0.0):
@@ -165,6 +176,7 @@ class _PassOrderFilter:
         self.gap = params.order_gap
         self.commit_decel = params.commit_decel
         self.box_clear = params.box_clear
+        self.enter_clear = params.enter_clear
         # a yielding car brakes no harder than commitment allows, or it would look
         # committed (to others and to itself) while it still means to stop: a
         # SUMO driver then took the crossing it was yielding (mixed traffic, 600 veh/h)
@@ -234,7 +246,9 @@ class _PassOrderFilter:
         the box); if j would clear only after PLAN_AHEAD s, the ego keeps the
         speed from which it can still stop before its band, and plans to pass
         behind once j is nearer (a car far away and slow says little about
-        when it will have passed)."""
+        when it will have passed). With ``enter_clear`` (before the box) the
+        same holds for the entry instead of the band, and the ego reaches its
+        entry no sooner than j has cleared."""
         v_j = float(obs.speed[j])
         s_me = float(obs.s[obs.ego])
         if v_j < STOPPED or (self.box_clear and not in_box and obs.zone[j] >= EXECUTION):
@@ -243,7 +257,18 @@ class _PassOrderFilter:
             return math.sqrt(2.0 * self.brake * max(stop - s_me, 0.0))
         if d_me <= STOP_MARGIN:
             return 0.0
+        # before the box with enter_clear the ego waits before the entry, not
+        # before its band
+        d_stop = d_me
+        if self.enter_clear and not in_box:
+            mine = obs.movements[obs.own_movement]
+            d_stop = min(d_me, mine.entry_s - s_me)
+            if d_stop <= STOP_MARGIN:
+                return 0.0
         t_clear = (d_clear + self.length) / v_j
         if t_clear > PLAN_AHEAD:
-            return math.sqrt(2.0 * self.brake * (d_me - STOP_MARGIN))
-        return d_me / (t_clear + self.gap)
+            return math.sqrt(2.0 * self.brake * (d_stop - STOP_MARGIN))
+        cap = d_me / (t_clear + self.gap)
+        if d_stop < d_me:
+            cap = min(cap, (d_stop - STOP_MARGIN) / t_clear)
+        return cap

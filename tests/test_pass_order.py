@@ -112,7 +112,7 @@ def test_a_car_waits_before_the_box_while_an_earlier_one_in_it_has_not_cleared()
     u = f()(o, 8.0, None)
     assert u == pytest.approx(math.sqrt(2 * 3.0 * (57.0 - STOP_MARGIN - 52.0)))
     # without box_clear it times its arrival at its band to pass behind instead
-    g = PassOrder(box_clear=False).build(BraidConfig())
+    g = PassOrder(box_clear=False, enter_clear=False).build(BraidConfig())
     t_clear = (BAND_OUT - 57.25 + LEN) / 6.0
     assert g(o, 8.0, None) == pytest.approx((BAND_IN - 52.0) / (t_clear + 0.5))
 
@@ -155,3 +155,21 @@ def test_a_car_does_not_count_itself_committed_against_one_standing_in_the_box()
         0, [54.0, 54.0], [6.0, 1.0], [NEGOTIATION, EXECUTION], [NORTH, east], ["S", "W"], [0, 1]
     )
     assert f()(o, 8.0, None) == 8.0
+
+
+def test_a_car_times_its_entry_to_follow_an_earlier_one_that_has_cleared():
+    # the other (earlier, moving at 6 m/s 4 m before its band) clears in
+    # t_clear s; the ego, 3 m before the entry at 8 m/s, would reach its band
+    # 0.5 s after that, but its entry sooner: it slows to enter once the other
+    # has cleared (a car that stops in the box then never holds it there)
+    o = scene([54.0, 54.25], [4.0, 6.0], known=[0, 1])
+    t_clear = (BAND_OUT - 54.25 + LEN) / 6.0
+    behind = (BAND_IN - 54.0) / (t_clear + 0.5)
+    enter = (57.0 - STOP_MARGIN - 54.0) / t_clear
+    assert enter < behind
+    assert f()(o, 8.0, None) == pytest.approx(enter)
+    g = PassOrder(enter_clear=False).build(BraidConfig())
+    assert g(o, 8.0, None) == pytest.approx(behind)
+    # within the stop margin of the entry it waits there
+    o = scene([56.5, 54.25], [1.0, 6.0], known=[0, 1])
+    assert f()(o, 8.0, None) == 0.0
