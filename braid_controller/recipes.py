@@ -219,8 +219,9 @@ BRAID_CONDITIONS["C7"] = replace(
 # order (issue 19: EXPERIMENTS.md, "C8").
 BRAID_CONDITIONS["C8"] = replace(
     BRAID_CONDITIONS["C7"],
-    description="braid inference for real traffic, the recommended condition: C7's decision, "
-    "and instead of a stop "
+    description="braid inference for real traffic, the recommended condition: the paper's "
+    "decision (slow option at 0.85 v_high), held while the situation is unchanged, and "
+    "instead of a stop "
     "line an order of passage every car derives from what it observes (in the box "
     "first, then one car per approach lane in turn, the soonest at the entry first); a "
     "car later in "
