@@ -215,18 +215,22 @@ class _PassOrderFilter:
         """Whether the ego passes after car j, neither in its band yet (``d_j``,
         ``d_me``: m before their bands): the one of the two that can no longer
         stop before its band at ``commit_decel`` goes first (the ego's own
-        commitment does not count against a car j standing in the box);
-        otherwise (both or neither) the order."""
+        commitment does not count against a car j standing in the box while
+        the ego can stop before its band at FOLLOW_DECEL); otherwise (both or
+        neither) the order."""
         v_j = float(obs.speed[j])
         j_committed = self._committed(v_j, d_j)
         # the ego's own commitment does not count against a car standing in the
         # box: that car is an obstacle the following cap stops the ego for anyway
         # (counted, a car entered over one standing in the box, was stopped a metre
         # in, and the two locked it with their fronts on each other's paths: 900
-        # veh/h, hold_near 0); our cars can stop at once, SUMO's committed cars
-        # are still yielded to
-        standing_in_box = v_j < STOPPED and obs.zone[j] >= EXECUTION
-        me_committed = not standing_in_box and self._committed(float(obs.speed[obs.ego]), d_me)
+        # veh/h, hold_near 0) unless the ego could not stop before its band even
+        # at FOLLOW_DECEL, the braking its followers allow for: yielding then
+        # meant an instant stop, and a follower ran into it (a town network)
+        v_me = float(obs.speed[obs.ego])
+        me_committed = self._committed(v_me, d_me)
+        if me_committed and v_j < STOPPED and obs.zone[j] >= EXECUTION:
+            me_committed = v_me * v_me > 2.0 * FOLLOW_DECEL * (d_me - STOP_MARGIN)
         if j_committed != me_committed:
             return j_committed
         return keys.earlier(j, obs.ego)
@@ -248,7 +252,8 @@ class _PassOrderFilter:
         behind once j is nearer (a car far away and slow says little about
         when it will have passed). With ``enter_clear`` (before the box) the
         same holds for the entry instead of the band, and the ego reaches its
-        entry no sooner than j has cleared."""
+        entry no sooner than j has cleared, while it can still stop before the
+        entry at its braking rate."""
         v_j = float(obs.speed[j])
         s_me = float(obs.s[obs.ego])
         if v_j < STOPPED or (self.box_clear and not in_box and obs.zone[j] >= EXECUTION):
@@ -258,13 +263,17 @@ class _PassOrderFilter:
         if d_me <= STOP_MARGIN:
             return 0.0
         # before the box with enter_clear the ego waits before the entry, not
-        # before its band
+        # before its band, while it can still stop there at its braking rate
+        # (a car that had just left one junction of a town a metre before the
+        # next one's entry otherwise stopped at once, and its follower hit it)
         d_stop = d_me
         if self.enter_clear and not in_box:
-            mine = obs.movements[obs.own_movement]
-            d_stop = min(d_me, mine.entry_s - s_me)
-            if d_stop <= STOP_MARGIN:
-                return 0.0
+            to_entry = obs.movements[obs.own_movement].entry_s - s_me
+            v_me = float(obs.speed[obs.ego])
+            if to_entry > 0.0 and v_me * v_me <= 2.0 * self.brake * to_entry:
+                d_stop = min(d_me, to_entry)
+                if d_stop <= STOP_MARGIN:
+                    return 0.0  # from at most sqrt(2 brake STOP_MARGIN), 2.4 m/s
         t_clear = (d_clear + self.length) / v_j
         if t_clear > PLAN_AHEAD:
             return math.sqrt(2.0 * self.brake * (d_stop - STOP_MARGIN))

@@ -137,39 +137,46 @@ def test_a_car_standing_close_to_its_band_is_not_committed():
 
 
 def test_a_car_does_not_count_itself_committed_against_one_standing_in_the_box():
-    # the other stands in the box 1 m before its band; the ego comes at 6 m/s,
-    # 4.25 m before its band: it could stop there only braking at 4.2 m/s^2, so
+    # the other stands in the box 1 m before its band; the ego comes at 5 m/s,
+    # 4.25 m before its band: it could stop there only braking at 3.8 m/s^2, so
     # it would count as committed, but not against a car standing in the box
     # (900 veh/h, hold_near 0: the two locked the box): it stops before the entry
-    o = scene([54.0, 57.25], [6.0, 0.0], known=[0, 1])
+    o = scene([54.0, 57.25], [5.0, 0.0], known=[0, 1])
     u = f()(o, 8.0, None)
     assert u == pytest.approx(math.sqrt(2 * 3.0 * max(57.0 - STOP_MARGIN - 54.0, 0.0)))
+    # unless it could not stop even at FOLLOW_DECEL (6 m/s: 5.5 m/s^2), the
+    # braking its followers allow for: then it goes first
+    assert f()(scene([54.0, 57.25], [6.0, 0.0], known=[0, 1]), 8.0, None) == 8.0
     # against a car that stands before the box the ego still counts as
     # committed and goes first
-    o = scene([54.0, 56.0], [6.0, 0.0], known=[0, 1])
+    o = scene([54.0, 56.0], [5.0, 0.0], known=[0, 1])
     assert f()(o, 8.0, None) == 8.0
     # and against one moving in the box too (it can still yield): an east path
     # whose box starts at 52 m, the other in it 4.25 m before its band at 1 m/s
     east = Line(1, (-60, 0), (1, 0), length=120, entry=52, lane="W")
     o = obs_for(
-        0, [54.0, 54.0], [6.0, 1.0], [NEGOTIATION, EXECUTION], [NORTH, east], ["S", "W"], [0, 1]
+        0, [54.0, 54.0], [5.0, 1.0], [NEGOTIATION, EXECUTION], [NORTH, east], ["S", "W"], [0, 1]
     )
     assert f()(o, 8.0, None) == 8.0
 
 
 def test_a_car_times_its_entry_to_follow_an_earlier_one_that_has_cleared():
     # the other (earlier, moving at 6 m/s 4 m before its band) clears in
-    # t_clear s; the ego, 3 m before the entry at 8 m/s, would reach its band
+    # t_clear s; the ego, 5 m before the entry at 4 m/s, would reach its band
     # 0.5 s after that, but its entry sooner: it slows to enter once the other
     # has cleared (a car that stops in the box then never holds it there)
-    o = scene([54.0, 54.25], [4.0, 6.0], known=[0, 1])
+    o = scene([52.0, 54.25], [4.0, 6.0], known=[0, 1])
     t_clear = (BAND_OUT - 54.25 + LEN) / 6.0
-    behind = (BAND_IN - 54.0) / (t_clear + 0.5)
-    enter = (57.0 - STOP_MARGIN - 54.0) / t_clear
+    behind = (BAND_IN - 52.0) / (t_clear + 0.5)
+    enter = (57.0 - STOP_MARGIN - 52.0) / t_clear
     assert enter < behind
     assert f()(o, 8.0, None) == pytest.approx(enter)
     g = PassOrder(enter_clear=False).build(BraidConfig())
     assert g(o, 8.0, None) == pytest.approx(behind)
-    # within the stop margin of the entry it waits there
+    # one that could no longer stop before the entry at commit_decel times its
+    # band only (3 m before the entry at 5 m/s; both committed, the other first)
+    o = scene([54.0, 54.25], [5.0, 6.0], known=[0, 1])
+    assert f()(o, 8.0, None) == pytest.approx((BAND_IN - 54.0) / (t_clear + 0.5))
+    # within the stop margin of the entry, slow enough to stop before it, it waits
     o = scene([56.5, 54.25], [1.0, 6.0], known=[0, 1])
     assert f()(o, 8.0, None) == 0.0
