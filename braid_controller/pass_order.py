@@ -247,7 +247,8 @@ class _PassOrderFilter:
         after car j, ``d_clear`` m from its band's end with its front, has
         cleared it: at j's speed now plus the gap. If j stands (it has not
         started) the ego stops before the box entry (before its band once in
-        the box); if j would clear only after PLAN_AHEAD s, the ego keeps the
+        the box, or when it can no longer stop before the entry at its braking
+        rate); if j would clear only after PLAN_AHEAD s, the ego keeps the
         speed from which it can still stop before its band, and plans to pass
         behind once j is nearer (a car far away and slow says little about
         when it will have passed). With ``enter_clear`` (before the box) the
@@ -257,8 +258,16 @@ class _PassOrderFilter:
         v_j = float(obs.speed[j])
         s_me = float(obs.s[obs.ego])
         if v_j < STOPPED or (self.box_clear and not in_box and obs.zone[j] >= EXECUTION):
-            mine = obs.movements[obs.own_movement]
-            stop = (s_me + d_me if in_box else mine.entry_s) - STOP_MARGIN
+            # before the entry while the ego can still stop there at its braking
+            # rate, else before its band (on a town network a car handed back at
+            # a junction a metre after the last one otherwise stopped at once
+            # before the entry, and its follower ran into it)
+            v_me = float(obs.speed[obs.ego])
+            stop = s_me + d_me - STOP_MARGIN
+            if not in_box:
+                entry = obs.movements[obs.own_movement].entry_s - STOP_MARGIN
+                if v_me * v_me <= 2.0 * self.brake * (entry - s_me):
+                    stop = min(stop, entry)
             return math.sqrt(2.0 * self.brake * max(stop - s_me, 0.0))
         if d_me <= STOP_MARGIN:
             return 0.0

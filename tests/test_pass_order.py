@@ -108,9 +108,13 @@ def test_a_car_that_cannot_stop_comfortably_goes_first_whatever_the_order():
 
 def test_a_car_waits_before_the_box_while_an_earlier_one_in_it_has_not_cleared():
     # the other is in the box, moving, 1 m before its band; the ego 5 m before the entry
-    o = scene([52.0, 57.25], [6.0, 6.0], known=[0, 1])
+    o = scene([52.0, 57.25], [4.0, 6.0], known=[0, 1])
     u = f()(o, 8.0, None)
     assert u == pytest.approx(math.sqrt(2 * 3.0 * (57.0 - STOP_MARGIN - 52.0)))
+    # one that could no longer stop before the entry at commit_decel (6 m/s)
+    # stops before its band instead of at once
+    o6 = scene([52.0, 57.25], [6.0, 6.0], known=[0, 1])
+    assert f()(o6, 8.0, None) == pytest.approx(math.sqrt(2 * 3.0 * (BAND_IN - STOP_MARGIN - 52.0)))
     # without box_clear it times its arrival at its band to pass behind instead
     g = PassOrder(box_clear=False, enter_clear=False).build(BraidConfig())
     t_clear = (BAND_OUT - 57.25 + LEN) / 6.0
@@ -140,10 +144,11 @@ def test_a_car_does_not_count_itself_committed_against_one_standing_in_the_box()
     # the other stands in the box 1 m before its band; the ego comes at 5 m/s,
     # 4.25 m before its band: it could stop there only braking at 3.8 m/s^2, so
     # it would count as committed, but not against a car standing in the box
-    # (900 veh/h, hold_near 0: the two locked the box): it stops before the entry
+    # (900 veh/h, hold_near 0: the two locked the box): it stops before its
+    # band (too late for the entry at commit_decel)
     o = scene([54.0, 57.25], [5.0, 0.0], known=[0, 1])
     u = f()(o, 8.0, None)
-    assert u == pytest.approx(math.sqrt(2 * 3.0 * max(57.0 - STOP_MARGIN - 54.0, 0.0)))
+    assert u == pytest.approx(math.sqrt(2 * 3.0 * (BAND_IN - STOP_MARGIN - 54.0)))
     # unless it could not stop even at FOLLOW_DECEL (6 m/s: 5.5 m/s^2), the
     # braking its followers allow for: then it goes first
     assert f()(scene([54.0, 57.25], [6.0, 0.0], known=[0, 1]), 8.0, None) == 8.0
