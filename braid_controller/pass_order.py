@@ -25,7 +25,10 @@ passes *behind* the first instead of stopping:
   first for that pair whatever the order (nobody pulls out in front of a car
   that would have to brake hard; SUMO's drivers in mixed traffic keep their
   right of way). A car that stands is never committed, and a car does not
-  count itself committed against one standing in the box.
+  count itself committed against one standing in the box while it can still
+  stop before its band at FOLLOW_DECEL. No rule asks a car to stop before the
+  entry when it can no longer stop there at its braking rate (it stops before
+  its band instead): an instant stop is what its follower cannot allow for.
 * **Yielding.** For every car before it (or committed) whose paths can meet the
   ego's (its revealed path, or any path from its approach lane while it is
   unrevealed, as the rollouts hypothesise) and that has not cleared the crossing
