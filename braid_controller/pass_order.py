@@ -41,13 +41,15 @@ passes *behind* the first instead of stopping:
   started: the ego stops before the box entry (or, in the box, before its band)
   until it moves; with ``box_clear`` it also waits before the entry while the
   other is in the box, and with ``enter_clear`` it times its arrival at the
-  entry, not only at its band, after the other's clearing: it never enters the
-  box while an earlier car on its path has not passed. A yielding car brakes at
+  entry, not only at its band, after the other's clearing, while it can still
+  stop before the entry: it does not enter the box while an earlier car on its
+  path has not passed. A yielding car brakes at
   no more than ``commit_decel``, or it would look committed while it means to
   stop.
 
-The braid decision still picks the ego's speed option (C7's modelling, objective
-and hold schedule, before the box); this filter only caps it, as the following
+The braid decision still picks the ego's speed option (C8: C7's modelling and
+hold schedule with the paper's objective, before the box); this filter only caps
+it, as the following
 cap does after it. The keys are computed once per step for every car
 (:func:`order_keys`, on the step's shared work).
 
@@ -103,7 +105,8 @@ class PassOrder:
         behind one another locked the box in a ring).
     enter_clear: a car before the box reaches its entry no sooner than an
         earlier car whose path meets its own has cleared the crossing (at that
-        car's speed now), so that it never stands in the box waiting for a car
+        car's speed now), while it can still stop before the entry at its
+        braking rate, so that it does not stand in the box waiting for a car
         that stopped on its path: it passes behind by timing its entry, not by
         entering and slowing there (mixed traffic, 600 veh/h, 20 % braid cars: a
         braid car entered to pass behind a SUMO left-turner, which stopped in
