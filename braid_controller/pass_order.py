@@ -25,10 +25,11 @@ passes *behind* the first instead of stopping:
   first for that pair whatever the order (nobody pulls out in front of a car
   that would have to brake hard; SUMO's drivers in mixed traffic keep their
   right of way). A car that stands is never committed, and a car does not
-  count itself committed against one standing in the box while it can still
-  stop before its band at FOLLOW_DECEL. No rule asks a car to stop before the
-  entry when it can no longer stop there at its braking rate (it stops before
-  its band instead): an instant stop is what its follower cannot allow for.
+  count itself committed against one standing in the box (once in the box
+  itself, only while it can still stop before its band at FOLLOW_DECEL). No
+  rule asks a moving car to stop before the entry when it can no longer stop
+  there at its braking rate (it stops before its band instead): an instant
+  stop is what its follower cannot allow for.
 * **Yielding.** For every car before it (or committed) whose paths can meet the
   ego's (its revealed path, or any path from its approach lane while it is
   unrevealed, as the rollouts hypothesise) and that has not cleared the crossing
@@ -221,8 +222,9 @@ class _PassOrderFilter:
         """Whether the ego passes after car j, neither in its band yet (``d_j``,
         ``d_me``: m before their bands): the one of the two that can no longer
         stop before its band at ``commit_decel`` goes first (the ego's own
-        commitment does not count against a car j standing in the box while
-        the ego can stop before its band at FOLLOW_DECEL); otherwise (both or
+        commitment does not count against a car j standing in the box, once
+        in the box only while it can stop before its band at FOLLOW_DECEL);
+        otherwise (both or
         neither) the order."""
         v_j = float(obs.speed[j])
         j_committed = self._committed(v_j, d_j)
@@ -230,13 +232,16 @@ class _PassOrderFilter:
         # box: that car is an obstacle the following cap stops the ego for anyway
         # (counted, a car entered over one standing in the box, was stopped a metre
         # in, and the two locked it with their fronts on each other's paths: 900
-        # veh/h, hold_near 0) unless the ego could not stop before its band even
-        # at FOLLOW_DECEL, the braking its followers allow for: yielding then
-        # meant an instant stop, and a follower ran into it (a town network)
+        # veh/h, hold_near 0; without it four cars entered a box where two stood,
+        # 900 veh/h). An ego already in the box keeps its commitment when it could
+        # not stop before its band even at FOLLOW_DECEL, the braking its
+        # followers allow for: yielding then meant an instant stop, and a
+        # follower ran into it (a town network)
         v_me = float(obs.speed[obs.ego])
         me_committed = self._committed(v_me, d_me)
         if me_committed and v_j < STOPPED and obs.zone[j] >= EXECUTION:
-            me_committed = v_me * v_me > 2.0 * FOLLOW_DECEL * (d_me - STOP_MARGIN)
+            in_box = obs.zone[obs.ego] >= EXECUTION
+            me_committed = in_box and v_me * v_me > 2.0 * FOLLOW_DECEL * (d_me - STOP_MARGIN)
         if j_committed != me_committed:
             return j_committed
         return keys.earlier(j, obs.ego)
@@ -271,9 +276,9 @@ class _PassOrderFilter:
             v_me = float(obs.speed[obs.ego])
             stop = s_me + d_me - STOP_MARGIN
             if not in_box:
-                entry = obs.movements[obs.own_movement].entry_s - STOP_MARGIN
-                if v_me * v_me <= 2.0 * self.brake * (entry - s_me):
-                    stop = min(stop, entry)
+                entry = obs.movements[obs.own_movement].entry_s
+                if v_me < STOPPED or v_me * v_me <= 2.0 * self.brake * (entry - s_me):
+                    stop = min(stop, entry - STOP_MARGIN)  # a standing car stays
             return math.sqrt(2.0 * self.brake * max(stop - s_me, 0.0))
         if d_me <= STOP_MARGIN:
             return 0.0

@@ -149,9 +149,17 @@ def test_a_car_does_not_count_itself_committed_against_one_standing_in_the_box()
     o = scene([54.0, 57.25], [5.0, 0.0], known=[0, 1])
     u = f()(o, 8.0, None)
     assert u == pytest.approx(math.sqrt(2 * 3.0 * (BAND_IN - STOP_MARGIN - 54.0)))
-    # unless it could not stop even at FOLLOW_DECEL (6 m/s: 5.5 m/s^2), the
-    # braking its followers allow for: then it goes first
-    assert f()(scene([54.0, 57.25], [6.0, 0.0], known=[0, 1]), 8.0, None) == 8.0
+    # and at 6 m/s (5.5 m/s^2) too, before the box; but in the box a car that
+    # could not stop even at FOLLOW_DECEL, the braking its followers allow
+    # for, goes first (an east path whose box starts at 52 m, both in it)
+    assert f()(scene([54.0, 57.25], [6.0, 0.0], known=[0, 1]), 8.0, None) < 6.0
+    east = Line(1, (-60, 0), (1, 0), length=120, entry=52, lane="W")
+    o = obs_for(
+        0, [57.5, 57.0], [6.0, 0.0], [EXECUTION, EXECUTION], [NORTH, east], ["S", "W"], [0, 1]
+    )
+    assert f()(o, 8.0, None) == 8.0
+    # a car standing within the stop margin of its entry stays there
+    assert f()(scene([56.5, 57.25], [0.0, 0.0], known=[0, 1]), 8.0, None) == 0.0
     # against a car that stands before the box the ego still counts as
     # committed and goes first
     o = scene([54.0, 56.0], [5.0, 0.0], known=[0, 1])
