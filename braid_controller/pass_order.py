@@ -24,12 +24,8 @@ passes *behind* the first instead of stopping:
   could stop before its band only braking harder than ``commit_decel``, goes
   first for that pair whatever the order (nobody pulls out in front of a car
   that would have to brake hard; SUMO's drivers in mixed traffic keep their
-  right of way). A car that stands is never committed, and a car does not
-  count itself committed against one standing in the box (once in the box
-  itself, only while it can still stop before its band at FOLLOW_DECEL). No
-  rule asks a moving car to stop before the entry when it can no longer stop
-  there at its braking rate (it stops before its band instead): an instant
-  stop is what its follower cannot allow for.
+  right of way). A car that stands is never committed, and (``box_standing``)
+  a car does not count itself committed against one standing in the box.
 * **Yielding.** For every car before it (or committed) whose paths can meet the
   ego's (its revealed path, or any path from its approach lane while it is
   unrevealed, as the rollouts hypothesise) and that has not cleared the crossing
@@ -42,15 +38,13 @@ passes *behind* the first instead of stopping:
   started: the ego stops before the box entry (or, in the box, before its band)
   until it moves; with ``box_clear`` it also waits before the entry while the
   other is in the box, and with ``enter_clear`` it times its arrival at the
-  entry, not only at its band, after the other's clearing, while it can still
-  stop before the entry: it does not enter the box while an earlier car on its
-  path has not passed. A yielding car brakes at
+  entry, not only at its band, after the other's clearing: it never enters the
+  box while an earlier car on its path has not passed. A yielding car brakes at
   no more than ``commit_decel``, or it would look committed while it means to
   stop.
 
-The braid decision still picks the ego's speed option (C8: C7's modelling and
-hold schedule with the paper's objective, before the box); this filter only caps
-it, as the following
+The braid decision still picks the ego's speed option (C7's modelling, objective
+and hold schedule, before the box); this filter only caps it, as the following
 cap does after it. The keys are computed once per step for every car
 (:func:`order_keys`, on the step's shared work).
 
@@ -106,18 +100,23 @@ class PassOrder:
         behind one another locked the box in a ring).
     enter_clear: a car before the box reaches its entry no sooner than an
         earlier car whose path meets its own has cleared the crossing (at that
-        car's speed now), while it can still stop before the entry at its
-        braking rate, so that it does not stand in the box waiting for a car
+        car's speed now), so that it never stands in the box waiting for a car
         that stopped on its path: it passes behind by timing its entry, not by
         entering and slowing there (mixed traffic, 600 veh/h, 20 % braid cars: a
         braid car entered to pass behind a SUMO left-turner, which stopped in
         the box for the oncoming car, which waited for the braid car: 0 veh/h).
+    box_standing: a car does not count itself committed against one standing
+        in the box (that car is an obstacle the following cap stops it for
+        anyway: counted, a car entered over one standing in the box a metre
+        short of its band, was stopped a metre in, and the two locked the box,
+        900 veh/h per approach with hold_near 0).
     """
 
     order_gap: float = 0.5
     commit_decel: float = 3.0
     box_clear: bool = True
     enter_clear: bool = True
+    box_standing: bool = True
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.order_gap) and self.order_gap >= 0.0):
@@ -184,6 +183,7 @@ class _PassOrderFilter:
         self.commit_decel = params.commit_decel
         self.box_clear = params.box_clear
         self.enter_clear = params.enter_clear
+        self.box_standing = params.box_standing
         # a yielding car brakes no harder than commitment allows, or it would look
         # committed (to others and to itself) while it still means to stop: a
         # SUMO driver then took the crossing it was yielding (mixed traffic, 600 veh/h)
@@ -221,27 +221,20 @@ class _PassOrderFilter:
     def _after(self, obs: Observation, j: int, keys: OrderKeys, d_j: float, d_me: float) -> bool:
         """Whether the ego passes after car j, neither in its band yet (``d_j``,
         ``d_me``: m before their bands): the one of the two that can no longer
-        stop before its band at ``commit_decel`` goes first (the ego's own
-        commitment does not count against a car j standing in the box, once
-        in the box only while it can stop before its band at FOLLOW_DECEL);
-        otherwise (both or
-        neither) the order."""
+        stop before its band at ``commit_decel`` goes first (with
+        ``box_standing`` the ego's own commitment does not count against a car
+        j standing in the box);
+        otherwise (both or neither) the order."""
         v_j = float(obs.speed[j])
         j_committed = self._committed(v_j, d_j)
         # the ego's own commitment does not count against a car standing in the
         # box: that car is an obstacle the following cap stops the ego for anyway
         # (counted, a car entered over one standing in the box, was stopped a metre
         # in, and the two locked it with their fronts on each other's paths: 900
-        # veh/h, hold_near 0; without it four cars entered a box where two stood,
-        # 900 veh/h). An ego already in the box keeps its commitment when it could
-        # not stop before its band even at FOLLOW_DECEL, the braking its
-        # followers allow for: yielding then meant an instant stop, and a
-        # follower ran into it (a town network)
-        v_me = float(obs.speed[obs.ego])
-        me_committed = self._committed(v_me, d_me)
-        if me_committed and v_j < STOPPED and obs.zone[j] >= EXECUTION:
-            in_box = obs.zone[obs.ego] >= EXECUTION
-            me_committed = in_box and v_me * v_me > 2.0 * FOLLOW_DECEL * (d_me - STOP_MARGIN)
+        # veh/h, hold_near 0); our cars can stop at once, SUMO's committed cars
+        # are still yielded to
+        standing_in_box = self.box_standing and v_j < STOPPED and obs.zone[j] >= EXECUTION
+        me_committed = not standing_in_box and self._committed(float(obs.speed[obs.ego]), d_me)
         if j_committed != me_committed:
             return j_committed
         return keys.earlier(j, obs.ego)
@@ -258,42 +251,28 @@ class _PassOrderFilter:
         after car j, ``d_clear`` m from its band's end with its front, has
         cleared it: at j's speed now plus the gap. If j stands (it has not
         started) the ego stops before the box entry (before its band once in
-        the box, or when it can no longer stop before the entry at its braking
-        rate); if j would clear only after PLAN_AHEAD s, the ego keeps the
+        the box); if j would clear only after PLAN_AHEAD s, the ego keeps the
         speed from which it can still stop before its band, and plans to pass
         behind once j is nearer (a car far away and slow says little about
         when it will have passed). With ``enter_clear`` (before the box) the
         same holds for the entry instead of the band, and the ego reaches its
-        entry no sooner than j has cleared, while it can still stop before the
-        entry at its braking rate."""
+        entry no sooner than j has cleared."""
         v_j = float(obs.speed[j])
         s_me = float(obs.s[obs.ego])
         if v_j < STOPPED or (self.box_clear and not in_box and obs.zone[j] >= EXECUTION):
-            # before the entry while the ego can still stop there at its braking
-            # rate, else before its band (on a town network a car handed back at
-            # a junction a metre after the last one otherwise stopped at once
-            # before the entry, and its follower ran into it)
-            v_me = float(obs.speed[obs.ego])
-            stop = s_me + d_me - STOP_MARGIN
-            if not in_box:
-                entry = obs.movements[obs.own_movement].entry_s
-                if v_me < STOPPED or v_me * v_me <= 2.0 * self.brake * (entry - s_me):
-                    stop = min(stop, entry - STOP_MARGIN)  # a standing car stays
+            mine = obs.movements[obs.own_movement]
+            stop = (s_me + d_me if in_box else mine.entry_s) - STOP_MARGIN
             return math.sqrt(2.0 * self.brake * max(stop - s_me, 0.0))
         if d_me <= STOP_MARGIN:
             return 0.0
         # before the box with enter_clear the ego waits before the entry, not
-        # before its band, while it can still stop there at its braking rate
-        # (a car that had just left one junction of a town a metre before the
-        # next one's entry otherwise stopped at once, and its follower hit it)
+        # before its band
         d_stop = d_me
         if self.enter_clear and not in_box:
-            to_entry = obs.movements[obs.own_movement].entry_s - s_me
-            v_me = float(obs.speed[obs.ego])
-            if to_entry > 0.0 and v_me * v_me <= 2.0 * self.brake * to_entry:
-                d_stop = min(d_me, to_entry)
-                if d_stop <= STOP_MARGIN:
-                    return 0.0  # from at most sqrt(2 brake STOP_MARGIN), 2.4 m/s
+            mine = obs.movements[obs.own_movement]
+            d_stop = min(d_me, mine.entry_s - s_me)
+            if d_stop <= STOP_MARGIN:
+                return 0.0
         t_clear = (d_clear + self.length) / v_j
         if t_clear > PLAN_AHEAD:
             return math.sqrt(2.0 * self.brake * (d_stop - STOP_MARGIN))

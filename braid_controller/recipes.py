@@ -219,28 +219,41 @@ BRAID_CONDITIONS["C7"] = replace(
 # order (issue 19: EXPERIMENTS.md, "C8").
 BRAID_CONDITIONS["C8"] = replace(
     BRAID_CONDITIONS["C7"],
-    description="braid inference for real traffic, the recommended condition: the paper's "
-    "decision (slow option at 0.85 v_high), held while the situation is unchanged, and "
-    "instead of a stop "
+    description="braid inference for real traffic, the recommended condition: C7's decision, "
+    "and instead of a stop "
     "line an order of passage every car derives from what it observes (in the box "
     "first, then one car per approach lane in turn, the soonest at the entry first); a "
     "car later in "
     "the order slows to pass behind an earlier one whose path it crosses; in the junction "
     "it drives at its desired speed under the order and the following cap",
     # the order and the following cap act every step in the box, so a car no longer
-    # re-decides there (it drives at its desired speed under them), and they act
-    # every step before it, so a car holds its command near the line too (hold_near
-    # 0): T2 decisions 76,016 (C7) -> 6,259. The order keeps the cars apart, so the
-    # objective is the paper's (the collision-risk term at weight 0: with it cars
-    # took their slow option far out, T2 21.1 s -> 19.6 s without). EXPERIMENTS.md, "C8"
+    # re-decides there (it drives at its desired speed under them): T2 decisions
+    # 76,016 (C7) -> 24,987 at the same median max time (EXPERIMENTS.md, "C8")
     schedule=Schedule(
         decide_in_box=False,
         box_desired=True,
         hold_max=1.0,
         hold_risk=1.0,
-        hold_near=0.0,
+        hold_near=20.0,
         hold_queued=True,
     ),
+    filters=(PassOrder(enter_clear=False, box_standing=False), FollowCap()),
+)
+# C9: C8 deciding less and yielding less early (issues 18 and 19: EXPERIMENTS.md,
+# "C9"); not recommended yet: it collided on the town network, where C8 did not.
+BRAID_CONDITIONS["C9"] = replace(
+    BRAID_CONDITIONS["C8"],
+    description="braid inference for real traffic, faster than C8: C8 holding its command "
+    "near the line too, with the paper's objective and the slow option at 0.85 v_high, "
+    "and an order that times a car's entry behind an earlier one and never lets it count "
+    "itself committed against a car standing in the box; it collided on a town network "
+    "where C8 did not (EXPERIMENTS.md, C9)",
+    # the order and the following cap act every step before the box too, so a car
+    # holds its command near the line (hold_near 0): T2 decisions 24,987 (C8) ->
+    # 5,841. The order keeps the cars apart, so the objective is the paper's (the
+    # collision-risk term at weight 0: with it cars took their slow option far out,
+    # T2 21.1 s -> 19.6 s without)
+    schedule=replace(BRAID_CONDITIONS["C8"].schedule, hold_near=0.0),
     terms=(*PAPER_OBJECTIVE, CollisionRisk(risk_weight=0.0)),
     # the slow option at 0.85 v_high instead of the paper's 0.5: the order makes a
     # car that yields slow as much as it must (it passes behind), so the option

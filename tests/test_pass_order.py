@@ -108,13 +108,9 @@ def test_a_car_that_cannot_stop_comfortably_goes_first_whatever_the_order():
 
 def test_a_car_waits_before_the_box_while_an_earlier_one_in_it_has_not_cleared():
     # the other is in the box, moving, 1 m before its band; the ego 5 m before the entry
-    o = scene([52.0, 57.25], [4.0, 6.0], known=[0, 1])
+    o = scene([52.0, 57.25], [6.0, 6.0], known=[0, 1])
     u = f()(o, 8.0, None)
     assert u == pytest.approx(math.sqrt(2 * 3.0 * (57.0 - STOP_MARGIN - 52.0)))
-    # one that could no longer stop before the entry at commit_decel (6 m/s)
-    # stops before its band instead of at once
-    o6 = scene([52.0, 57.25], [6.0, 6.0], known=[0, 1])
-    assert f()(o6, 8.0, None) == pytest.approx(math.sqrt(2 * 3.0 * (BAND_IN - STOP_MARGIN - 52.0)))
     # without box_clear it times its arrival at its band to pass behind instead
     g = PassOrder(box_clear=False, enter_clear=False).build(BraidConfig())
     t_clear = (BAND_OUT - 57.25 + LEN) / 6.0
@@ -141,55 +137,39 @@ def test_a_car_standing_close_to_its_band_is_not_committed():
 
 
 def test_a_car_does_not_count_itself_committed_against_one_standing_in_the_box():
-    # the other stands in the box 1 m before its band; the ego comes at 5 m/s,
-    # 4.25 m before its band: it could stop there only braking at 3.8 m/s^2, so
+    # the other stands in the box 1 m before its band; the ego comes at 6 m/s,
+    # 4.25 m before its band: it could stop there only braking at 4.2 m/s^2, so
     # it would count as committed, but not against a car standing in the box
-    # (900 veh/h, hold_near 0: the two locked the box): it stops before its
-    # band (too late for the entry at commit_decel)
-    o = scene([54.0, 57.25], [5.0, 0.0], known=[0, 1])
+    # (900 veh/h, hold_near 0: the two locked the box): it stops before the entry
+    o = scene([54.0, 57.25], [6.0, 0.0], known=[0, 1])
     u = f()(o, 8.0, None)
-    assert u == pytest.approx(math.sqrt(2 * 3.0 * (BAND_IN - STOP_MARGIN - 54.0)))
-    # and at 6 m/s (5.5 m/s^2) too, before the box; but in the box a car that
-    # could not stop even at FOLLOW_DECEL, the braking its followers allow
-    # for, goes first (an east path whose box starts at 52 m, both in it)
-    assert f()(scene([54.0, 57.25], [6.0, 0.0], known=[0, 1]), 8.0, None) < 6.0
-    east = Line(1, (-60, 0), (1, 0), length=120, entry=52, lane="W")
-    o = obs_for(
-        0, [57.5, 57.0], [6.0, 0.0], [EXECUTION, EXECUTION], [NORTH, east], ["S", "W"], [0, 1]
-    )
-    assert f()(o, 8.0, None) == 8.0
-    # a car standing within the stop margin of its entry stays there
-    assert f()(scene([56.5, 57.25], [0.0, 0.0], known=[0, 1]), 8.0, None) == 0.0
+    assert u == pytest.approx(math.sqrt(2 * 3.0 * max(57.0 - STOP_MARGIN - 54.0, 0.0)))
     # against a car that stands before the box the ego still counts as
     # committed and goes first
-    o = scene([54.0, 56.0], [5.0, 0.0], known=[0, 1])
+    o = scene([54.0, 56.0], [6.0, 0.0], known=[0, 1])
     assert f()(o, 8.0, None) == 8.0
     # and against one moving in the box too (it can still yield): an east path
     # whose box starts at 52 m, the other in it 4.25 m before its band at 1 m/s
     east = Line(1, (-60, 0), (1, 0), length=120, entry=52, lane="W")
     o = obs_for(
-        0, [54.0, 54.0], [5.0, 1.0], [NEGOTIATION, EXECUTION], [NORTH, east], ["S", "W"], [0, 1]
+        0, [54.0, 54.0], [6.0, 1.0], [NEGOTIATION, EXECUTION], [NORTH, east], ["S", "W"], [0, 1]
     )
     assert f()(o, 8.0, None) == 8.0
 
 
 def test_a_car_times_its_entry_to_follow_an_earlier_one_that_has_cleared():
     # the other (earlier, moving at 6 m/s 4 m before its band) clears in
-    # t_clear s; the ego, 5 m before the entry at 4 m/s, would reach its band
+    # t_clear s; the ego, 3 m before the entry at 8 m/s, would reach its band
     # 0.5 s after that, but its entry sooner: it slows to enter once the other
     # has cleared (a car that stops in the box then never holds it there)
-    o = scene([52.0, 54.25], [4.0, 6.0], known=[0, 1])
+    o = scene([54.0, 54.25], [4.0, 6.0], known=[0, 1])
     t_clear = (BAND_OUT - 54.25 + LEN) / 6.0
-    behind = (BAND_IN - 52.0) / (t_clear + 0.5)
-    enter = (57.0 - STOP_MARGIN - 52.0) / t_clear
+    behind = (BAND_IN - 54.0) / (t_clear + 0.5)
+    enter = (57.0 - STOP_MARGIN - 54.0) / t_clear
     assert enter < behind
     assert f()(o, 8.0, None) == pytest.approx(enter)
     g = PassOrder(enter_clear=False).build(BraidConfig())
     assert g(o, 8.0, None) == pytest.approx(behind)
-    # one that could no longer stop before the entry at commit_decel times its
-    # band only (3 m before the entry at 5 m/s; both committed, the other first)
-    o = scene([54.0, 54.25], [5.0, 6.0], known=[0, 1])
-    assert f()(o, 8.0, None) == pytest.approx((BAND_IN - 54.0) / (t_clear + 0.5))
-    # within the stop margin of the entry, slow enough to stop before it, it waits
+    # within the stop margin of the entry it waits there
     o = scene([56.5, 54.25], [1.0, 6.0], known=[0, 1])
     assert f()(o, 8.0, None) == 0.0

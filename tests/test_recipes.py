@@ -26,7 +26,7 @@ def test_conditions_set_what_defines_them():
     assert cfg["C5"].true_paths and not cfg["C5"].clustering
     assert cfg["C3"].true_paths and cfg["C3"].clustering
     with pytest.raises(ValueError, match="unknown condition"):
-        recipe("C9")
+        recipe("C10")
     with pytest.raises(ValueError, match="entropy"):
         BraidConfig(entropy="weird")
     p = draw_p_high(7, 2)
@@ -56,8 +56,9 @@ def test_a_users_parameters_survive_a_condition_that_sets_them():
 
 
 def test_a_recipe_sets_values_of_the_method_that_a_user_overrides():
-    assert make_controller("C8", 8.0, 0.7).config.v_low_ratio == 0.85
-    assert make_controller("C8", 8.0, 0.7, {"v_low_ratio": 0.5}).config.v_low_ratio == 0.5
+    assert make_controller("C9", 8.0, 0.7).config.v_low_ratio == 0.85
+    assert make_controller("C9", 8.0, 0.7, {"v_low_ratio": 0.5}).config.v_low_ratio == 0.5
+    assert make_controller("C8", 8.0, 0.7).config.v_low_ratio == BraidConfig().v_low_ratio
     assert make_controller("C2", 8.0, 0.7).config.v_low_ratio == BraidConfig().v_low_ratio
     assert all(not r.method for r in BRAID_CONDITIONS.values() if r.paper)
 
