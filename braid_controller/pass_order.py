@@ -43,8 +43,8 @@ passes *behind* the first instead of stopping:
   no more than ``commit_decel``, or it would look committed while it means to
   stop.
 
-The braid decision still picks the ego's speed option (C7's modelling, objective
-and hold schedule, before the box); this filter only caps it, as the following
+The braid decision still picks the ego's speed option (the recipe's modelling,
+objective and hold schedule, before the box); this filter only caps it, as the following
 cap does after it. The keys are computed once per step for every car
 (:func:`order_keys`, on the step's shared work).
 

@@ -69,7 +69,7 @@ to = "C2N"
         (BASE + "\n[run]\ntime_limit = 'long'\n", "run.time_limit: must be a number"),
         (BASE + "\n[run]\ntime_limit = -3\n", "run.time_limit: -3 is out of range"),
         (BASE.replace("C2N", "C2X"), "no movement S2C->C2X"),
-        (BASE + "\n[controller]\ncondition = 'C99'\n", "controller.condition: 'C99' is not allowed"),
+        (BASE + "\n[controller]\ncondition = 'Cx'\n", "controller.condition: 'Cx' is not allowed"),
         (BASE + "\n[controller.params]\nw = 3.0\n", "controller.params: BraidConfig: w"),
         (BASE + "\n[sweep]\n'vehicles.v9.speed' = [5, 6]\n", "vehicles.<id>.speed"),
         (BASE + "\n[sweep]\n'vehicles.v1.speed' = {start = 5, count = 3}\n", "stop: missing"),

@@ -138,12 +138,14 @@ def test_a_car_standing_close_to_its_band_is_not_committed():
 
 def test_a_car_does_not_count_itself_committed_against_one_standing_in_the_box():
     # the other stands in the box 1 m before its band; the ego comes at 6 m/s,
-    # 4.25 m before its band: it could stop there only braking at 4.2 m/s^2, so
+    # 4.25 m before its band: it could stop there only braking at 5.5 m/s^2, so
     # it would count as committed, but not against a car standing in the box
     # (900 veh/h, hold_near 0: the two locked the box): it stops before the entry
     o = scene([54.0, 57.25], [6.0, 0.0], known=[0, 1])
     u = f()(o, 8.0, None)
     assert u == pytest.approx(math.sqrt(2 * 3.0 * max(57.0 - STOP_MARGIN - 54.0, 0.0)))
+    # without box_standing (C8) its commitment counts: it goes first
+    assert PassOrder(box_standing=False).build(BraidConfig())(o, 8.0, None) == 8.0
     # against a car that stands before the box the ego still counts as
     # committed and goes first
     o = scene([54.0, 56.0], [6.0, 0.0], known=[0, 1])
@@ -159,7 +161,7 @@ def test_a_car_does_not_count_itself_committed_against_one_standing_in_the_box()
 
 def test_a_car_times_its_entry_to_follow_an_earlier_one_that_has_cleared():
     # the other (earlier, moving at 6 m/s 4 m before its band) clears in
-    # t_clear s; the ego, 3 m before the entry at 8 m/s, would reach its band
+    # t_clear s; the ego, 3 m before the entry at 4 m/s, would reach its band
     # 0.5 s after that, but its entry sooner: it slows to enter once the other
     # has cleared (a car that stops in the box then never holds it there)
     o = scene([54.0, 54.25], [4.0, 6.0], known=[0, 1])
