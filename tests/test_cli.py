@@ -104,6 +104,11 @@ def test_run_prints_a_summary(tmp_path, capsys):
     assert "braid from v1's view" in text
     assert (out / "spacetime.png").stat().st_size > 1000
     assert (out / "trajectories.csv").is_file()
+    hits = pd.read_csv(out / "collisions.csv")  # the pairs behind the counts
+    ours = hits[hits.source == "ours"]
+    assert len(ours) == 1 and {ours.a.iloc[0], ours.b.iloc[0]} == {"v1", "v2"}
+    assert set(hits.source) <= {"ours", "sumo"} and ours.time.iloc[0] > 0
+    assert set(ours.a_controller) == {"braid:C1"}
 
 
 @pytest.mark.slow

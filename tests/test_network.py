@@ -137,6 +137,7 @@ def test_a_corridor_runs_with_measures_per_junction(tmp_path, condition):
     assert (crossings.cleared > crossings.reached).all()
     assert set(pd.read_csv(out / "junctions.csv").junction) == {"A0", "B0"}
     assert len(pd.read_csv(out / "unfinished.csv")) == m["trips_not_completed"]
+    assert pd.read_csv(out / "collisions.csv").empty  # written with its header
     assert (out / "map.png").stat().st_size > 10_000
     if condition == "C8":
         decisions = pd.read_csv(out / "decisions.csv")

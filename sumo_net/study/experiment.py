@@ -410,7 +410,7 @@ def _run(
         out.trajectories = res.load_trajectories()
     if keep_result:
         out.result, out.junction, out.drivers = res, j, labels
-        out.tables = _tables(tripinfo, conflicts, labels, stats)
+        out.tables = _tables(res, tripinfo, conflicts, labels, stats)
         _keep_trajectory_file(res)  # keep the streamed table past the work dir
 
 
@@ -469,7 +469,7 @@ def _run_network(
         out.trajectories = res.load_trajectories()
     if keep_result:
         out.result, out.junction, out.drivers = res, n, factory.labels
-        out.tables = _tables(tripinfo, conflicts, factory.labels, stats)
+        out.tables = _tables(res, tripinfo, conflicts, factory.labels, stats)
         out.tables["junctions"] = junction_table(per)
         out.tables["crossings"] = res.network.crossing_table()
         out.tables["unfinished"] = unfinished_table(res, factory.labels)
@@ -607,11 +607,15 @@ def _row_of(exp: Experiment, res: RunResult, j: Junction | Network, cols: dict) 
     return row
 
 
-def _tables(tripinfo: pd.DataFrame, conflicts, labels: dict, stats: list[dict]) -> dict:
-    """The per-vehicle tables ``run`` writes: tripinfo and SSM conflicts with the
-    controller that drove each vehicle, and every braid decision."""
+def _tables(
+    res: RunResult, tripinfo: pd.DataFrame, conflicts, labels: dict, stats: list[dict]
+) -> dict:
+    """The per-vehicle tables ``run`` writes: tripinfo, SSM conflicts and
+    collisions with the controller that drove each vehicle, and every braid
+    decision."""
     tables = {
         "tripinfo": tripinfo.assign(controller=tripinfo.id.map(labels).fillna("sumo:driver")),
+        "collisions": collision_table(res, labels),
     }
     decisions = decision_table(stats)
     if len(decisions):
@@ -622,6 +626,24 @@ def _tables(tripinfo: pd.DataFrame, conflicts, labels: dict, stats: list[dict]) 
             foe_controller=conflicts.foe.map(labels).fillna("sumo:driver"),
         )
     return tables
+
+
+def collision_table(res: RunResult, labels: dict) -> pd.DataFrame:
+    """Every collision of a run, one row per pair at its onset: ``source``
+    ("ours": the footprint test; "sumo": SUMO's own report), ``a``, ``b``,
+    ``time`` (s), ``x``, ``y`` (m), ``kind`` and the controller of each car
+    (written beside the counts so that a collision can be looked up in the
+    trajectories without running again)."""
+    rows = [
+        {"source": source, **c.__dict__}
+        for source, found in (("ours", res.collisions), ("sumo", res.sumo_collisions))
+        for c in found
+    ]
+    df = pd.DataFrame(rows, columns=["source", "a", "b", "time", "x", "y", "kind"])
+    return df.assign(
+        a_controller=df.a.map(labels).fillna("sumo:driver"),
+        b_controller=df.b.map(labels).fillna("sumo:driver"),
+    )
 
 
 def _label(cond: Condition, driver) -> str:
