@@ -223,8 +223,7 @@ class _PassOrderFilter:
         ``d_me``: m before their bands): the one of the two that can no longer
         stop before its band at ``commit_decel`` goes first (with
         ``box_standing`` the ego's own commitment does not count against a car
-        j standing in the box);
-        otherwise (both or neither) the order."""
+        j standing in the box); otherwise (both or neither) the order."""
         v_j = float(obs.speed[j])
         j_committed = self._committed(v_j, d_j)
         # the ego's own commitment does not count against a car standing in the
@@ -259,18 +258,17 @@ class _PassOrderFilter:
         entry no sooner than j has cleared."""
         v_j = float(obs.speed[j])
         s_me = float(obs.s[obs.ego])
+        d_entry = obs.movements[obs.own_movement].entry_s - s_me
         if v_j < STOPPED or (self.box_clear and not in_box and obs.zone[j] >= EXECUTION):
-            mine = obs.movements[obs.own_movement]
-            stop = (s_me + d_me if in_box else mine.entry_s) - STOP_MARGIN
-            return math.sqrt(2.0 * self.brake * max(stop - s_me, 0.0))
+            stop = (d_me if in_box else d_entry) - STOP_MARGIN
+            return math.sqrt(2.0 * self.brake * max(stop, 0.0))
         if d_me <= STOP_MARGIN:
             return 0.0
         # before the box with enter_clear the ego waits before the entry, not
         # before its band
         d_stop = d_me
         if self.enter_clear and not in_box:
-            mine = obs.movements[obs.own_movement]
-            d_stop = min(d_me, mine.entry_s - s_me)
+            d_stop = min(d_me, d_entry)
             if d_stop <= STOP_MARGIN:
                 return 0.0
         t_clear = (d_clear + self.length) / v_j

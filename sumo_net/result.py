@@ -143,9 +143,15 @@ class RunResult:
         return self.movement_of[vid]
 
     def collisions_frame(self) -> pd.DataFrame:
-        return pd.DataFrame(
-            [c.__dict__ for c in self.collisions], columns=["a", "b", "time", "x", "y", "kind"]
-        )
+        """Every collision, one row per pair at its onset: ``source`` ("ours":
+        the footprint test; "sumo": SUMO's own report), ``a``, ``b``, ``time``
+        (s), ``x``, ``y`` (m), ``kind``."""
+        rows = [
+            {"source": source, **c.__dict__}
+            for source, found in (("ours", self.collisions), ("sumo", self.sumo_collisions))
+            for c in found
+        ]
+        return pd.DataFrame(rows, columns=["source", "a", "b", "time", "x", "y", "kind"])
 
     def summary(self) -> dict:
         return {

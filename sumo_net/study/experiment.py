@@ -613,37 +613,24 @@ def _tables(
     """The per-vehicle tables ``run`` writes: tripinfo, SSM conflicts and
     collisions with the controller that drove each vehicle, and every braid
     decision."""
+    def controller(ids: pd.Series) -> pd.Series:
+        return ids.map(labels).fillna("sumo:driver")
+
+    # collisions beside the counts, so that one can be looked up in the
+    # trajectories without running again
+    hits = res.collisions_frame()
     tables = {
-        "tripinfo": tripinfo.assign(controller=tripinfo.id.map(labels).fillna("sumo:driver")),
-        "collisions": collision_table(res, labels),
+        "tripinfo": tripinfo.assign(controller=controller(tripinfo.id)),
+        "collisions": hits.assign(a_controller=controller(hits.a), b_controller=controller(hits.b)),
     }
     decisions = decision_table(stats)
     if len(decisions):
         tables["decisions"] = decisions
     if conflicts is not None:
         tables["ssm"] = conflicts.assign(
-            ego_controller=conflicts.ego.map(labels).fillna("sumo:driver"),
-            foe_controller=conflicts.foe.map(labels).fillna("sumo:driver"),
+            ego_controller=controller(conflicts.ego), foe_controller=controller(conflicts.foe)
         )
     return tables
-
-
-def collision_table(res: RunResult, labels: dict) -> pd.DataFrame:
-    """Every collision of a run, one row per pair at its onset: ``source``
-    ("ours": the footprint test; "sumo": SUMO's own report), ``a``, ``b``,
-    ``time`` (s), ``x``, ``y`` (m), ``kind`` and the controller of each car
-    (written beside the counts so that a collision can be looked up in the
-    trajectories without running again)."""
-    rows = [
-        {"source": source, **c.__dict__}
-        for source, found in (("ours", res.collisions), ("sumo", res.sumo_collisions))
-        for c in found
-    ]
-    df = pd.DataFrame(rows, columns=["source", "a", "b", "time", "x", "y", "kind"])
-    return df.assign(
-        a_controller=df.a.map(labels).fillna("sumo:driver"),
-        b_controller=df.b.map(labels).fillna("sumo:driver"),
-    )
 
 
 def _label(cond: Condition, driver) -> str:
