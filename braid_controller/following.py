@@ -26,12 +26,20 @@ ON_PATH = 1.8
 BODY_POINTS = np.array([0.0, 0.5, 1.0])
 
 
-def follow_speed(obs: Observation, length: float, horizon: float = 60.0) -> float:
+def follow_speed(
+    obs: Observation, length: float, horizon: float = 60.0, *, step_ahead: bool = False
+) -> float:
     """The highest speed (m/s) from which the ego can still stop behind the
     nearest part of another car's body ahead of it on its own path, if that car
     braked at the same rate: gap g from the ego's front to that point, the car's
     speed along the path v_l, ``sqrt(v_l^2 + 2 b (g - margin - v_l dt))`` (inf
-    when nothing is ahead within ``horizon`` m). Everything comes from the
+    when nothing is ahead within ``horizon`` m). With ``step_ahead`` the ego
+    drives one step at the speed v it is given before it brakes (Krauss's safe
+    speed with a reaction time of one step, ``-b dt + sqrt(b^2 dt^2 + v_l^2 +
+    2 b (g - margin))``): the form that stays safe when a car's braking is
+    bounded (:class:`~braid_controller.dynamics.Dynamics`), where the first
+    form, which counts the step at the leader's speed, lets a faster car close
+    in further than it can then brake for. Everything comes from the
     observation: front, middle and rear of every car (from its heading and the
     vehicle ``length``) projected on the ego's own path.
 
@@ -60,8 +68,22 @@ def follow_speed(obs: Observation, length: float, horizon: float = 60.0) -> floa
     gap = float(s[j, k]) - s_me
     along = math.cos(float(h[j]) - float(path.heading_at(s[j, k])))
     vl = max(float(obs.speed[j]) * along, 0.0)
-    room = gap - FOLLOW_GAP - vl * obs.step_length
-    return math.sqrt(max(vl * vl + 2.0 * FOLLOW_DECEL * room, 0.0)) if room > 0 else 0.0
+    if step_ahead:
+        return safe_speed(gap - FOLLOW_GAP, vl, obs.step_length)
+    b, dt = FOLLOW_DECEL, obs.step_length
+    room = gap - FOLLOW_GAP - vl * dt
+    return math.sqrt(max(vl * vl + 2.0 * b * room, 0.0)) if room > 0 else 0.0
+
+
+def safe_speed(room: float, v_lead: float, dt: float) -> float:
+    """Krauss's safe speed (m/s) with a reaction time of one step ``dt`` (s):
+    the highest v from which driving ``dt`` at v and then braking at
+    FOLLOW_DECEL stops within ``room`` m plus the leader's stopping distance
+    from ``v_lead`` m/s at the same rate (0 when there is no room)."""
+    if room <= 0:
+        return 0.0
+    b = FOLLOW_DECEL
+    return -b * dt + math.sqrt(b * b * dt * dt + v_lead * v_lead + 2.0 * b * room)
 
 
 def _bodies_on(obs: Observation, path, length: float) -> tuple[np.ndarray, np.ndarray]:
@@ -97,19 +119,38 @@ def _beyond_the_end(path, body: np.ndarray, s: np.ndarray, near: np.ndarray) -> 
 @dataclass(frozen=True)
 class FollowCap:
     """Never command more than :func:`follow_speed` behind the car ahead on the
-    own path (stopping distance at FOLLOW_DECEL with FOLLOW_GAP of margin). No
-    parameters; stateless."""
+    own path (stopping distance at FOLLOW_DECEL with FOLLOW_GAP of margin);
+    stateless.
+
+    follow_bounded: plan for a car whose braking is bounded
+        (:class:`~braid_controller.dynamics.Dynamics`, C10): the safe speed
+        counts the step the ego drives at the commanded speed before it brakes
+        (:func:`follow_speed`'s ``step_ahead``), and it also keeps the car
+        able to stop behind the car ahead on its route that its own sensor reads
+        (``Observation.ahead``): on a network that car can be past a bend
+        beyond the junction's exit, where the bodies projected on the path do
+        not reach (C10 on the town: a car crossed a box at 13.9 m/s towards a
+        queue 15 m past a bend, which it saw only when it could no longer stop).
+    """
+
+    follow_bounded: bool = False
 
     def build(self, config: BraidConfig) -> _FollowCapFilter:
-        return _FollowCapFilter(config.vehicle_length)
+        return _FollowCapFilter(config.vehicle_length, self.follow_bounded)
 
 
 class _FollowCapFilter:
-    def __init__(self, length: float) -> None:
+    def __init__(self, length: float, bounded: bool) -> None:
         self.length = length
+        self.bounded = bounded
+        #: the runtime reads the car ahead on the route for this filter
+        self.senses_leader = bounded
 
     def __call__(self, obs: Observation, u: float, last: Decision | None) -> float:
+        if self.bounded and obs.ahead is not None:
+            gap, v_lead = obs.ahead
+            u = min(u, safe_speed(gap - FOLLOW_GAP, v_lead, obs.step_length))
         if obs.n < 2:
             return u
-        v = follow_speed(obs, self.length)
+        v = follow_speed(obs, self.length, step_ahead=self.bounded)
         return u if v >= u else v

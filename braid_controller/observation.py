@@ -69,6 +69,11 @@ class Observation:
     ego: int
     own_movement: int
     true_movement: np.ndarray | None = None
+    #: the car ahead on the ego's route as its own sensor reads it, for a
+    #: controller that declares ``senses_leader``: (gap m from the ego's front
+    #: bumper to that car's rear, its speed m/s); None: not read, or nothing
+    #: heading the same way within the sensor's range
+    ahead: tuple[float, float] | None = None
 
     @property
     def time(self) -> float:
@@ -139,7 +144,9 @@ class Controller(Protocol):
 
     ``decide`` returns the commanded speed (m/s, finite, >= 0); ``name`` says what
     drove the vehicle (recorded with the run); ``sees_true_paths`` asks for the
-    others' true movements in the observation (conditions C3, C5).
+    others' true movements in the observation (conditions C3, C5); an optional
+    ``senses_leader`` (read with a default of False) asks for
+    :attr:`Observation.ahead`, the car ahead on its route.
     """
 
     name: str

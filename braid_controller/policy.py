@@ -81,6 +81,8 @@ class BraidController:
         self._v_seen: dict[str, float] = {}
         self._clock = self.recipe.schedule.clock()
         self._filters = [f.build(self.config) for f in self.recipe.filters]
+        #: the runtime reads the car ahead on the route (Observation.ahead) for it
+        self.senses_leader = any(getattr(f, "senses_leader", False) for f in self._filters)
         self._ego_id = ""
 
     @property

@@ -33,6 +33,7 @@ from typing import Any
 from .box_order import BoxOrder
 from .budget import Budget
 from .config import BraidConfig
+from .dynamics import Dynamics
 from .following import FollowCap
 from .modelling import Modelling
 from .objective import PAPER_OBJECTIVE, CollisionRisk, Term
@@ -53,6 +54,7 @@ PART_TYPES: tuple[type, ...] = (
     BoxOrder,
     PassOrder,
     FollowCap,
+    Dynamics,
 )
 #: BraidConfig fields that define the paper's conditions (set by the recipe, never by a user).
 DEFINITIONAL = ("clustering", "true_paths")
@@ -261,6 +263,15 @@ BRAID_CONDITIONS["C9"] = replace(
     # among 0.5, 0.75 and 0.85 (T2 19.6 / 18.9 / 18.6 s; SUMO-priority 18.6)
     method=(("v_low_ratio", 0.85),),
     filters=(PassOrder(), FollowCap()),
+)
+# C10: C9 with the speed changes a car can make (issue 19: EXPERIMENTS.md, "C10"):
+# C9's instant stops from 8.5-9.4 m/s were rear-ended on the town network
+BRAID_CONDITIONS["C10"] = replace(
+    BRAID_CONDITIONS["C9"],
+    description="braid inference for real traffic: C9 with bounded speed changes (at most "
+    "2.6 m/s^2 up and 9 m/s^2 down per step, where C1-C9 change speed at once) and a "
+    "following cap that plans its stop one step ahead, behind the car ahead on its route too",
+    filters=(PassOrder(), FollowCap(follow_bounded=True), Dynamics()),
 )
 CONDITIONS = tuple(BRAID_CONDITIONS)
 #: The condition a scenario or a tool uses when none is named: the paper's full method.

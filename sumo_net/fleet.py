@@ -57,10 +57,18 @@ class LiveVehicle:
         return self.movement.entry_s if self.movement else math.inf
 
 
+#: How far (m) a car's sensor looks for the car ahead on its route (SUMO may
+#: return one further away).
+LEADER_RANGE = 60.0
+#: A car ahead heading more than this (rad) away from the ego is not followed.
+ALONG = math.pi / 4
+
+
 class Driven(NamedTuple):
     """A vehicle whose speed its controller decides: roster index ``k``, the
     command limit (m/s), whether it sees the others' true paths and its
-    movement's index (-1: none). A tuple, unpacked once per decision."""
+    movement's index (-1: none), and whether it reads the car ahead on its route
+    (``Observation.ahead``). A tuple, unpacked once per decision."""
 
     k: int
     vehicle: LiveVehicle
@@ -68,6 +76,7 @@ class Driven(NamedTuple):
     limit: float
     sees_true_paths: bool
     movement_index: int
+    senses_leader: bool = False
 
 
 class Roster:
@@ -78,6 +87,7 @@ class Roster:
     def __init__(self, vehicles: list[LiveVehicle]) -> None:
         self.vehicles = vehicles
         self.ids = tuple(x.id for x in vehicles)
+        self.index = {vid: k for k, vid in enumerate(self.ids)}
         self.n = len(vehicles)
         self.entry = np.array([x.entry_s for x in vehicles])
         self.movements = [x.movement for x in vehicles]
@@ -104,6 +114,7 @@ class Roster:
                 min(MAX_COMMAND, x.vtype.max_speed),
                 bool(x.controller.sees_true_paths),
                 x.movement.index if x.movement else -1,
+                bool(getattr(x.controller, "senses_leader", False)),
             )
             for k, x in enumerate(vehicles)
             if x.controller is not None and not isinstance(x.controller, SumoNative)
@@ -113,6 +124,29 @@ class Roster:
             for k, x in enumerate(vehicles)
             if x.controller is None or isinstance(x.controller, SumoNative)
         ]
+
+    def ahead(
+        self, ses: SumoSession, k: int, heading: np.ndarray, speed: np.ndarray
+    ) -> tuple[float, float] | None:
+        """What vehicle ``k``'s sensor reads of the car ahead on its route
+        (SUMO's leader along the lanes the route takes, within
+        :data:`LEADER_RANGE` m): (gap m from its front bumper to that car's
+        rear, that car's speed m/s), or None. A car heading more than
+        :data:`ALONG` rad away from it is no leader to follow (SUMO also names
+        foes inside a junction as leaders; the order of passage handles them).
+        ``heading`` (rad) and ``speed`` (m/s) are the step's, by roster index."""
+        x = self.vehicles[k]
+        lead = ses.leader(x.id, LEADER_RANGE)
+        if lead is None:
+            return None
+        j = self.index.get(lead[0])
+        if j is None:
+            return None
+        turn = (float(heading[j]) - float(heading[k]) + math.pi) % (2.0 * math.pi) - math.pi
+        if abs(turn) > ALONG:
+            return None
+        # SUMO's gap is to the leader's rear less the follower's minGap
+        return lead[1] + x.vtype.min_gap, float(speed[j])
 
     def revealed(self, executing: np.ndarray) -> np.ndarray:
         """Movement index of every vehicle in the execution zone, -1 elsewhere

@@ -382,6 +382,7 @@ class _NetworkLoop(StepLoop):
                 ego=local,
                 own_movement=m.index,
                 true_movement=true_mv if d.sees_true_paths else None,
+                ahead=roster.ahead(ses, k, st.heading, st.speed) if d.senses_leader else None,
             )
             c0 = clock()
             u = d.controller.decide(obs)

@@ -277,12 +277,13 @@ class _Loop(StepLoop):
         t = scene.time
         spent = 0.0
         clock = time.perf_counter
-        for k, x, controller, limit, sees_true_paths, movement_index in roster.driven:
+        for k, x, controller, limit, sees_true_paths, movement_index, leader in roster.driven:
             obs = Observation(
                 scene=scene,
                 ego=k,
                 own_movement=movement_index,
                 true_movement=true_mv if sees_true_paths else None,
+                ahead=roster.ahead(ses, k, scene.heading, scene.speed) if leader else None,
             )
             c0 = clock()
             u = controller.decide(obs)

@@ -436,6 +436,13 @@ class SumoSession:
             v.setSpeed(vid, -1.0)  # -1: SUMO's own speed again
             v.setLaneChangeMode(vid, SUMO_LANE_CHANGE_MODE)
 
+    def leader(self, vid: str, dist: float) -> tuple[str, float] | None:
+        """SUMO's leader of ``vid`` on the lanes its route takes, looking at
+        least ``dist`` m ahead: (its id, gap m from vid's front bumper to its
+        rear less vid's minGap), or None."""
+        lead = self._api.vehicle.getLeader(vid, dist)
+        return (lead[0], float(lead[1])) if lead and lead[0] else None
+
     def set_speed(self, vid: str, speed: float) -> None:
         """Command a speed (m/s); SUMO keeps it until it is changed."""
         self._api.vehicle.setSpeed(vid, speed)

@@ -26,7 +26,7 @@ def test_conditions_set_what_defines_them():
     assert cfg["C5"].true_paths and not cfg["C5"].clustering
     assert cfg["C3"].true_paths and cfg["C3"].clustering
     with pytest.raises(ValueError, match="unknown condition"):
-        recipe("C10")
+        recipe("C99")
     with pytest.raises(ValueError, match="entropy"):
         BraidConfig(entropy="weird")
     p = draw_p_high(7, 2)

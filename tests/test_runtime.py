@@ -204,3 +204,38 @@ def test_sumo_driven_traffic_from_a_route_file(paper_junction, tmp_path):
     ctl = r.trajectories[r.trajectories.vehicle == "ctl0"]
     assert np.allclose(ctl.speed.iloc[2:], 6.0)  # its controller drives it
     assert (r.trajectories[r.trajectories.vehicle == "bg0"].s.notna()).all()
+
+
+def test_a_controller_that_senses_its_leader_reads_the_car_ahead_on_its_route(paper_junction):
+    """``senses_leader``: the observation carries the gap (front bumper to the
+    leader's rear, m) and the speed of the car ahead on the route; others get
+    None."""
+    seen = []
+
+    class Follower:
+        name = "follower"
+        sees_true_paths = False
+        senses_leader = True
+
+        def decide(self, obs):
+            seen.append((obs.time, obs.ahead, float(obs.s[obs.ego]), float(obs.s[1 - obs.ego])))
+            return 5.0
+
+    blind = []
+
+    class Blind(ConstantSpeed):
+        def decide(self, obs):
+            blind.append(obs.ahead)
+            return super().decide(obs)
+
+    specs = [
+        VehicleSpec("lead", ("S2C", "C2N"), Blind(4.0), 4.0),
+        VehicleSpec("f", ("S2C", "C2N"), Follower(), 5.0, depart=2.0),
+    ]
+    run(paper_junction, specs, RunConfig(time_limit=6.0))
+    assert seen and all(b is None for b in blind)
+    t, ahead, s_f, s_lead = seen[-1]
+    assert ahead is not None
+    gap, v = ahead
+    assert v == pytest.approx(4.0)
+    assert gap == pytest.approx(s_lead - s_f - 4.7, abs=0.05)  # the paper's 4.7 m car
