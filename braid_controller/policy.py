@@ -22,6 +22,8 @@ from collections.abc import Mapping
 from dataclasses import asdict
 from typing import Any
 
+import numpy as np
+
 from .config import BraidConfig
 from .decision import Decision, DecisionStats
 from .inference import Inference, infer
@@ -96,17 +98,22 @@ class BraidController:
         cols = (self._log_t, self._log_ms, self._log_k, self._log_r)
         return [(*row, bool(x)) for *row, x in zip(*cols, self._log_x, strict=True)]
 
-    def stats(self) -> dict[str, float | int]:
+    def stats(self) -> dict[str, Any]:
         """Plain-data statistics of this controller's run: the decision counts of
-        :class:`DecisionStats`, its ``p_high``, and per decision its wall time and
-        its ``decision_log`` row (see :attr:`decision_log`)."""
+        :class:`DecisionStats`, its ``p_high``, and per decision its wall time
+        (``decision_time_ms``) and the columns of :attr:`decision_log` as numpy
+        arrays (``decision_columns``: time s, wall ms, vehicles modelled,
+        rollouts, exact): an hour's ~170,000 decisions as tuples were ~30 MB of
+        the end-of-run peak, as arrays ~6 MB."""
+        cols = (self._log_t, self._log_ms, self._log_k, self._log_r, self._log_x)
+        columns = tuple(np.frombuffer(c, dtype=c.typecode).copy() for c in cols)
         return {
             **asdict(self.counts),
             "held": self._clock.held,
             "p_high": self.p_high,
             "vehicle": self._ego_id,
-            "decision_time_ms": self.decision_times_ms,
-            "decision_log": self.decision_log,
+            "decision_time_ms": columns[1],
+            "decision_columns": (*columns[:4], columns[4].astype(bool)),
         }
 
     def finish(self) -> None:

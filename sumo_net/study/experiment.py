@@ -246,8 +246,8 @@ def controller_columns(stats: list[dict]) -> tuple[dict, list[float]]:
     modelled = sum(int(s.get("modelled_sum", 0)) for s in stats)
     cols["vehicles_modelled_mean"] = modelled / cols["decisions"] if cols["decisions"] else math.nan
     cols["vehicles_modelled_max"] = max((int(s.get("modelled_max", 0)) for s in stats), default=0)
-    times = [t for s in stats for t in s.get("decision_time_ms", ())]
-    return cols, times
+    times = [np.asarray(s["decision_time_ms"], float) for s in stats if "decision_time_ms" in s]
+    return cols, np.concatenate(times) if times else np.empty(0)
 
 
 #: Columns of the per-decision table (``decisions.csv`` of ``run``).
@@ -260,8 +260,15 @@ def decision_table(stats: list[dict]) -> pd.DataFrame:
     included), the rollouts it built (when approximated: the core's rollouts
     plus the pair factors' option pairs) and whether every option combination
     was enumerated."""
-    rows = [(s.get("vehicle", ""), *entry) for s in stats for entry in s.get("decision_log", ())]
-    table = pd.DataFrame(rows, columns=DECISION_COLUMNS)
+    # column arrays joined, not a tuple per decision (an hour has ~170,000)
+    logs = [(s.get("vehicle", ""), s["decision_columns"]) for s in stats if "decision_columns" in s]
+    if not logs:
+        return pd.DataFrame({c: [] for c in DECISION_COLUMNS})
+    ids = np.array([v for v, _ in logs], dtype=object)
+    data = {"vehicle": np.repeat(ids, [len(c[0]) for _, c in logs])}
+    for k, name in enumerate(DECISION_COLUMNS[1:]):
+        data[name] = np.concatenate([c[k] for _, c in logs])
+    table = pd.DataFrame(data)
     return table.sort_values(["time", "vehicle"], kind="stable", ignore_index=True)
 
 

@@ -263,7 +263,7 @@ def decision_measures(rec: RunRecord) -> dict:
     out: dict = {}
     sim = rec.result.end_time
     out["decisions_per_s"] = rec.decisions / sim if sim > 0 else math.nan
-    dt = np.asarray(list(rec.decision_times_ms), dtype=float)
+    dt = np.asarray(rec.decision_times_ms, dtype=float)
     for q, name in ((50, "p50"), (99, "p99")):
         out[f"decision_time_ms.{name}"] = float(np.percentile(dt, q)) if len(dt) else math.nan
     out["decision_time_ms.max"] = float(dt.max()) if len(dt) else math.nan
