@@ -221,7 +221,7 @@ BRAID_CONDITIONS["C7"] = replace(
 # order (issue 19: EXPERIMENTS.md, "C8").
 BRAID_CONDITIONS["C8"] = replace(
     BRAID_CONDITIONS["C7"],
-    description="braid inference for real traffic, the recommended condition: C7's decision, "
+    description="braid inference for real traffic: C7's decision, "
     "and instead of a stop "
     "line an order of passage every car derives from what it observes (in the box "
     "first, then one car per approach lane in turn, the soonest at the entry first); a "
@@ -242,7 +242,7 @@ BRAID_CONDITIONS["C8"] = replace(
     filters=(PassOrder(enter_clear=False, box_standing=False), FollowCap()),
 )
 # C9: C8 deciding less and yielding less early (issues 18 and 19: EXPERIMENTS.md,
-# "C9"); not recommended yet: it collided on the town network, where C8 did not.
+# "C9"); it collided on the town network, where C8 did not (C10 fixes that).
 BRAID_CONDITIONS["C9"] = replace(
     BRAID_CONDITIONS["C8"],
     description="braid inference for real traffic, faster than C8: C8 holding its command "
@@ -265,10 +265,12 @@ BRAID_CONDITIONS["C9"] = replace(
     filters=(PassOrder(), FollowCap()),
 )
 # C10: C9 with the speed changes a car can make (issue 19: EXPERIMENTS.md, "C10"):
-# C9's instant stops from 8.5-9.4 m/s were rear-ended on the town network
+# C9's instant stops from 8.5-9.4 m/s were rear-ended on the town network; C10 has
+# no collision anywhere it was measured, the town included
 BRAID_CONDITIONS["C10"] = replace(
     BRAID_CONDITIONS["C9"],
-    description="braid inference for real traffic: C9 with bounded speed changes (at most "
+    description="braid inference for real traffic, the recommended condition: C9 with "
+    "bounded speed changes (at most "
     "2.6 m/s^2 up and 9 m/s^2 down per step, where C1-C9 change speed at once) and a "
     "following cap that plans its stop one step ahead, behind the car ahead on its route too",
     filters=(PassOrder(), FollowCap(follow_bounded=True), Dynamics()),
