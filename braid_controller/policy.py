@@ -8,7 +8,8 @@ option within the cost bound (:mod:`~braid_controller.budget`,
 :mod:`~braid_controller.inference`), adds the objective's terms
 (:mod:`~braid_controller.objective`) and picks the cheaper option (ties to
 v_high); then the recipe's command filters apply in order
-(:mod:`~braid_controller.stop_line`, :mod:`~braid_controller.following`).
+(:mod:`~braid_controller.stop_line`, :mod:`~braid_controller.pass_order`,
+:mod:`~braid_controller.following`, :mod:`~braid_controller.dynamics`).
 """
 
 from __future__ import annotations

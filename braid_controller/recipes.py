@@ -10,7 +10,8 @@ A decision is a short pipeline (docs/design.md, "The decision as a pipeline"):
    the cost bound (:mod:`braid_controller.inference` forms it);
 4. the objective's terms (:mod:`braid_controller.objective`), added;
 5. command filters, applied in order (:mod:`braid_controller.stop_line`,
-   :mod:`braid_controller.following`).
+   :mod:`braid_controller.pass_order`, :mod:`braid_controller.following`,
+   :mod:`braid_controller.dynamics`).
 
 A :class:`Recipe` names the parts and their parameters, plus what defines the
 paper's conditions in :class:`~braid_controller.config.BraidConfig` (``w``,
@@ -272,8 +273,13 @@ BRAID_CONDITIONS["C10"] = replace(
     description="braid inference for real traffic, the recommended condition: C9 with "
     "bounded speed changes (at most "
     "2.6 m/s^2 up and 9 m/s^2 down per step, where C1-C9 change speed at once) and a "
-    "following cap that plans its stop one step ahead, behind the car ahead on its route too",
-    filters=(PassOrder(), FollowCap(follow_bounded=True), Dynamics()),
+    "following cap that plans its stop one step ahead, behind the car ahead on its route too; "
+    "a car times its entry behind one in the box instead of waiting at the entry",
+    # box_clear off: with enter_clear a car already times its entry after an earlier
+    # car in the box has cleared (and stops before the entry if that car stands);
+    # waiting at the entry as well made a car that speeds up at 2.6 m/s^2 start from
+    # a crawl (T2 19.3 -> 18.7 s, 600 veh/h copy 6.8 -> 4.1 s without it)
+    filters=(PassOrder(box_clear=False), FollowCap(follow_bounded=True), Dynamics()),
 )
 CONDITIONS = tuple(BRAID_CONDITIONS)
 #: The condition a scenario or a tool uses when none is named: the paper's full method.

@@ -117,6 +117,26 @@ def test_a_car_waits_before_the_box_while_an_earlier_one_in_it_has_not_cleared()
     assert g(o, 8.0, None) == pytest.approx((BAND_IN - 52.0) / (t_clear + 0.5))
 
 
+def test_with_enter_clear_alone_a_car_times_its_entry_behind_one_moving_in_the_box():
+    """C10 (box_clear off, enter_clear on): behind an earlier car moving in the
+    box a car times its arrival at the entry for when that car has cleared,
+    instead of keeping able to stop there and starting from a crawl; if that
+    car stands, it stops before the entry all the same."""
+    from braid_controller.recipes import recipe
+
+    (order,) = [p for p in recipe("C10").filters if isinstance(p, PassOrder)]
+    assert not order.box_clear and order.enter_clear
+    g = order.build(BraidConfig())
+    o = scene([52.0, 57.25], [6.0, 6.0], known=[0, 1])
+    t_clear = (BAND_OUT - 57.25 + LEN) / 6.0
+    timed = min((BAND_IN - 52.0) / (t_clear + 0.5), (57.0 - STOP_MARGIN - 52.0) / t_clear)
+    assert g(o, 8.0, None) == pytest.approx(timed)
+    # with box_clear it would keep able to stop at the entry (and then start from a crawl)
+    assert f()(o, 8.0, None) == pytest.approx(math.sqrt(2 * 3.0 * (57.0 - STOP_MARGIN - 52.0)))
+    o = scene([52.0, 57.25], [6.0, 0.0], known=[0, 1])
+    assert g(o, 8.0, None) == pytest.approx(math.sqrt(2 * 3.0 * (57.0 - STOP_MARGIN - 52.0)))
+
+
 def test_a_car_standing_close_to_its_band_is_not_committed():
     # an east path whose box starts at 58 m, its band at 58.25 m; both cars stand
     # 0.1 m before their entries (a tie, the ego "a" first): the other, 0.35 m
