@@ -143,8 +143,11 @@ class _FollowCapFilter:
     def __init__(self, length: float, bounded: bool) -> None:
         self.length = length
         self.bounded = bounded
-        #: the runtime reads the car ahead on the route for this filter
-        self.senses_leader = bounded
+
+    @property
+    def senses_leader(self) -> bool:
+        """Whether the runtime reads the car ahead on the route for this filter."""
+        return self.bounded
 
     def __call__(self, obs: Observation, u: float, last: Decision | None) -> float:
         if self.bounded and obs.ahead is not None:

@@ -88,24 +88,13 @@ class BraidController:
         self.senses_leader = any(getattr(f, "senses_leader", False) for f in self._filters)
         self._ego_id = ""
 
-    @property
-    def decision_times_ms(self) -> list[float]:
-        """Wall time (ms) of every decision made (for the decision-time measures)."""
-        return self._log_ms.tolist()
-
-    @property
-    def decision_log(self) -> list[tuple[float, float, int, int, bool]]:
-        """(time s, wall ms, vehicles modelled, rollouts, exact) of every decision."""
-        cols = (self._log_t, self._log_ms, self._log_k, self._log_r)
-        return [(*row, bool(x)) for *row, x in zip(*cols, self._log_x, strict=True)]
-
     def stats(self) -> dict[str, Any]:
         """Plain-data statistics of this controller's run: the decision counts of
-        :class:`DecisionStats`, its ``p_high``, and per decision its wall time
-        (``decision_time_ms``) and the columns of :attr:`decision_log` as numpy
-        arrays (``decision_columns``: time s, wall ms, vehicles modelled,
-        rollouts, exact): an hour's ~170,000 decisions as tuples were ~30 MB of
-        the end-of-run peak, as arrays ~6 MB."""
+        :class:`DecisionStats`, its ``p_high``, and per decision, as numpy
+        arrays, its wall time (``decision_time_ms``) and the decision log's
+        columns (``decision_columns``: time s, wall ms, vehicles modelled,
+        rollouts, exact; the wall times are the same array): an hour's ~170,000
+        decisions as tuples were ~30 MB of the end-of-run peak, as arrays ~6 MB."""
         cols = (self._log_t, self._log_ms, self._log_k, self._log_r, self._log_x)
         columns = tuple(np.frombuffer(c, dtype=c.typecode).copy() for c in cols)
         return {
