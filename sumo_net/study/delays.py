@@ -30,6 +30,7 @@ Units: s, veh/h, vehicles.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 import pandas as pd
@@ -61,50 +62,64 @@ def trip_delays(result: RunResult, junction: Junction, tripinfo: pd.DataFrame) -
         e = by_id.get(result.movement_of.get(vid, ""))
         return e if e is not None else next((x for x in route if x in approaches), "")
 
+    # columns built as arrays and one frame made of them: pandas' per-call
+    # overhead was most of this in a one-shot run of a handful of trips
     ti = tripinfo
-    arrived = pd.DataFrame(
-        {
-            "vehicle": ti.id.astype(str),
-            "status": "arrived",
-            "due": (ti.depart - ti.departDelay).astype(float),
-            "arrival": ti.arrival.astype(float),
-            "time_loss": ti.timeLoss.astype(float),
-            "wait": ti.departDelay.astype(float),
-        }
-    )
-    arrived["delay"] = arrived.time_loss + arrived.wait
-    rows = [
-        (vid, "in_network", due, math.inf, loss, wait, loss + wait)
-        for vid, (due, loss, wait, _) in result.unfinished.items()
+    depart_delay = ti.departDelay.to_numpy(dtype=float)
+    loss = ti.timeLoss.to_numpy(dtype=float)
+    rest = [
+        (vid, "in_network", due, math.inf, lost, wait, lost + wait)
+        for vid, (due, lost, wait, _) in result.unfinished.items()
     ] + [
         (vid, "waiting", due, math.inf, 0.0, wait, wait)
         for vid, (due, wait, _) in result.waiting.items()
     ]
-    rest = pd.DataFrame(rows, columns=list(arrived.columns))
-    out = pd.concat([arrived, rest], ignore_index=True) if len(rest) else arrived
+    cols = list(zip(*rest, strict=True)) if rest else [()] * 7
+    vehicle = ti.id.astype(str).tolist() + list(cols[0])
     routes = {vid: r[-1] for d in (result.unfinished, result.waiting) for vid, r in d.items()}
-    out.insert(1, "approach", [approach(v, routes.get(v, ())) for v in out.vehicle])
-    return out
+    return pd.DataFrame(
+        {
+            "vehicle": vehicle,
+            "approach": [approach(v, routes.get(v, ())) for v in vehicle],
+            "status": ["arrived"] * len(ti) + list(cols[1]),
+            "due": _joined(ti.depart.to_numpy(dtype=float) - depart_delay, cols[2]),
+            "arrival": _joined(ti.arrival.to_numpy(dtype=float), cols[3]),
+            "time_loss": _joined(loss, cols[4]),
+            "wait": _joined(depart_delay, cols[5]),
+            "delay": _joined(loss + depart_delay, cols[6]),
+        }
+    )
+
+
+def _joined(head: np.ndarray, tail: tuple) -> np.ndarray:
+    """``head`` followed by the floats ``tail``."""
+    return np.concatenate((head, np.asarray(tail, dtype=float)))
 
 
 def backlog_growth(trips: pd.DataFrame, window: Window) -> tuple[float, float]:
     """(growth over the window, mean) of the backlog of ``trips`` (vehicles due
     and not yet arrived), sampled every BACKLOG_STEP s: the least-squares slope
     times the window's length, in vehicles."""
+    return _backlog_growth(
+        trips.due.to_numpy(dtype=float), trips.arrival.to_numpy(dtype=float), window
+    )
+
+
+def _backlog_growth(due: np.ndarray, arrival: np.ndarray, window: Window) -> tuple[float, float]:
     if window.duration <= BACKLOG_STEP:
         return 0.0, 0.0
     t = np.arange(window.start + BACKLOG_STEP / 2, window.end, BACKLOG_STEP)
-    due = np.sort(trips.due.to_numpy(dtype=float))
-    arr = np.sort(trips.arrival.to_numpy(dtype=float))
-    b = np.searchsorted(due, t, side="right") - np.searchsorted(arr, t, side="right")
+    b = np.searchsorted(np.sort(due), t, side="right") - np.searchsorted(
+        np.sort(arrival), t, side="right"
+    )
     slope = np.polyfit(t, b, 1)[0] if len(t) >= 2 else 0.0
     return float(slope * window.duration), float(b.mean())
 
 
-def _in_window(times: pd.Series, window: Window) -> np.ndarray:
-    """A boolean mask of the times in the window (an array, so that an empty
-    selection stays a row selection)."""
-    return np.fromiter((window.holds(t) for t in times), dtype=bool, count=len(times))
+def _in_window(times: np.ndarray, window: Window) -> np.ndarray:
+    """:meth:`Window.holds` of every time at once (NaN and inf: outside)."""
+    lo, hi = window.start, window.end
+    return ((times > lo) | ((times == lo) & (lo == 0.0))) & (times <= hi)
 
 
 def is_saturated(growth: float, mean: float) -> bool:
@@ -113,17 +128,46 @@ def is_saturated(growth: float, mean: float) -> bool:
     return growth > max(SATURATION_VEHICLES, SATURATION_SHARE * mean)
 
 
+class _Trips(NamedTuple):
+    """The columns of a trip table the measures read, as arrays (a one-shot run
+    has a handful of trips, and pandas' per-call overhead was most of the
+    measures' time in the paper's protocol)."""
+
+    due: np.ndarray
+    arrival: np.ndarray
+    delay: np.ndarray
+    status: np.ndarray
+    approach: np.ndarray
+
+    @classmethod
+    def of(cls, trips: pd.DataFrame) -> _Trips:
+        return cls(
+            trips.due.to_numpy(dtype=float),
+            trips.arrival.to_numpy(dtype=float),
+            trips.delay.to_numpy(dtype=float),
+            trips.status.to_numpy(dtype=object),
+            trips.approach.to_numpy(dtype=object),
+        )
+
+    def where(self, mask: np.ndarray) -> _Trips:
+        return _Trips(*(c[mask] for c in self))
+
+
 def delay_measures(trips: pd.DataFrame, window: Window) -> dict:
     """Control delay (mean, p95, LOS) over the vehicles due in the window, how
     many of them had not arrived, the backlog's growth and the saturation flag."""
-    due = trips[_in_window(trips.due, window)]
-    d = due.delay.to_numpy(dtype=float)
-    growth, mean = backlog_growth(trips, window)
+    return _delay_measures(_Trips.of(trips), window)
+
+
+def _delay_measures(trips: _Trips, window: Window) -> dict:
+    due = _in_window(trips.due, window)
+    d = trips.delay[due]
+    growth, mean = _backlog_growth(trips.due, trips.arrival, window)
     saturated = is_saturated(growth, mean)
     mean_delay = float(d.mean()) if len(d) else math.nan
     return {
-        "vehicles_due": len(due),
-        "vehicles_due_unfinished": int((due.status != "arrived").sum()),
+        "vehicles_due": int(due.sum()),
+        "vehicles_due_unfinished": int((trips.status[due] != "arrived").sum()),
         "control_delay_mean_s": mean_delay,
         "control_delay_p95_s": float(np.percentile(d, 95)) if len(d) else math.nan,
         "los_control": "F" if saturated else level_of_service(mean_delay),
@@ -141,13 +185,13 @@ def approach_measures(trips: pd.DataFrame, junction: Junction, window: Window) -
     hours = window.duration / 3600.0 if window.duration else math.nan
     worst, worst_key = "", (-1, -math.inf)
     order = "ABCDEF"
+    every = _Trips.of(trips)
     for e in junction.approach_edges:
-        mine = trips[trips.approach == e]
-        m = delay_measures(mine, window)
-        arrived = _in_window(mine.arrival, window)
+        mine = every.where(every.approach == e)
+        m = _delay_measures(mine, window)
         p = f"approach.{e}."
         out[p + "demand_veh_h"] = m["vehicles_due"] / hours
-        out[p + "throughput_veh_h"] = int(arrived.sum()) / hours
+        out[p + "throughput_veh_h"] = int(_in_window(mine.arrival, window).sum()) / hours
         out[p + "control_delay_mean_s"] = m["control_delay_mean_s"]
         out[p + "los_control"] = m["los_control"]
         out[p + "waiting_end"] = int((mine.status == "waiting").sum())

@@ -111,28 +111,45 @@ def _pairs(df: pd.DataFrame, mask: pd.Series) -> int:
     return len({frozenset((a, b)) for a, b in zip(sub.ego, sub.foe, strict=True)})
 
 
+def _per_vehicle(t: pd.DataFrame, value_of: Mapping[str, float]) -> tuple[np.ndarray, np.ndarray]:
+    """(codes, value): each row's vehicle as an integer code and the value its
+    vehicle has in ``value_of`` (NaN where none); one dictionary lookup per
+    vehicle, not per row."""
+    codes, names = pd.factorize(t.vehicle, sort=False)
+    per = np.array([value_of.get(v, math.nan) for v in names], dtype=float)
+    return codes, per[codes]
+
+
 def queue_max(result: RunResult, junction: Junction, window: Window) -> dict[str, float]:
     """Per approach edge: the most vehicles queued at once (slower than
     :data:`QUEUE_SPEED` before the junction) during the window. Read chunk by
     chunk (a step is never split between chunks)."""
-    out = {e: 0.0 for e in junction.approach_edges}
+    edges = list(junction.approach_edges)
+    out = {e: 0.0 for e in edges}
     by_id = {m.id: m for m in junction.movements}
     entry_of = {v: by_id[m].entry_s for v, m in result.movement_of.items() if m in by_id}
-    edge_of = {v: by_id[m].from_edge for v, m in result.movement_of.items() if m in by_id}
+    edge_no = {e: i for i, e in enumerate(edges)}
+    for m in junction.movements:
+        edge_no.setdefault(m.from_edge, len(edge_no))
+    edge_of = {v: edge_no[by_id[m].from_edge] for v, m in result.movement_of.items() if m in by_id}
+    names = sorted(edge_no, key=edge_no.get)
     for t in result.trajectory_chunks():
         if t.empty:
             continue
-        entry = t.vehicle.map(entry_of)
-        has = entry.notna()
-        t, entry = t[has], entry[has].astype(float)
-        q = (t.speed < QUEUE_SPEED) & (t.s < entry)
-        q &= (t.time > window.start) & (t.time <= window.end)
-        if q.any():
-            edge = t.vehicle[q].map(edge_of)
-            counts = pd.DataFrame({"time": t.time[q], "edge": edge}).groupby(["edge", "time"])
-            counts = counts.size()
-            for e, n in counts.groupby(level=0).max().items():
-                out[e] = max(out.get(e, 0.0), float(n))
+        codes, entry = _per_vehicle(t, entry_of)
+        time = t.time.to_numpy(dtype=float)
+        q = (t.speed.to_numpy(dtype=float) < QUEUE_SPEED) & (t.s.to_numpy(dtype=float) < entry)
+        q &= (time > window.start) & (time <= window.end)
+        if not q.any():
+            continue
+        _, edge = _per_vehicle(t[q], edge_of)
+        _, step = np.unique(time[q], return_inverse=True)
+        width = int(step.max()) + 1
+        counted, n = np.unique(edge.astype(np.int64) * width + step.reshape(-1), return_counts=True)
+        most = np.zeros(len(names))
+        np.maximum.at(most, counted // width, n)
+        for e in np.unique(counted // width):
+            out[names[e]] = max(out.get(names[e], 0.0), float(most[e]))
     return out
 
 
@@ -149,14 +166,18 @@ def junction_exit_times(result: RunResult, junction: Junction) -> dict[str, floa
     for t in result.trajectory_chunks():
         if t.empty:
             continue
-        threshold = t.vehicle.map(past_of)
-        has = threshold.notna()
-        for vid in t.vehicle[has].unique():
+        codes, threshold = _per_vehicle(t, past_of)
+        has = ~np.isnan(threshold)
+        vehicle = t.vehicle.to_numpy()
+        for vid in pd.unique(vehicle[has]):
             out.setdefault(vid, math.nan)
-        hit = t[has & (t.s >= threshold)]
-        for vid, first in hit.groupby("vehicle", sort=False).time.first().items():
+        hit = np.flatnonzero(has & (t.s.to_numpy(dtype=float) >= threshold))
+        _, first = np.unique(codes[hit], return_index=True)
+        time = t.time.to_numpy(dtype=float)
+        for r in hit[np.sort(first)]:
+            vid = vehicle[r]
             if math.isnan(out[vid]):
-                out[vid] = float(first - result.depart_time[vid])
+                out[vid] = float(time[r] - result.depart_time[vid])
     return out
 
 
