@@ -139,8 +139,7 @@ def _braid_of_many_words(gens: np.ndarray, lengths: np.ndarray, n: int) -> np.nd
     """:func:`_braid_of_words` for many words: no per-word Python, no memo (a big
     scene's words rarely repeat across decisions)."""
     coords, overflow = loop_coordinates(gens, lengths, n)
-    _, first, inverse = np.unique(coords, axis=0, return_index=True, return_inverse=True)
-    inverse = inverse.reshape(-1)
+    first, inverse = _groups(coords)
     if overflow.any():
         keys = [
             ("nf", normal_form(tuple(gens[u, : lengths[u]].tolist()), n))
@@ -153,6 +152,20 @@ def _braid_of_many_words(gens: np.ndarray, lengths: np.ndarray, n: int) -> np.nd
     rank = np.empty(len(first), dtype=np.intp)
     rank[np.argsort(first, kind="stable")] = np.arange(len(first))
     return rank[inverse]
+
+
+def _groups(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Equal rows of ``rows`` (W, C): ``first`` (G,) the first row of each
+    group and ``inverse`` (W,) each row's group, groups in the rows' sorted
+    order. What np.unique(axis=0, return_index, return_inverse) gives up to
+    the groups' numbering (the callers number them by first appearance), at a
+    fraction of its cost (it sorts a structured view of the rows)."""
+    srt = np.lexsort(rows.T[::-1])
+    sr = rows[srt]
+    new = np.concatenate(([True], np.any(sr[1:] != sr[:-1], axis=1)))
+    inverse = np.empty(len(rows), dtype=np.intp)
+    inverse[srt] = np.cumsum(new) - 1
+    return srt[new], inverse  # lexsort is stable: a group's first is its least index
 
 
 def entropy(mass: np.ndarray, form: str = "normalized") -> float:

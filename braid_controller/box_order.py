@@ -79,6 +79,10 @@ class Crossings:
                 # the following cap keeps the order, so the band ends at the exit
                 self.enter[a, b] = samples[a][lo]
                 self.leave[a, b] = min(samples[a][hi], pa.exit_s)
+        #: the same as nested lists of floats, for the per-car loops of the
+        #: order of passage (an element of a list costs a tenth of an array's)
+        self.enter_rows: list[list[float]] = self.enter.tolist()
+        self.leave_rows: list[list[float]] = self.leave.tolist()
 
 
 def crossings(paths: Sequence[PathGeometry]) -> Crossings:

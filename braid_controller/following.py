@@ -90,13 +90,20 @@ def _bodies_on(obs: Observation, path, length: float) -> tuple[np.ndarray, np.nd
     """Front, middle and rear of every car (from its position, heading and
     ``length``) projected on ``path``: arc lengths (n, 3) and whether each point
     is on the path (within ON_PATH, or past its end on its last direction)."""
-    h = obs.heading
-    back = np.stack((np.cos(h), np.sin(h)), axis=1)[:, None, :] * (BODY_POINTS * length)[:, None]
-    body = obs.position[:, None, :] - back  # (n, 3, 2)
+    # the body points are the same for every path: once a step
+    body = step_work(obs.scene).memo(("body points", length), lambda: _body_points(obs, length))
     s = path.project(body)  # (n, 3) arc length on the path
     near = np.hypot(*np.moveaxis(body - path.point_at(s), -1, 0)) < ON_PATH
     _beyond_the_end(path, body, s, near)
     return s, near
+
+
+def _body_points(obs: Observation, length: float) -> np.ndarray:
+    """Front, middle and rear (m) of every car from its position and heading:
+    (n, 3, 2)."""
+    h = obs.heading
+    back = np.stack((np.cos(h), np.sin(h)), axis=1)[:, None, :] * (BODY_POINTS * length)[:, None]
+    return obs.position[:, None, :] - back
 
 
 def _beyond_the_end(path, body: np.ndarray, s: np.ndarray, near: np.ndarray) -> None:

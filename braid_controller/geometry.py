@@ -80,14 +80,17 @@ class Polyline:
     def project(self, xy: np.ndarray) -> np.ndarray:
         """Arc length of the closest point of the polyline to each point ``xy``
         (shape (..., 2)), vectorised over points and segments."""
-        p = np.asarray(xy, dtype=float)[..., None, :]  # (..., 1, 2)
-        a = self.points[:-1]
-        rel = p - a
-        t = np.clip(np.sum(rel * self.directions, axis=-1), 0.0, self.segment_length)
-        foot = a + t[..., None] * self.directions
-        d2 = np.sum((p - foot) ** 2, axis=-1)
-        k = np.argmin(d2, axis=-1)
-        return self.cum[k] + np.take_along_axis(t, k[..., None], axis=-1)[..., 0]
+        # x and y apart: a reduction over an axis of two costs more than the sum
+        # it makes (the same arithmetic, so the same bits)
+        p = np.asarray(xy, dtype=float)
+        px, py = p[..., 0, None], p[..., 1, None]  # (..., 1)
+        ax, ay = self.points[:-1, 0], self.points[:-1, 1]
+        dx, dy = self.directions[:, 0], self.directions[:, 1]
+        t = np.minimum(np.maximum((px - ax) * dx + (py - ay) * dy, 0.0), self.segment_length)
+        ex, ey = px - (ax + t * dx), py - (ay + t * dy)
+        k = np.argmin(ex * ex + ey * ey, axis=-1)
+        flat = t.reshape(-1, t.shape[-1])
+        return self.cum[k] + flat[np.arange(len(flat)), k.ravel()].reshape(k.shape)
 
 
 def lateral_axis(heading: float) -> np.ndarray:

@@ -161,15 +161,23 @@ class OrderKeys:
             for place, (_, j) in enumerate(sorted(queue)):
                 self.rank[j] = 1 + place
         self.ids = scene.ids
+        # the scene as lists of floats for the per-car loops of every ego's filter
+        # (an element of a list costs a tenth of an array's; the same values)
+        self.s: list[float] = scene.s.tolist()
+        self.speed: list[float] = scene.speed.tolist()
+        self.in_box: list[bool] = (scene.zone >= EXECUTION).tolist()
+        self.ranks: list[int] = self.rank.tolist()
+        self.times: list[float] = self.time.tolist()
 
     def earlier(self, j: int, k: int) -> bool:
         """Whether car j comes before car k in the order."""
-        if self.rank[j] != self.rank[k]:
-            return bool(self.rank[j] < self.rank[k])
-        tj, tk = self.time[j], self.time[k]
+        rj, rk = self.ranks[j], self.ranks[k]
+        if rj != rk:
+            return rj < rk
+        tj, tk = self.times[j], self.times[k]
         if abs(tj - tk) < TIE:
             return self.ids[j] < self.ids[k]
-        return bool(tj < tk)
+        return tj < tk
 
 
 def order_keys(scene: Scene) -> OrderKeys:
@@ -193,29 +201,31 @@ class _PassOrderFilter:
     def __call__(self, obs: Observation, u: float, last: Decision | None) -> float:
         k = obs.ego
         mine = obs.movements[obs.own_movement]
-        s_me = float(obs.s[k])
+        keys = order_keys(obs.scene)
+        s_me = keys.s[k]
         if not math.isfinite(s_me) or s_me >= mine.exit_s:
             return u
-        keys = order_keys(obs.scene)
         cr = crossings(obs.movements)
         own = mine.index
-        in_box = obs.zone[k] >= EXECUTION
+        enter_mine, enter, leave = cr.enter_rows[own], cr.enter_rows, cr.leave_rows
+        in_box = keys.in_box[k]
         cap = u
         for j in range(obs.n):
-            if j == k or not keys.cands[j] or not math.isfinite(keys.time[j]):
+            if j == k or not keys.cands[j] or not math.isfinite(keys.times[j]):
                 continue
-            s_j = float(obs.s[j])
+            s_j = keys.s[j]
             for m in keys.cands[j]:
-                mine_in = cr.enter[own, m]
+                mine_in = enter_mine[m]
                 if not math.isfinite(mine_in) or s_me >= mine_in:
                     continue  # no crossing, or the ego is in its band: it goes on
-                theirs_in, theirs_out = cr.enter[m, own], cr.leave[m, own]
+                theirs_in, theirs_out = enter[m][own], leave[m][own]
                 if s_j - self.length > theirs_out:
                     continue  # j's rear has left the crossing
                 d_j = theirs_in - s_j
                 if d_j > 0 and not self._after(obs, j, keys, d_j, mine_in - s_me):
                     continue  # the ego goes first
-                cap = min(cap, self._behind(obs, j, mine_in - s_me, theirs_out - s_j, in_box))
+                dist = (mine_in - s_me, theirs_out - s_j)
+                cap = min(cap, self._behind(obs, keys, j, dist, in_box))
         return cap
 
     def _after(self, obs: Observation, j: int, keys: OrderKeys, d_j: float, d_me: float) -> bool:
@@ -224,7 +234,7 @@ class _PassOrderFilter:
         stop before its band at ``commit_decel`` goes first (with
         ``box_standing`` the ego's own commitment does not count against a car
         j standing in the box); otherwise (both or neither) the order."""
-        v_j = float(obs.speed[j])
+        v_j = keys.speed[j]
         j_committed = self._committed(v_j, d_j)
         # the ego's own commitment does not count against a car standing in the
         # box: that car is an obstacle the following cap stops the ego for anyway
@@ -232,8 +242,8 @@ class _PassOrderFilter:
         # in, and the two locked it with their fronts on each other's paths: 900
         # veh/h, hold_near 0); our cars can stop at once, SUMO's committed cars
         # are still yielded to
-        standing_in_box = self.box_standing and v_j < STOPPED and obs.zone[j] >= EXECUTION
-        me_committed = not standing_in_box and self._committed(float(obs.speed[obs.ego]), d_me)
+        standing_in_box = self.box_standing and v_j < STOPPED and keys.in_box[j]
+        me_committed = not standing_in_box and self._committed(keys.speed[obs.ego], d_me)
         if j_committed != me_committed:
             return j_committed
         return keys.earlier(j, obs.ego)
@@ -245,9 +255,11 @@ class _PassOrderFilter:
         b = self.commit_decel
         return math.isfinite(b) and v >= STOPPED and v * v > 2.0 * b * (d - STOP_MARGIN)
 
-    def _behind(self, obs: Observation, j: int, d_me: float, d_clear: float, in_box: bool) -> float:
-        """The ego's highest speed (m/s) to reach its band (``d_me`` m ahead)
-        after car j, ``d_clear`` m from its band's end with its front, has
+    def _behind(
+        self, obs: Observation, keys: OrderKeys, j: int, dist: tuple[float, float], in_box: bool
+    ) -> float:
+        """The ego's highest speed (m/s) to reach its band (``dist[0]`` m ahead)
+        after car j, ``dist[1]`` m from its band's end with its front, has
         cleared it: at j's speed now plus the gap. If j stands (it has not
         started) the ego stops before the box entry (before its band once in
         the box); if j would clear only after PLAN_AHEAD s, the ego keeps the
@@ -256,10 +268,11 @@ class _PassOrderFilter:
         when it will have passed). With ``enter_clear`` (before the box) the
         same holds for the entry instead of the band, and the ego reaches its
         entry no sooner than j has cleared."""
-        v_j = float(obs.speed[j])
-        s_me = float(obs.s[obs.ego])
+        d_me, d_clear = dist
+        v_j = keys.speed[j]
+        s_me = keys.s[obs.ego]
         d_entry = obs.movements[obs.own_movement].entry_s - s_me
-        if v_j < STOPPED or (self.box_clear and not in_box and obs.zone[j] >= EXECUTION):
+        if v_j < STOPPED or (self.box_clear and not in_box and keys.in_box[j]):
             stop = (d_me if in_box else d_entry) - STOP_MARGIN
             return math.sqrt(2.0 * self.brake * max(stop, 0.0))
         if d_me <= STOP_MARGIN:

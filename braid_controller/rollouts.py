@@ -432,10 +432,25 @@ def sample_options(
         if j != ego:
             p = w_rows[j] / w_rows[j].sum()
             others[:, j] = rng.choice(k, size=m, p=p)
-    drawn, count = np.unique(others, axis=0, return_counts=True)
+    drawn, count = _unique_rows(others, sizes)
     option = np.repeat(drawn[None], k_ego, axis=0).reshape(-1, len(sizes))
     option[:, ego] = np.repeat(np.arange(k_ego), len(drawn))
     return option, np.tile(count / m, k_ego)
+
+
+def _unique_rows(rows: np.ndarray, sizes: Sequence[int]) -> tuple[np.ndarray, np.ndarray]:
+    """``np.unique(rows, axis=0, return_counts=True)`` for option rows (column j
+    in 0..sizes[j] - 1): each row as one mixed-radix integer, first column most
+    significant, so that the integers sort as the rows do. np.unique with an
+    axis sorts a structured view of the rows: 3.5 ms on 1,296 rows of eight
+    options, against 0.15 ms for the integers."""
+    if math.prod(sizes) >= 1 << 62:  # the integers would overflow
+        return np.unique(rows, axis=0, return_counts=True)
+    place = np.ones(len(sizes), dtype=np.int64)
+    for j in range(len(sizes) - 2, -1, -1):
+        place[j] = place[j + 1] * sizes[j + 1]
+    _, first, count = np.unique(rows @ place, return_index=True, return_counts=True)
+    return rows[first], count
 
 
 def min_distance(ctr: np.ndarray) -> np.ndarray:
