@@ -39,9 +39,11 @@ passes *behind* the first instead of stopping:
   until it moves; with ``box_clear`` it also waits before the entry while the
   other is in the box, and with ``enter_clear`` it times its arrival at the
   entry, not only at its band, after the other's clearing: it never enters the
-  box while an earlier car on its path has not passed. A yielding car brakes at
-  no more than ``commit_decel``, or it would look committed while it means to
-  stop.
+  box while an earlier car on its path has not passed. With ``until_revealed``
+  an earlier car that only may be on a meeting path (unrevealed, and some of
+  its lane's paths miss the ego's) is not passed behind before it reveals its
+  path: the ego only stays able to stop. A yielding car brakes at no more than
+  ``commit_decel``, or it would look committed while it means to stop.
 
 The braid decision still picks the ego's speed option (the recipe's modelling,
 objective and hold schedule, before the box); this filter only caps it, as the following
@@ -110,6 +112,14 @@ class PassOrder:
         anyway: counted, a car entered over one standing in the box a metre
         short of its band, was stopped a metre in, and the two locked the box,
         900 veh/h per approach with hold_near 0).
+    until_revealed: an earlier car that only *may* be on a path that meets the
+        ego's (its path unrevealed, and not every path from its lane meets the
+        ego's) is not passed behind at once: the ego keeps only able to stop
+        before its band (its entry with ``enter_clear``) until that car reveals
+        its path by entering the box, and passes behind it only if the
+        revealed path meets its own (C11). Without it the ego slowed to pass
+        behind every path the other might take: with every path known, C10's
+        turning protocol T2 took 18.1 s against 18.7 s (EXPERIMENTS.md, "C11").
     """
 
     order_gap: float = 0.5
@@ -117,6 +127,7 @@ class PassOrder:
     box_clear: bool = True
     enter_clear: bool = True
     box_standing: bool = True
+    until_revealed: bool = False
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.order_gap) and self.order_gap >= 0.0):
@@ -192,6 +203,7 @@ class _PassOrderFilter:
         self.box_clear = params.box_clear
         self.enter_clear = params.enter_clear
         self.box_standing = params.box_standing
+        self.until_revealed = params.until_revealed
         # a yielding car brakes no harder than commitment allows, or it would look
         # committed (to others and to itself) while it still means to stop: a
         # SUMO driver then took the crossing it was yielding (mixed traffic, 600 veh/h)
@@ -214,6 +226,7 @@ class _PassOrderFilter:
             if j == k or not keys.cands[j] or not math.isfinite(keys.times[j]):
                 continue
             s_j = keys.s[j]
+            meets = []
             for m in keys.cands[j]:
                 mine_in = enter_mine[m]
                 if not math.isfinite(mine_in) or s_me >= mine_in:
@@ -221,11 +234,15 @@ class _PassOrderFilter:
                 theirs_in, theirs_out = enter[m][own], leave[m][own]
                 if s_j - self.length > theirs_out:
                     continue  # j's rear has left the crossing
+                meets.append((mine_in, theirs_in, theirs_out))
+            # every path j can still take meets the ego's (one, once revealed)
+            certain = len(meets) == len(keys.cands[j])
+            for mine_in, theirs_in, theirs_out in meets:
                 d_j = theirs_in - s_j
                 if d_j > 0 and not self._after(obs, j, keys, d_j, mine_in - s_me):
                     continue  # the ego goes first
                 dist = (mine_in - s_me, theirs_out - s_j)
-                cap = min(cap, self._behind(obs, keys, j, dist, in_box))
+                cap = min(cap, self._behind(obs, keys, j, dist, in_box, certain))
         return cap
 
     def _after(self, obs: Observation, j: int, keys: OrderKeys, d_j: float, d_me: float) -> bool:
@@ -256,7 +273,13 @@ class _PassOrderFilter:
         return math.isfinite(b) and v >= STOPPED and v * v > 2.0 * b * (d - STOP_MARGIN)
 
     def _behind(
-        self, obs: Observation, keys: OrderKeys, j: int, dist: tuple[float, float], in_box: bool
+        self,
+        obs: Observation,
+        keys: OrderKeys,
+        j: int,
+        dist: tuple[float, float],
+        in_box: bool,
+        certain: bool = True,
     ) -> float:
         """The ego's highest speed (m/s) to reach its band (``dist[0]`` m ahead)
         after car j, ``dist[1]`` m from its band's end with its front, has
@@ -267,7 +290,9 @@ class _PassOrderFilter:
         behind once j is nearer (a car far away and slow says little about
         when it will have passed). With ``enter_clear`` (before the box) the
         same holds for the entry instead of the band, and the ego reaches its
-        entry no sooner than j has cleared."""
+        entry no sooner than j has cleared. ``certain``: every path j can still
+        take meets the ego's; if not, with ``until_revealed`` the ego may keep
+        the higher speed from which it can still stop."""
         d_me, d_clear = dist
         v_j = keys.speed[j]
         s_me = keys.s[obs.ego]
@@ -285,9 +310,14 @@ class _PassOrderFilter:
             if d_stop <= STOP_MARGIN:
                 return 0.0
         t_clear = (d_clear + self.length) / v_j
+        stoppable = math.sqrt(2.0 * self.brake * (d_stop - STOP_MARGIN))
         if t_clear > PLAN_AHEAD:
-            return math.sqrt(2.0 * self.brake * (d_stop - STOP_MARGIN))
+            return stoppable
         cap = d_me / (t_clear + self.gap)
         if d_stop < d_me:
             cap = min(cap, (d_stop - STOP_MARGIN) / t_clear)
+        if self.until_revealed and not certain:
+            # j may not meet the ego at all: the higher of passing behind it and
+            # staying able to stop until it reveals its path
+            return max(cap, stoppable)
         return cap

@@ -281,6 +281,19 @@ BRAID_CONDITIONS["C10"] = replace(
     # a crawl (T2 19.3 -> 18.7 s, 600 veh/h copy 6.8 -> 4.1 s without it)
     filters=(PassOrder(box_clear=False), FollowCap(follow_bounded=True), Dynamics()),
 )
+# C11: C10 yielding only to the paths a car is on, once it shows them (issue 19:
+# EXPERIMENTS.md, "C11"): with every path known C10's T2 took 18.1 s, not 18.7
+BRAID_CONDITIONS["C11"] = replace(
+    BRAID_CONDITIONS["C10"],
+    description="braid inference for real traffic: C10 with an order in which a car that "
+    "only may be on a path meeting the ego's (its path not yet shown) is not passed "
+    "behind before it enters the junction: the ego stays able to stop until then",
+    filters=(
+        PassOrder(box_clear=False, until_revealed=True),
+        FollowCap(follow_bounded=True),
+        Dynamics(),
+    ),
+)
 CONDITIONS = tuple(BRAID_CONDITIONS)
 #: The condition a scenario or a tool uses when none is named: the paper's full method.
 DEFAULT_CONDITION = "C2"

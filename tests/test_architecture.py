@@ -58,10 +58,11 @@ def test_conditions_command_lists_every_registered_condition(capsys):
     for ln, c in zip(lines, conditions.REGISTRY.values(), strict=True):
         assert ln.endswith(c.description)
     braid = [c for c in conditions.REGISTRY.values() if c.junction_type is None]
-    assert [c.name for c in braid] == ["C1", "C2", "C3", "C4", "C5", "C6", "C7", "C8", "C9", "C10"]
+    names = ["C1", "C2", "C3", "C4", "C5", "C6", "C7", "C8", "C9", "C10", "C11"]
+    assert [c.name for c in braid] == names
     assert [c.name for c in braid if c.paper] == ["C1", "C2", "C3", "C4", "C5"]
     assert all(c.description.startswith("braid") for c in braid)
-    assert [c.kind for c in braid] == ["braid"] * 10
+    assert [c.kind for c in braid] == ["braid"] * len(names)
     assert {c.kind for c in conditions.REGISTRY.values() if c.junction_type} == {"sumo"}
     assert conditions.paper_braid_names() == ("C1", "C2", "C3", "C4", "C5")
     # exactly one condition is the one recommended for real traffic, not a paper one

@@ -195,3 +195,37 @@ def test_a_car_times_its_entry_to_follow_an_earlier_one_that_has_cleared():
     # within the stop margin of the entry it waits there
     o = scene([56.5, 54.25], [1.0, 6.0], known=[0, 1])
     assert f()(o, 8.0, None) == 0.0
+
+
+def test_until_revealed_a_car_that_may_not_meet_the_ego_is_not_passed_behind_yet():
+    """C11: the other car (earlier, path unrevealed) comes from a lane with two
+    paths, one crossing the ego's and one that never comes near it. With
+    ``until_revealed`` the ego does not slow to pass behind it yet, it only
+    stays able to stop before its entry; once the other shows the crossing
+    path (it entered the box), or when every path of its lane crosses, the ego
+    passes behind it as C10 does."""
+    away = Line(3, (-60, -70), (1, 0), length=120, entry=57, lane="W")  # misses NORTH
+    movements = [NORTH, EAST, NORTH2, away]
+
+    def obs(known):
+        return obs_for(0, [37.0, 47.0], [8.0, 8.0], [NEGOTIATION] * 2, movements, ["S", "W"], known)
+
+    c10 = PassOrder(box_clear=False).build(BraidConfig())
+    c11 = PassOrder(box_clear=False, until_revealed=True).build(BraidConfig())
+    t_clear = (BAND_OUT - 47.0 + LEN) / 8.0
+    behind = min((BAND_IN - 37.0) / (t_clear + 0.5), (57.0 - STOP_MARGIN - 37.0) / t_clear)
+    stoppable = math.sqrt(2 * 3.0 * (57.0 - STOP_MARGIN - 37.0))
+    assert stoppable > behind
+    assert c10(obs([0, -1]), 13.0, None) == pytest.approx(behind)
+    assert c11(obs([0, -1]), 13.0, None) == pytest.approx(stoppable)
+    # revealed on the crossing path: passed behind as before
+    assert c11(obs([0, 1]), 13.0, None) == pytest.approx(behind)
+    # revealed on the other path: nothing to yield to
+    assert c11(obs([0, 3]), 13.0, None) == 13.0
+    # every path of its lane crosses the ego's: passed behind at once, as C10 does
+    crossing = Line(3, (-60, 10), (1, 0), length=120, entry=57, lane="W")  # crosses at s 70
+    both = obs_for(
+        0, [37.0, 47.0], [8.0, 8.0], [NEGOTIATION] * 2, [NORTH, EAST, NORTH2, crossing],
+        ["S", "W"], [0, -1],
+    )
+    assert c11(both, 13.0, None) == c10(both, 13.0, None) < stoppable
