@@ -267,10 +267,10 @@ BRAID_CONDITIONS["C9"] = replace(
 )
 # C10: C9 with the speed changes a car can make (issue 19: EXPERIMENTS.md, "C10"):
 # C9's instant stops from 8.5-9.4 m/s were rear-ended on the town network; C10 has
-# no collision anywhere it was measured, the town included
+# no collision anywhere it was measured, the town included (recommended until C11)
 BRAID_CONDITIONS["C10"] = replace(
     BRAID_CONDITIONS["C9"],
-    description="braid inference for real traffic, the recommended condition: C9 with "
+    description="braid inference for real traffic: C9 with "
     "bounded speed changes (at most "
     "2.6 m/s^2 up and 9 m/s^2 down per step, where C1-C9 change speed at once) and a "
     "following cap that plans its stop one step ahead, behind the car ahead on its route too; "
@@ -282,12 +282,14 @@ BRAID_CONDITIONS["C10"] = replace(
     filters=(PassOrder(box_clear=False), FollowCap(follow_bounded=True), Dynamics()),
 )
 # C11: C10 yielding only to the paths a car is on, once it shows them (issue 19:
-# EXPERIMENTS.md, "C11"): with every path known C10's T2 took 18.1 s, not 18.7
+# EXPERIMENTS.md, "C11"): with every path known C10's T2 took 18.1 s, not 18.7;
+# C11 meets every target of issue 19 with no collision anywhere it was measured
 BRAID_CONDITIONS["C11"] = replace(
     BRAID_CONDITIONS["C10"],
-    description="braid inference for real traffic: C10 with an order in which a car that "
-    "only may be on a path meeting the ego's (its path not yet shown) is not passed "
-    "behind before it enters the junction: the ego stays able to stop until then",
+    description="braid inference for real traffic, the recommended condition: C10 with an "
+    "order in which a car that only may be on a path meeting the ego's (its path not yet "
+    "shown) is not passed behind before it enters the junction: the ego stays able to stop "
+    "until then",
     filters=(
         PassOrder(box_clear=False, until_revealed=True),
         FollowCap(follow_bounded=True),
