@@ -8,7 +8,12 @@ from scenes import Line, five_cars
 
 from braid_controller.budget import draws_for
 from braid_controller.policy import BraidController
-from braid_controller.rollouts import AgentOptions, build_rollouts, min_distance
+from braid_controller.rollouts import (
+    AgentOptions,
+    build_rollouts,
+    min_distance,
+    sample_options,
+)
 
 
 def test_rollout_enumeration_weights_and_dmin():
@@ -158,3 +163,27 @@ def test_rollouts_may_speed_up_or_slow_down_from_the_speed_now():
     want = 5.0 + 8.0 * te - 0.5 * SLOW_DOWN * te * te + 4.0 * (3.0 - te)
     assert moved[2, t == 3.0] == pytest.approx(want)
     assert (np.diff(moved, axis=1) >= 0).all()  # never backwards
+
+
+def test_sampled_combinations_are_the_distinct_draws_in_row_order_with_their_counts():
+    """sample_options merges repeated draws into one rollout (rows in the order
+    np.unique(axis=0) gives them, weights their shares), the same combinations
+    for every ego option."""
+    sizes, ego, draws = [6, 2, 6, 3], 1, 400
+    weights = [np.arange(1.0, k + 1.0) for k in sizes]
+    option, weight = sample_options(sizes, ego, weights, draws, np.random.default_rng(5))
+    rng = np.random.default_rng(5)  # the same draws, by hand
+    m = draws // sizes[ego]
+    others = np.zeros((m, len(sizes)), dtype=np.intp)
+    for j, k in enumerate(sizes):
+        if j != ego:
+            others[:, j] = rng.choice(k, size=m, p=weights[j] / weights[j].sum())
+    drawn, count = np.unique(others, axis=0, return_counts=True)
+    half = len(drawn)
+    assert len(option) == 2 * half and half < m  # some draws repeat
+    for u in range(sizes[ego]):
+        rows = option[u * half : (u + 1) * half]
+        assert (rows[:, ego] == u).all()
+        rest = np.delete(rows, ego, axis=1)
+        assert np.array_equal(rest, np.delete(drawn, ego, axis=1))
+        assert np.array_equal(weight[u * half : (u + 1) * half], count / m)
