@@ -58,8 +58,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numpy as np
-
 from .box_order import crossings
 from .config import BraidConfig
 from .decision import Decision
@@ -148,8 +146,13 @@ class OrderKeys:
     def __init__(self, scene: Scene) -> None:
         n = len(scene.ids)
         known = scene.known_movement
-        self.rank = np.zeros(n, dtype=int)
-        self.time = np.full(n, math.inf)
+        # lists of floats, not arrays: every ego's filter reads them car by car
+        # (an element of a list costs a tenth of an array's; the same values)
+        self.s: list[float] = scene.s.tolist()
+        self.speed: list[float] = scene.speed.tolist()
+        self.in_box: list[bool] = (scene.zone >= EXECUTION).tolist()
+        self.rank: list[int] = [0] * n
+        self.time: list[float] = [math.inf] * n
         self.cands: list[list[int]] = []
         lanes: dict[str, list[tuple[float, int]]] = {}
         for j in range(n):
@@ -161,31 +164,24 @@ class OrderKeys:
             else:
                 c = []
             self.cands.append(c)
-            s = float(scene.s[j])
+            s = self.s[j]
             if not c or not math.isfinite(s):
                 continue
             d = scene.movements[c[0]].entry_s - s
-            self.time[j] = d / max(float(scene.speed[j]), CRAWL)
-            if scene.zone[j] < EXECUTION:
+            self.time[j] = d / max(self.speed[j], CRAWL)
+            if not self.in_box[j]:
                 lanes.setdefault(scene.approach[j], []).append((-s, j))
         for queue in lanes.values():
             for place, (_, j) in enumerate(sorted(queue)):
                 self.rank[j] = 1 + place
         self.ids = scene.ids
-        # the scene as lists of floats for the per-car loops of every ego's filter
-        # (an element of a list costs a tenth of an array's; the same values)
-        self.s: list[float] = scene.s.tolist()
-        self.speed: list[float] = scene.speed.tolist()
-        self.in_box: list[bool] = (scene.zone >= EXECUTION).tolist()
-        self.ranks: list[int] = self.rank.tolist()
-        self.times: list[float] = self.time.tolist()
 
     def earlier(self, j: int, k: int) -> bool:
         """Whether car j comes before car k in the order."""
-        rj, rk = self.ranks[j], self.ranks[k]
+        rj, rk = self.rank[j], self.rank[k]
         if rj != rk:
             return rj < rk
-        tj, tk = self.times[j], self.times[k]
+        tj, tk = self.time[j], self.time[k]
         if abs(tj - tk) < TIE:
             return self.ids[j] < self.ids[k]
         return tj < tk
@@ -223,7 +219,7 @@ class _PassOrderFilter:
         in_box = keys.in_box[k]
         cap = u
         for j in range(obs.n):
-            if j == k or not keys.cands[j] or not math.isfinite(keys.times[j]):
+            if j == k or not keys.cands[j] or not math.isfinite(keys.time[j]):
                 continue
             s_j = keys.s[j]
             meets = []

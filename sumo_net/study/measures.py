@@ -132,7 +132,7 @@ def queue_max(result: RunResult, junction: Junction, window: Window) -> dict[str
     for m in junction.movements:
         edge_no.setdefault(m.from_edge, len(edge_no))
     edge_of = {v: edge_no[by_id[m].from_edge] for v, m in result.movement_of.items() if m in by_id}
-    names = sorted(edge_no, key=edge_no.get)
+    names = list(edge_no)  # in code order
     for t in result.trajectory_chunks():
         if t.empty:
             continue
@@ -146,9 +146,10 @@ def queue_max(result: RunResult, junction: Junction, window: Window) -> dict[str
         _, step = np.unique(time[q], return_inverse=True)
         width = int(step.max()) + 1
         counted, n = np.unique(edge.astype(np.int64) * width + step.reshape(-1), return_counts=True)
+        group = counted // width  # the edge code of each (edge, step) count
         most = np.zeros(len(names))
-        np.maximum.at(most, counted // width, n)
-        for e in np.unique(counted // width):
+        np.maximum.at(most, group, n)
+        for e in np.unique(group):
             out[names[e]] = max(out.get(names[e], 0.0), float(most[e]))
     return out
 
