@@ -169,6 +169,7 @@ class _NetworkLoop(StepLoop):
         super().__init__(dt, recorder)
         self.network = network
         self.log = NetworkLog(network.junction_ids)
+        self.log.teleports = self.teleports  # the step loop records them (every step)
         for j in network.junction_ids:
             self.log.queued[j] = array("H")
         # vehicle id -> {leg index: (reached s, s at that time)} until its rear clears
@@ -223,7 +224,6 @@ class _NetworkLoop(StepLoop):
 
     def _step(self, ses: SumoSession, roster: Roster, codes: np.ndarray, t: float) -> float:
         st = _States(*ses.read_states(roster.ids), t)
-        self.log.teleports += [(t, v) for v in ses.teleported()]
         off = [k for k, lane in enumerate(st.lanes) if not lane]
         if off:  # teleporting: off the road, SUMO reports no valid position or speed
             pos, speed = st.pos.copy(), st.speed.copy()

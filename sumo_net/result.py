@@ -47,6 +47,10 @@ class RunResult:
     #: on a network of junctions: what the run logged per junction
     #: (:class:`sumo_net.network_run.NetworkLog`); None for one junction
     network: object | None = field(default=None, compare=False, repr=False)
+    #: (run time s, vehicle) of every teleport SUMO started: a vehicle stuck for
+    #: SUMO's time-to-teleport (300 s) jumps ahead on its route, a jam the run
+    #: did not resolve (a gridlock in the box, a queue that never moved)
+    teleports: list = field(default_factory=list)
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, RunResult):
@@ -63,6 +67,7 @@ class RunResult:
             "movement_of",
             "unfinished",
             "waiting",
+            "teleports",
         )
         return all(getattr(self, k) == getattr(other, k) for k in same) and (
             self.trajectories.equals(other.trajectories)

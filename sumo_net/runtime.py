@@ -116,6 +116,8 @@ class StepLoop:
         self.recorder = recorder
         self.collisions = CollisionLog()
         self.faults: list[dict] = []
+        #: (run time s, vehicle) of every teleport SUMO started (RunResult.teleports)
+        self.teleports: list[tuple[float, str]] = []
 
     def step_once(self, ses: SumoSession, roster: Roster, codes: np.ndarray, t: float) -> float:
         """The step's work with vehicles in; returns the time spent in decide."""
@@ -153,6 +155,7 @@ class StepLoop:
             movement_of=fleet.movement_of,
             unfinished=unfinished,
             waiting=waiting,
+            teleports=self.teleports,
             trajectory_file=cfg.spool if self.recorder.spool is not None else None,
             **extra,
         )
@@ -174,6 +177,7 @@ class StepLoop:
             c1 = clock()
             step += 1
             t = round((step - 1) * self.dt, 9)  # = sim time - step length (begin is 0)
+            self.teleports += [(t, v) for v in ses.teleported()]
             new = fleet.update(ses, t)
             if new is not roster:
                 roster, codes = new, self.recorder.codes(new.ids)

@@ -239,3 +239,22 @@ def test_a_controller_that_senses_its_leader_reads_the_car_ahead_on_its_route(pa
     gap, v = ahead
     assert v == pytest.approx(4.0)
     assert gap == pytest.approx(s_lead - s_f - 4.7, abs=0.05)  # the paper's 4.7 m car
+
+
+def test_a_car_stuck_past_sumos_time_to_teleport_is_counted_as_a_teleport(paper_junction):
+    # a car that stands at its line (commanded 0 m/s) with a car queued behind it
+    # is what SUMO teleports once it has waited time-to-teleport: the run keeps the
+    # teleport (a jam it did not resolve) instead of counting the car as arrived
+    from sumo_net.session import SessionOptions
+
+    specs = [
+        VehicleSpec("stuck", ("S2C", "C2N"), ConstantSpeed(0), 0.0, depart_pos=45.0),
+        VehicleSpec("behind", ("S2C", "C2N"), ConstantSpeed(8), 8.0, depart_pos=5.0),
+    ]
+    opts = SessionOptions(extra_args=["--time-to-teleport", "3"])
+    r = run(paper_junction, specs, RunConfig(time_limit=20.0, options=opts))
+    assert [v for _, v in r.teleports][:1] == ["stuck"]
+    t, _ = r.teleports[0]
+    assert 3.0 <= t <= 6.0  # it stood from the start, so after about 3 s of waiting
+    calm = run(paper_junction, specs[1:], RunConfig(time_limit=20.0, options=opts))
+    assert calm.teleports == []

@@ -216,6 +216,11 @@ def _print_measures(m: dict, row: dict | None = None) -> None:
         _print_network(m, f)
     else:
         _print_delays(m, f)
+    if m.get("teleports"):
+        print(
+            f"  teleports              : {m['teleports']} (SUMO moved cars stuck for its "
+            "time-to-teleport ahead on their routes: jams the run did not resolve)"
+        )
     queues = ", ".join(
         f"{k.split('.', 1)[1]} {v:.0f}" for k, v in m.items() if k.startswith("queue_max.")
     )
@@ -262,11 +267,6 @@ def _print_network(m: dict, f, most: int = 12) -> None:
         f"{f('travel_time_mean_s')} s, delay (SUMO timeLoss) mean {f('delay_mean_s')} s, "
         f"p95 {f('delay_p95_s')} s"
     )
-    if m.get("teleports"):
-        print(
-            f"  teleports              : {m['teleports']} (SUMO moved cars stuck for its "
-            "time-to-teleport ahead on their routes: jams the run did not resolve)"
-        )
     print(
         f"  distance               : {f('vehicle_km', '.1f')} vehicle-km, collisions per "
         f"million vehicle-km {f('collisions_per_million_veh_km', '.1f')}"

@@ -222,6 +222,8 @@ def measures(rec: RunRecord) -> dict:
         if window.duration
         else math.nan,
         "in_network_end": len(result.depart_time) - len(result.arrival_time),
+        # a stuck car SUMO teleported: a jam (a gridlock) the run did not resolve
+        "teleports": sum(1 for t, _ in result.teleports if window.holds(t)),
     }
     out.update(sumo_delays(rec.tripinfo, arrived))
     trips = trip_delays(result, rec.junction, rec.tripinfo)
