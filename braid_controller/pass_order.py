@@ -118,6 +118,15 @@ class PassOrder:
         revealed path meets its own (C11). Without it the ego slowed to pass
         behind every path the other might take: with every path known, C10's
         turning protocol T2 took 18.1 s against 18.7 s (EXPERIMENTS.md, "C11").
+    hard_decel: m/s^2; when both cars of a pair are committed (at
+        ``commit_decel``), the one that could not stop before its band even
+        braking at this rate goes first, if the other could; otherwise (both or
+        neither) the order (inf: off, the order alone, C8-C11). Without it a car
+        in the box that had become committed by creeping towards its band went
+        first over one arriving at 7.6 m/s 3 m from its own band, which then
+        stopped 0.85 m inside it: each car's front on the other's path, both
+        stood until SUMO teleported them 300 s later (C11, an hour at 600 veh/h
+        per approach, twice; EXPERIMENTS.md, "C12").
     """
 
     order_gap: float = 0.5
@@ -126,12 +135,18 @@ class PassOrder:
     enter_clear: bool = True
     box_standing: bool = True
     until_revealed: bool = False
+    hard_decel: float = math.inf
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.order_gap) and self.order_gap >= 0.0):
             raise ValueError("PassOrder: order_gap must be a finite number of s >= 0")
         if not self.commit_decel > 0.0:
             raise ValueError("PassOrder: commit_decel must be > 0 m/s^2 (inf: off)")
+        if not self.hard_decel >= self.commit_decel:
+            raise ValueError(
+                "PassOrder: hard_decel must be >= commit_decel m/s^2 (inf: off), got "
+                f"{self.hard_decel!r}"
+            )
 
     def build(self, config: BraidConfig) -> _PassOrderFilter:
         return _PassOrderFilter(self, config.vehicle_length)
@@ -200,6 +215,7 @@ class _PassOrderFilter:
         self.enter_clear = params.enter_clear
         self.box_standing = params.box_standing
         self.until_revealed = params.until_revealed
+        self.hard = params.hard_decel
         # a yielding car brakes no harder than commitment allows, or it would look
         # committed (to others and to itself) while it still means to stop: a
         # SUMO driver then took the crossing it was yielding (mixed traffic, 600 veh/h)
@@ -256,16 +272,23 @@ class _PassOrderFilter:
         # veh/h, hold_near 0); our cars can stop at once, SUMO's committed cars
         # are still yielded to
         standing_in_box = self.box_standing and v_j < STOPPED and keys.in_box[j]
-        me_committed = not standing_in_box and self._committed(keys.speed[obs.ego], d_me)
+        v_me = keys.speed[obs.ego]
+        me_committed = not standing_in_box and self._committed(v_me, d_me)
         if j_committed != me_committed:
             return j_committed
+        if j_committed and math.isfinite(self.hard):
+            # both committed: the one that could not stop even braking hard goes
+            # first, or the other, yielding, stops inside its band on its path
+            j_hard = self._committed(v_j, d_j, self.hard)
+            if j_hard != self._committed(v_me, d_me, self.hard):
+                return j_hard
         return keys.earlier(j, obs.ego)
 
-    def _committed(self, v: float, d: float) -> bool:
+    def _committed(self, v: float, d: float, b: float | None = None) -> bool:
         # a car that stands is never committed: it has stopped (counting cars that
         # stood within STOP_MARGIN of their bands as committed locked four first
         # cars at their lines, each yielding to the next)
-        b = self.commit_decel
+        b = self.commit_decel if b is None else b
         return math.isfinite(b) and v >= STOPPED and v * v > 2.0 * b * (d - STOP_MARGIN)
 
     def _behind(

@@ -229,3 +229,29 @@ def test_until_revealed_a_car_that_may_not_meet_the_ego_is_not_passed_behind_yet
         ["S", "W"], [0, -1],
     )
     assert c11(both, 13.0, None) == c10(both, 13.0, None) < stoppable
+
+
+def test_with_hard_decel_of_two_committed_cars_the_one_that_cannot_stop_goes_first():
+    """C12: the ego creeps in the box towards its band (1.4 m/s, 1.25 m before
+    it: committed at 3 m/s^2, not at 4.5); the other arrives at 7.6 m/s 3 m
+    before its own band (committed at either). The order puts the car in the
+    box first, so without ``hard_decel`` the other yields and, unable to stop in
+    time, ends up inside its band on the ego's path (C11's lock in the box);
+    with it the other goes first and the ego waits, and both cars agree."""
+    s, v = [57.0, BAND_IN - 3.0], [1.4, 7.6]
+    zones = [EXECUTION, NEGOTIATION]
+
+    def obs(ego, speeds=v):
+        # the known list gives each ego its own path (the other's lane has one)
+        return obs_for(ego, s, speeds, zones, [NORTH, EAST, NORTH2], ["S", "W"], [0, 1])
+
+    c11 = PassOrder(box_clear=False, until_revealed=True).build(BraidConfig())
+    c12 = PassOrder(box_clear=False, until_revealed=True, hard_decel=4.5).build(BraidConfig())
+    assert c11(obs(0), 8.0, None) == 8.0 and c11(obs(1), 8.0, None) < 7.6
+    assert c12(obs(0), 8.0, None) < 1.4 and c12(obs(1), 8.0, None) == 8.0
+    # both committed at 3 m/s^2, neither at 4.5 (the other at 4 m/s): the order, as C11
+    for ego in (0, 1):
+        o = obs(ego, [1.4, 4.0])
+        assert c12(o, 8.0, None) == c11(o, 8.0, None)
+    with pytest.raises(ValueError, match="hard_decel"):
+        PassOrder(hard_decel=2.0)
