@@ -35,7 +35,7 @@ from .box_order import BoxOrder
 from .budget import Budget
 from .config import BraidConfig
 from .dynamics import Dynamics
-from .following import FollowCap
+from .following import FOLLOW_DECEL, FollowCap
 from .modelling import Modelling
 from .objective import PAPER_OBJECTIVE, CollisionRisk, Term
 from .pass_order import PassOrder
@@ -295,6 +295,30 @@ BRAID_CONDITIONS["C11"] = replace(
         FollowCap(follow_bounded=True),
         Dynamics(),
     ),
+)
+# C12: C11 without its lock in the box, deciding less (issues 18 and 19: EXPERIMENTS.md,
+# "C12"): in an hour at 600 veh/h per approach C11 locked two cars in the box twice
+# (each broken only by SUMO's teleport 300 s later) and decided 26 times a simulated
+# second at 17 ms, modelling up to 32 cars in the queues it caused
+BRAID_CONDITIONS["C12"] = replace(
+    BRAID_CONDITIONS["C11"],
+    description="braid inference for real traffic: C11 where, of two cars that could no "
+    "longer stop comfortably, the one that could not stop braking hard either goes first; "
+    "a car decides at least every 2 s (not 1 s) while its situation is unchanged, and above "
+    "the rollout budget (432: four cars enumerated exactly) on an exact core of the most "
+    "relevant cars with the others through their pairs with the ego",
+    # the tie-break at the following cap's braking: a car that cannot stop at 4.5
+    # m/s^2 (of the 9 its dynamics allow) overruns its band when told to yield
+    filters=(
+        PassOrder(box_clear=False, until_revealed=True, hard_decel=FOLLOW_DECEL),
+        FollowCap(follow_bounded=True),
+        Dynamics(),
+    ),
+    # screened on the 600 and 300 veh/h flows (after 300 s of warm-up) and T2
+    # among budgets 2592 / 648 / 432, sampled or factored, hold_max 1 / 2 s:
+    # this pair ran the 600 veh/h flow in 0.52 of C11's wall time (EXPERIMENTS.md)
+    schedule=replace(BRAID_CONDITIONS["C11"].schedule, hold_max=2.0),
+    budget=Budget(rollout_budget=432, approximation="factored"),
 )
 CONDITIONS = tuple(BRAID_CONDITIONS)
 #: The condition a scenario or a tool uses when none is named: the paper's full method.

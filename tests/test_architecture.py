@@ -58,7 +58,7 @@ def test_conditions_command_lists_every_registered_condition(capsys):
     for ln, c in zip(lines, conditions.REGISTRY.values(), strict=True):
         assert ln.endswith(c.description)
     braid = [c for c in conditions.REGISTRY.values() if c.junction_type is None]
-    names = ["C1", "C2", "C3", "C4", "C5", "C6", "C7", "C8", "C9", "C10", "C11"]
+    names = ["C1", "C2", "C3", "C4", "C5", "C6", "C7", "C8", "C9", "C10", "C11", "C12"]
     assert [c.name for c in braid] == names
     assert [c.name for c in braid if c.paper] == ["C1", "C2", "C3", "C4", "C5"]
     assert all(c.description.startswith("braid") for c in braid)
