@@ -119,9 +119,10 @@ class PassOrder:
         behind every path the other might take: with every path known, C10's
         turning protocol T2 took 18.1 s against 18.7 s (EXPERIMENTS.md, "C11").
     hard_decel: m/s^2; when both cars of a pair are committed (at
-        ``commit_decel``), the one that could not stop before its band even
-        braking at this rate goes first, if the other could; otherwise (both or
-        neither) the order (inf: off, the order alone, C8-C11). Without it a car
+        ``commit_decel``), the one that could not stop before its band (driving
+        one step at its speed, then braking at this rate) goes first, if the
+        other could; otherwise (both or neither) the order (inf: off, the order
+        alone, C8-C11). Without it a car
         in the box that had become committed by creeping towards its band went
         first over one arriving at 7.6 m/s 3 m from its own band, which then
         stopped 0.85 m inside it: each car's front on the other's path, both
@@ -279,17 +280,26 @@ class _PassOrderFilter:
         if j_committed and math.isfinite(self.hard):
             # both committed: the one that could not stop even braking hard goes
             # first, or the other, yielding, stops inside its band on its path
-            j_hard = self._committed(v_j, d_j, self.hard)
-            if j_hard != self._committed(v_me, d_me, self.hard):
+            dt = obs.step_length
+            j_hard = self._cannot_stop(v_j, d_j, dt)
+            if j_hard != self._cannot_stop(v_me, d_me, dt):
                 return j_hard
         return keys.earlier(j, obs.ego)
 
-    def _committed(self, v: float, d: float, b: float | None = None) -> bool:
+    def _committed(self, v: float, d: float) -> bool:
         # a car that stands is never committed: it has stopped (counting cars that
         # stood within STOP_MARGIN of their bands as committed locked four first
         # cars at their lines, each yielding to the next)
-        b = self.commit_decel if b is None else b
+        b = self.commit_decel
         return math.isfinite(b) and v >= STOPPED and v * v > 2.0 * b * (d - STOP_MARGIN)
+
+    def _cannot_stop(self, v: float, d: float, dt: float) -> bool:
+        # before the band itself, not STOP_MARGIN before it, and after one step at
+        # v (the command acts from the next step): with the margin a car creeping
+        # 1.3 m before its band at 1.6 m/s counted as unable to stop, and a car
+        # arriving at 8 m/s 3 m before its own was told to yield to it (and ended
+        # in its band: the lock again, mixed traffic at 600 veh/h per approach)
+        return v >= STOPPED and v * dt + v * v / (2.0 * self.hard) > d
 
     def _behind(
         self,

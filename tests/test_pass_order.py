@@ -232,13 +232,15 @@ def test_until_revealed_a_car_that_may_not_meet_the_ego_is_not_passed_behind_yet
 
 
 def test_with_hard_decel_of_two_committed_cars_the_one_that_cannot_stop_goes_first():
-    """C12: the ego creeps in the box towards its band (1.4 m/s, 1.25 m before
-    it: committed at 3 m/s^2, not at 4.5); the other arrives at 7.6 m/s 3 m
-    before its own band (committed at either). The order puts the car in the
-    box first, so without ``hard_decel`` the other yields and, unable to stop in
-    time, ends up inside its band on the ego's path (C11's lock in the box);
-    with it the other goes first and the ego waits, and both cars agree."""
-    s, v = [57.0, BAND_IN - 3.0], [1.4, 7.6]
+    """C12: the ego creeps in the box towards its band (1.6 m/s, 1.25 m before
+    it: committed at 3 m/s^2 and within STOP_MARGIN of being so at 4.5, but it
+    can stop before the band itself); the other arrives at 7.6 m/s 3 m before its
+    own band (it cannot). The order puts the car in the box first, so without
+    ``hard_decel`` the other yields and, unable to stop in time, ends up inside
+    its band on the ego's path (C11's lock in the box); with it the other goes
+    first and the ego waits, and both cars agree."""
+    s, v = [57.0, BAND_IN - 3.0], [1.6, 7.6]
+    assert 1.6**2 > 2 * 4.5 * (BAND_IN - 57.0 - STOP_MARGIN)  # the margin would count it
     zones = [EXECUTION, NEGOTIATION]
 
     def obs(ego, speeds=v):
@@ -248,10 +250,11 @@ def test_with_hard_decel_of_two_committed_cars_the_one_that_cannot_stop_goes_fir
     c11 = PassOrder(box_clear=False, until_revealed=True).build(BraidConfig())
     c12 = PassOrder(box_clear=False, until_revealed=True, hard_decel=4.5).build(BraidConfig())
     assert c11(obs(0), 8.0, None) == 8.0 and c11(obs(1), 8.0, None) < 7.6
-    assert c12(obs(0), 8.0, None) < 1.4 and c12(obs(1), 8.0, None) == 8.0
-    # both committed at 3 m/s^2, neither at 4.5 (the other at 4 m/s): the order, as C11
+    assert c12(obs(0), 8.0, None) < 1.6 and c12(obs(1), 8.0, None) == 8.0
+    # both committed at 3 m/s^2, both able to stop at 4.5 (the other at 4 m/s):
+    # the order decides, as in C11
     for ego in (0, 1):
-        o = obs(ego, [1.4, 4.0])
+        o = obs(ego, [1.6, 4.0])
         assert c12(o, 8.0, None) == c11(o, 8.0, None)
     with pytest.raises(ValueError, match="hard_decel"):
         PassOrder(hard_decel=2.0)
