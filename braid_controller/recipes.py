@@ -283,10 +283,11 @@ BRAID_CONDITIONS["C10"] = replace(
 )
 # C11: C10 yielding only to the paths a car is on, once it shows them (issue 19:
 # EXPERIMENTS.md, "C11"): with every path known C10's T2 took 18.1 s, not 18.7;
-# C11 meets every target of issue 19 with no collision anywhere it was measured
+# C11 meets every target of issue 19 with no collision in its evaluation (recommended
+# until C12: an hour at 600 veh/h per approach locked two of its cars in the box)
 BRAID_CONDITIONS["C11"] = replace(
     BRAID_CONDITIONS["C10"],
-    description="braid inference for real traffic, the recommended condition: C10 with an "
+    description="braid inference for real traffic: C10 with an "
     "order in which a car that only may be on a path meeting the ego's (its path not yet "
     "shown) is not passed behind before it enters the junction: the ego stays able to stop "
     "until then",
@@ -299,10 +300,12 @@ BRAID_CONDITIONS["C11"] = replace(
 # C12: C11 without its lock in the box, deciding less (issues 18 and 19: EXPERIMENTS.md,
 # "C12"): in an hour at 600 veh/h per approach C11 locked two cars in the box twice
 # (each broken only by SUMO's teleport 300 s later) and decided 26 times a simulated
-# second at 17 ms, modelling up to 32 cars in the queues it caused
+# second at 17 ms, modelling up to 32 cars in the queues it caused; C12 served that
+# hour's demand with no lock, at 17.8 s of mean control delay (C11: 210 s)
 BRAID_CONDITIONS["C12"] = replace(
     BRAID_CONDITIONS["C11"],
-    description="braid inference for real traffic: C11 where, of two cars that could no "
+    description="braid inference for real traffic, the recommended condition: C11 where, "
+    "of two cars that could no "
     "longer stop comfortably, the one that could not stop braking hard either goes first; "
     "a car decides at least every 2 s (not 1 s) while its situation is unchanged, and above "
     "the rollout budget (432: four cars enumerated exactly) on an exact core of the most "
