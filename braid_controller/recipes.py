@@ -319,7 +319,8 @@ BRAID_CONDITIONS["C12"] = replace(
     ),
     # screened on the 600 and 300 veh/h flows (after 300 s of warm-up) and T2
     # among budgets 2592 / 648 / 432, sampled or factored, hold_max 1 / 2 s:
-    # this pair ran the 600 veh/h flow in 0.52 of C11's wall time (EXPERIMENTS.md)
+    # with the tie-break, C12 runs that flow in 0.59 of C11's wall time (paired,
+    # BENCHMARKS.md "C12"; EXPERIMENTS.md has the screening)
     schedule=replace(BRAID_CONDITIONS["C11"].schedule, hold_max=2.0),
     budget=Budget(rollout_budget=432, approximation="factored"),
 )
