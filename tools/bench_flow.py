@@ -8,6 +8,12 @@ accounting of its peak memory; the two conditions alternate, ``--repeats``
 times, and the ratio is taken pair by pair so that it holds while the
 machine's speed drifts.
 
+Without ``--warmup`` the run starts from an empty junction, so a short window
+times the junction filling up: ``--warmup 300 --duration 120`` times it in
+steady state (at 600 veh/h per approach C11 took 0.105 s per simulated second
+over the first 120 s, and 0.187 over 300 s of warm-up and a 120 s window in another
+sitting; BENCHMARKS.md, "C12").
+
 Run:  .venv/bin/python tools/bench_flow.py [SCENARIO] [--condition NAME]
       [--baseline NAME] [--duration 120] [--warmup 0] [--repeats 3]
       (defaults: the newest braid condition beyond the paper's, SUMO's priority junction)
