@@ -6,6 +6,7 @@ Units: m, s, m/s, rad.
 
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import dataclass
 
@@ -49,25 +50,30 @@ def follow_speed(
     the path, and the ego drove into its side. Requiring cars to head along the
     path removed C6's timeouts but raised its collisions everywhere
     (EXPERIMENTS.md); the price is that two cars can block each other."""
-    path = obs.movements[obs.own_movement].polyline
     me = obs.ego
-    h = obs.heading
     # every car's body on this path is the same for every ego on the path: once a step
-    s, near = step_work(obs.scene).memo(
-        ("bodies on path", obs.own_movement, length), lambda: _bodies_on(obs, path, length)
+    bodies = step_work(obs.scene).memo(
+        ("bodies on path", obs.own_movement, length),
+        lambda: _Bodies(obs, obs.movements[obs.own_movement].polyline, length),
     )
     # the ego's front is its first body point (BODY_POINTS[0] = 0): its projection
     # is in the memo already (a second projection per call was 4 % of a C8 run)
-    s_me = float(s[me, 0])
-    ahead = near & (s > s_me) & (s - s_me < horizon)
-    ahead[me] = False
-    if not ahead.any():
+    s_me = bodies.front[me]
+    if s_me != s_me:  # NaN (no position): nothing is ahead, as s > NaN never holds
         return math.inf
-    flat = np.flatnonzero(ahead)[np.argmin(s[ahead])]
-    j, k = divmod(int(flat), len(BODY_POINTS))
-    gap = float(s[j, k]) - s_me
-    along = math.cos(float(h[j]) - float(path.heading_at(s[j, k])))
-    vl = max(float(obs.speed[j]) * along, 0.0)
+    # the nearest point on the path strictly ahead that is not the ego's own, ties
+    # to the first car and point (what argmin over the (car, point) table gives)
+    order = bodies.order
+    i = bisect.bisect_right(order, (s_me, math.inf))
+    while i < len(order) and order[i][1] // len(BODY_POINTS) == me:
+        i += 1
+    if i == len(order) or order[i][0] - s_me >= horizon:
+        return math.inf
+    s_jk, flat = order[i]
+    j = flat // len(BODY_POINTS)
+    gap = s_jk - s_me
+    along = math.cos(bodies.heading[j] - bodies.path_heading[flat])
+    vl = max(bodies.speed[j] * along, 0.0)
     if step_ahead:
         return safe_speed(gap - FOLLOW_GAP, vl, obs.step_length)
     b, dt = FOLLOW_DECEL, obs.step_length
@@ -96,6 +102,26 @@ def _bodies_on(obs: Observation, path, length: float) -> tuple[np.ndarray, np.nd
     near = np.hypot(*np.moveaxis(body - path.point_at(s), -1, 0)) < ON_PATH
     _beyond_the_end(path, body, s, near)
     return s, near
+
+
+class _Bodies:
+    """Every car's body on one path in one step, for every ego on that path:
+    ``front`` (arc length m of each car's front), ``order`` the (arc length,
+    flat point index car * 3 + point) of the points on the path, sorted (a
+    bisection per ego instead of half a dozen numpy passes: the following cap
+    runs for every car every step), the path's heading (rad) at each point and
+    every car's heading and speed (m/s), as Python floats."""
+
+    def __init__(self, obs: Observation, path, length: float) -> None:
+        s, near = _bodies_on(obs, path, length)
+        flat_s = s.ravel()
+        self.front: list[float] = s[:, 0].tolist()
+        on = np.flatnonzero(near.ravel())
+        points = zip(flat_s[on].tolist(), on.tolist(), strict=True)
+        self.order: list[tuple[float, int]] = sorted(points)
+        self.path_heading: list[float] = path.heading_at(flat_s).tolist()
+        self.heading: list[float] = obs.heading.tolist()
+        self.speed: list[float] = obs.speed.tolist()
 
 
 def _body_points(obs: Observation, length: float) -> np.ndarray:
