@@ -69,11 +69,12 @@ def follow_speed(
         i += 1
     if i == len(order) or order[i][0] - s_me >= horizon:
         return math.inf
-    s_jk, flat = order[i]
+    s_jk, flat, path_heading = order[i]
     j = flat // len(BODY_POINTS)
     gap = s_jk - s_me
-    along = math.cos(bodies.heading[j] - bodies.path_heading[flat])
-    vl = max(bodies.speed[j] * along, 0.0)
+    heading, speed = step_work(obs.scene).memo("heading and speed lists", lambda: _lists(obs))
+    along = math.cos(heading[j] - path_heading)
+    vl = max(speed[j] * along, 0.0)
     if step_ahead:
         return safe_speed(gap - FOLLOW_GAP, vl, obs.step_length)
     b, dt = FOLLOW_DECEL, obs.step_length
@@ -106,22 +107,24 @@ def _bodies_on(obs: Observation, path, length: float) -> tuple[np.ndarray, np.nd
 
 class _Bodies:
     """Every car's body on one path in one step, for every ego on that path:
-    ``front`` (arc length m of each car's front), ``order`` the (arc length,
-    flat point index car * 3 + point) of the points on the path, sorted (a
-    bisection per ego instead of half a dozen numpy passes: the following cap
-    runs for every car every step), the path's heading (rad) at each point and
-    every car's heading and speed (m/s), as Python floats."""
+    ``front`` (arc length m of each car's front) and ``order``, the (arc length,
+    flat point index car * 3 + point, the path's heading there in rad) of the
+    points on the path, sorted (a bisection per ego instead of half a dozen
+    numpy passes: the following cap runs for every car every step), as Python
+    floats."""
 
     def __init__(self, obs: Observation, path, length: float) -> None:
         s, near = _bodies_on(obs, path, length)
-        flat_s = s.ravel()
         self.front: list[float] = s[:, 0].tolist()
         on = np.flatnonzero(near.ravel())
-        points = zip(flat_s[on].tolist(), on.tolist(), strict=True)
-        self.order: list[tuple[float, int]] = sorted(points)
-        self.path_heading: list[float] = path.heading_at(flat_s).tolist()
-        self.heading: list[float] = obs.heading.tolist()
-        self.speed: list[float] = obs.speed.tolist()
+        s_on = s.ravel()[on]
+        points = zip(s_on.tolist(), on.tolist(), path.heading_at(s_on).tolist(), strict=True)
+        self.order: list[tuple[float, int, float]] = sorted(points)
+
+
+def _lists(obs: Observation) -> tuple[list[float], list[float]]:
+    """Every car's heading (rad) and speed (m/s) as lists, once a step."""
+    return obs.heading.tolist(), obs.speed.tolist()
 
 
 def _body_points(obs: Observation, length: float) -> np.ndarray:
