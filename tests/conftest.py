@@ -1,23 +1,83 @@
-"""Shared fixtures: a per-session network cache, the paper's net, SUMO's own cross."""
+"""Shared fixtures: a hermetic environment (private temporary folder, network
+cache and tool caches), the paper's net, SUMO's own cross.
+
+Hermetic: every test runs with ``TMPDIR`` (and :data:`tempfile.tempdir`) pointed
+at a folder of its own, so that the tool and every process a test starts write
+their temporary files there, and a leftover of any other process in the
+machine's shared temporary folder cannot change a result. After each test its
+folder must be empty (a run cleans up on every exit it can see) and the shared
+folder must hold no new ``bj-*`` entry (nothing bypasses ``TMPDIR``).
+"""
 
 from __future__ import annotations
 
 import os
+import tempfile
 from pathlib import Path
 
 import pytest
 
+pytest_plugins = ["pytester"]  # test_hermetic runs the guard on an inner session
+
+#: the machine's shared temporary folder, read before any test changes TMPDIR
+SHARED_TMP = Path(tempfile.gettempdir())
+#: the prefix of every temporary file or folder the tool makes
+OUR_PREFIX = "bj-"
+
+
+def _set_env(name: str, value: str | None) -> None:
+    if value is None:
+        os.environ.pop(name, None)
+    else:
+        os.environ[name] = value
+
 
 @pytest.fixture(scope="session", autouse=True)
 def _isolated_net_cache(tmp_path_factory):
-    """Built networks go to a per-session cache, not the user's."""
-    old = os.environ.get("BRAID_JUNCTIONS_CACHE")
-    os.environ["BRAID_JUNCTIONS_CACHE"] = str(tmp_path_factory.mktemp("net-cache"))
+    """Built networks go to a per-session cache, not the user's; so do the
+    caches of matplotlib and of anything that follows XDG (pip in the packaging
+    test)."""
+    root = tmp_path_factory.mktemp("session")
+    private = {
+        "BRAID_JUNCTIONS_CACHE": root / "net-cache",
+        "MPLCONFIGDIR": root / "mpl",
+        "XDG_CACHE_HOME": root / "xdg-cache",
+        "NUMBA_CACHE_DIR": root / "numba-cache",
+    }
+    old = {name: os.environ.get(name) for name in private}
+    for name, path in private.items():
+        path.mkdir()
+        os.environ[name] = str(path)
     yield
-    if old is None:
-        os.environ.pop("BRAID_JUNCTIONS_CACHE", None)
-    else:
-        os.environ["BRAID_JUNCTIONS_CACHE"] = old
+    for name, value in old.items():
+        _set_env(name, value)
+
+
+def _ours(folder: Path) -> set[str]:
+    return {p.name for p in folder.glob(f"{OUR_PREFIX}*")}
+
+
+@pytest.fixture(autouse=True)
+def private_tmpdir(tmp_path_factory, request) -> Path:
+    """This test's own temporary folder, as ``TMPDIR`` for the tool and for
+    every process the test starts. A test that leaves files there on purpose
+    marks itself ``leaves_tmp(name, ...)`` with the names it may leave."""
+    folder = tmp_path_factory.mktemp("tmpdir")
+    old_env, old_tempdir = os.environ.get("TMPDIR"), tempfile.tempdir
+    shared_before = _ours(SHARED_TMP)
+    os.environ["TMPDIR"] = str(folder)
+    tempfile.tempdir = str(folder)
+    try:
+        yield folder
+    finally:
+        _set_env("TMPDIR", old_env)
+        tempfile.tempdir = old_tempdir
+    marker = request.node.get_closest_marker("leaves_tmp")
+    allowed = set(marker.args) if marker is not None else set()
+    left = sorted(p.name for p in folder.iterdir() if p.name not in allowed)
+    assert not left, f"the test left temporary files in its TMPDIR: {left}"
+    new = sorted(_ours(SHARED_TMP) - shared_before)
+    assert not new, f"the test wrote to the shared temporary folder {SHARED_TMP}: {new}"
 
 
 @pytest.fixture(scope="session")

@@ -179,6 +179,7 @@ def test_failed_experiment_is_recorded_and_sweep_goes_on(tmp_path, monkeypatch):
 
 
 @pytest.mark.slow
+@pytest.mark.leaves_tmp("dask-scratch-space")  # dask's own scratch folder, kept by design
 def test_dask_local_cluster(tmp_path):
     distributed = pytest.importorskip("dask.distributed")
     cluster = distributed.LocalCluster(

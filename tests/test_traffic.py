@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import re
 import signal
 import subprocess
@@ -284,7 +283,12 @@ def test_gui_without_a_display_is_refused_at_once(tmp_path, capsys, monkeypatch)
 
 
 @pytest.mark.slow
-def test_sigterm_closes_sumo_and_leaves_no_cut_output(tmp_path):
+@pytest.mark.leaves_tmp("bj-run-stale0000")  # planted below: not this run's to remove
+def test_sigterm_closes_sumo_and_leaves_no_cut_output(tmp_path, private_tmpdir):
+    # a leftover of an earlier, SIGKILLed run in the same temporary folder
+    stale = private_tmpdir / "bj-run-stale0000"
+    stale.mkdir()
+    (stale / "fcd.xml").write_text("<fcd-export>\n<timestep time=")
     text = FLOWS.replace("duration = 50.0", "duration = 30000.0").replace(
         "[run]", "[outputs]\nfcd = true\ntripinfo = true\n[run]"
     )
@@ -303,7 +307,8 @@ def test_sigterm_closes_sumo_and_leaves_no_cut_output(tmp_path):
     assert "terminated" in err and "--resume" not in err
     # outputs are complete or absent: here absent, none cut mid-element
     assert not (out / "fcd.xml").exists() and not (out / "measures.json").exists()
-    assert not list(Path(os.environ.get("TMPDIR", "/tmp")).glob("bj-run-*/fcd.xml"))
+    # the run removed its own temporary folder, and only its own
+    assert [p.name for p in private_tmpdir.iterdir()] == [stale.name]
 
 
 @pytest.mark.slow

@@ -152,8 +152,8 @@ def cmd_run(args) -> int:
         return 1
     res, j = outcome.result, outcome.junction
     parquet = exp.setup.outputs["parquet"]
-    out.mkdir(parents=True, exist_ok=True)
     try:
+        out.mkdir(parents=True, exist_ok=True)
         wrote = [_write_trajectories(res, outcome.drivers, out / "trajectories", parquet)]
         for name, table in outcome.tables.items():
             wrote.append(_write_table(table, out / name, parquet))

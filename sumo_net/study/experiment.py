@@ -335,9 +335,10 @@ def run_experiment(
             )
             if out_dir is not None:
                 _keep_outputs(exp.setup, Path(work), Path(out_dir))
-    except SumoInputError:
-        raise  # the inputs are wrong for every experiment: the caller stops
-    except Exception as exc:  # recorded, the sweep goes on
+    except BaseException as exc:
+        _drop_trajectory_file(out)  # kept for the caller, who will not get it
+        if isinstance(exc, SumoInputError) or not isinstance(exc, Exception):
+            raise  # wrong inputs for every experiment, or an interrupt: the caller stops
         row.update(
             {
                 "collided": None,
@@ -526,6 +527,13 @@ def unfinished_table(res: RunResult, labels: dict) -> pd.DataFrame:
     ]
     df = pd.DataFrame(rows, columns=["vehicle", "state", "due", "time_loss", "wait", "route"])
     return df.assign(controller=df.vehicle.map(labels).fillna("sumo:driver"))
+
+
+def _drop_trajectory_file(out: Outcome) -> None:
+    res = out.result
+    if res is not None and res.trajectory_file is not None:
+        res.trajectory_file.unlink(missing_ok=True)
+        res.trajectory_file = None
 
 
 def _keep_trajectory_file(res: RunResult) -> None:

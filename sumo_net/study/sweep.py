@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import logging
 import os
+import signal
 from collections.abc import Iterable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
@@ -37,13 +38,35 @@ class SweepSummary:
 _SCENARIOS: dict[str, Scenario] = {}
 
 
+class _WorkerTerminated(BaseException):
+    """SIGTERM in a pool worker: unwinds the run (SUMO closed, its temporary
+    folder removed) before the worker exits."""
+
+
+def _on_worker_sigterm(signum, frame) -> None:
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)  # a second SIGTERM kills at once
+    raise _WorkerTerminated()
+
+
+def _worker_init() -> None:
+    # A pool worker's default SIGTERM would kill it mid-run, leaving its
+    # bj-run-* folder behind (a group kill or a timeout sends SIGTERM to all).
+    signal.signal(signal.SIGTERM, _on_worker_sigterm)
+
+
 def _work(task: Task) -> Outcome:
     """Run one task in a worker process."""
     path, condition, index = task
     sc = _SCENARIOS.get(path)
     if sc is None:
         sc = _SCENARIOS[path] = load_scenario(path)
-    return run_experiment(sc.experiment(index), condition)
+    try:
+        return run_experiment(sc.experiment(index), condition)
+    except _WorkerTerminated:
+        # cleaned up on the way here: now die of the SIGTERM (its default is back)
+        # rather than take the next queued task
+        os.kill(os.getpid(), signal.SIGTERM)
+        raise
 
 
 def _progress(total: int, desc: str):
@@ -147,7 +170,9 @@ def _execute(
     import multiprocessing as mp
 
     # spawn: every worker owns a fresh libsumo (one simulation per process)
-    with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn")) as pool:
+    with ProcessPoolExecutor(
+        max_workers=jobs, mp_context=mp.get_context("spawn"), initializer=_worker_init
+    ) as pool:
         futures = [pool.submit(_work, t) for t in tasks]
         try:
             for f in as_completed(futures):
