@@ -139,27 +139,29 @@ class Plan(NamedTuple):  # a tuple: made once per decision, cheaper than a datac
 
 @dataclass(frozen=True)
 class Budget:
-    """The cost bound of a decision (a part of every braid condition's recipe).
+    """The cost bound of a decision. Defaults: the recommended driver's
+    (``braid``); the paper's is :data:`PAPER_BUDGET`.
 
     rollout_budget: every combination of the others' options is enumerated
         while they fit this many rollouts (2 x 6^(k-1) for k vehicles) and the
-        rollouts times strand pairs fit ten times it (what five cars cost:
-        :func:`fits_budget`); above it the decision is approximated within that
-        bound. 2592 = k = 5 exact (BENCHMARKS.md: about 7-10 ms a decision), so
-        the paper's scenarios (k <= 4) are always exact.
-    approximation: above the budget, "sample" (the default: combinations of the
-        options of the ego and the seven most relevant others drawn by their
-        probabilities, the same for both ego speeds, as many as the bound
-        allows, with a bias-corrected entropy; any further vehicle through its
-        pair with the ego) or "factored" (an exact core of the most relevant
-        vehicles that fits the bound, every other vehicle through its pair with
-        the ego). Both cost about the same; sampling agreed more often with
-        exact enumeration on recorded flow states up to eight cars, the two
-        alike beyond (EXPERIMENTS.md).
+        rollouts times strand pairs fit ten times it (what five cars cost at
+        2592: :func:`fits_budget`); above it the decision is approximated within
+        that bound. 432 = k = 4 exact (the recommended driver: its screening on
+        turning flows, EXPERIMENTS.md "C12"); 2592 = k = 5 exact (the paper's
+        conditions: the paper's scenarios, k <= 4, are always exact).
+    approximation: above the budget, "factored" (an exact core of the most
+        relevant vehicles that fits the bound, every other vehicle through its
+        pair with the ego) or "sample" (combinations of the options of the ego
+        and the seven most relevant others drawn by their probabilities, the
+        same for both ego speeds, as many as the bound allows, with a
+        bias-corrected entropy; any further vehicle through its pair with the
+        ego). Both cost about the same; sampling agreed more often with exact
+        enumeration on recorded flow states up to eight cars, the two alike
+        beyond (EXPERIMENTS.md).
     """
 
-    rollout_budget: int = 2592
-    approximation: str = "sample"
+    rollout_budget: int = 432
+    approximation: str = "factored"
 
     def __post_init__(self) -> None:
         if not (isinstance(self.rollout_budget, int) and self.rollout_budget >= 2):
@@ -189,3 +191,7 @@ class Budget:
             core = list(everyone)
         sizes = [tab.sizes[j] for j in core]
         return Plan(self.approximation, tuple(core), draws_for(sizes, budget))
+
+
+#: The paper's conditions' bound: five cars exact, sampled above (C1-C5).
+PAPER_BUDGET = Budget(rollout_budget=2592, approximation="sample")

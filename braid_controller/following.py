@@ -159,17 +159,17 @@ class FollowCap:
     stateless.
 
     follow_bounded: plan for a car whose braking is bounded
-        (:class:`~braid_controller.dynamics.Dynamics`, C10): the safe speed
-        counts the step the ego drives at the commanded speed before it brakes
-        (:func:`follow_speed`'s ``step_ahead``), and it also keeps the car
-        able to stop behind the car ahead on its route that its own sensor reads
-        (``Observation.ahead``): on a network that car can be past a bend
-        beyond the junction's exit, where the bodies projected on the path do
-        not reach (C10 on the town: a car crossed a box at 13.9 m/s towards a
-        queue 15 m past a bend, which it saw only when it could no longer stop).
+        (:class:`~braid_controller.dynamics.Dynamics`; the default, the
+        recommended driver's): the safe speed counts the step the ego drives at
+        the commanded speed before it brakes (:func:`follow_speed`'s
+        ``step_ahead``), and it also keeps the car able to stop behind the car
+        ahead on its route that its own sensor reads (``Observation.ahead``): on
+        a network that car can be past a bend beyond the junction's exit, where
+        the bodies projected on the path do not reach. Off for the historical
+        C6-C9, whose cars change speed at once.
     """
 
-    follow_bounded: bool = False
+    follow_bounded: bool = True
 
     def build(self, config: BraidConfig) -> _FollowCapFilter:
         return _FollowCapFilter(config.vehicle_length, self.follow_bounded)

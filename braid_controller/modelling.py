@@ -77,31 +77,35 @@ def hypotheses(
 
 @dataclass(frozen=True)
 class Modelling:
-    """interaction: when the interaction set is applied: "never" (C2-C5: everyone
-        is modelled, since dropping cars cost agreement with exact enumeration,
-        EXPERIMENTS.md), "above_budget" (only to decisions whose enumeration
-        would exceed the rollout budget: the first step's rule) or "always"
-        (C6; then also the rule that drops cars that cannot arrive before the
-        ego has passed).
+    """Who a decision models, and how their rollouts move. Defaults: the
+    recommended driver's (``braid``); the paper's is :data:`PAPER_MODELLING`.
+
+    interaction: when the interaction set is applied: "always" (every decision;
+        then also the rule that drops cars that cannot arrive before the ego
+        has passed), "never" (C1-C5: everyone is modelled, since dropping cars
+        cost agreement with exact enumeration, EXPERIMENTS.md) or
+        "above_budget" (only to decisions whose enumeration would exceed the
+        rollout budget, with the first two rules only: kept for studies of the
+        paper's method on larger scenes; no recipe uses it).
     follow_in_rollouts: in the rollouts, a vehicle behind another on its
         approach lane follows it (:func:`braid_controller.rollouts.follow_leaders`)
-        instead of driving through it at its own constant speed (C6).
+        instead of driving through it at its own constant speed.
     rollout_accel: m/s^2; above 0, every vehicle's rollouts start at its speed
         now and reach the option's speed at this acceleration (slowing down at
-        ``rollouts.SLOW_DOWN``): a car standing at its line is not modelled as
-        crossing at full speed the next instant (0: the paper's constant-speed
-        rollouts; off in every recipe: braid cars realise a commanded speed at
-        once, SUMO speed mode 32, so this models cars that cannot do what ours
-        do).
-    risk_pairs: which collisions make an option's collision mass (what the
-        collision-risk term and the stop line read): "all" (the paper's P(no
-        collision) of the joint future: any two vehicles meeting) or "ego"
-        (only the ego meeting another: two other cars' crossing in a rollout is
-        theirs to negotiate). The entropy's belief is the paper's either way.
+        ``rollouts.SLOW_DOWN``). 0 in every recipe (the paper's constant-speed
+        rollouts): tried on C6 it helped within one seed's noise, and it was
+        tried before braid cars had bounded speed changes (EXPERIMENTS.md,
+        "Where C6's delay goes"); kept as the rollouts' half of that pair, for
+        the study EXPERIMENTS.md names there.
+    risk_pairs: which collisions make an option's collision mass: "all" (the
+        paper's P(no collision) of the joint future: any two vehicles meeting)
+        or "ego" (only the ego meeting another). The entropy's belief is the
+        paper's either way. "all" in every recipe ("ego" made C6 slower,
+        EXPERIMENTS.md, same place); kept for studies of a collision-risk term.
     """
 
-    interaction: str = "never"
-    follow_in_rollouts: bool = False
+    interaction: str = "always"
+    follow_in_rollouts: bool = True
     rollout_accel: float = 0.0
     risk_pairs: str = "all"
 
@@ -142,3 +146,7 @@ class Modelling:
         if self.follow_in_rollouts:
             agents = link_followers(agents, length)
         return agents, ego
+
+
+#: The paper's modelling: every vehicle, constant-speed rollouts (C1-C5).
+PAPER_MODELLING = Modelling(interaction="never", follow_in_rollouts=False)

@@ -16,8 +16,8 @@ passes *behind* the first instead of stopping:
   before it by their place in their lane's queue (the first car of each approach
   lane, then the second ones, ...: one car of each approach in turn, as at an
   all-way stop), then by the time they need to reach the box entry at their
-  speed now (a car slower than :data:`CRAWL` counts at it: a car standing at its
-  line goes before one still a few seconds away), ties (:data:`TIE` s) by
+  speed now (a car slower than :data:`ORDER_CRAWL` counts at it: a car standing at its
+  line goes before one still a few seconds away), ties (:data:`ORDER_TIE` s) by
   vehicle id. Positions, speeds, approach lanes and ids are in every
   observation, so every car derives the same order and no message is needed.
 * **Commitment.** A car whose front is in its band for a pair, or that moves and
@@ -30,7 +30,7 @@ passes *behind* the first instead of stopping:
   ego's (its revealed path, or any path from its approach lane while it is
   unrevealed, as the rollouts hypothesise) and that has not cleared the crossing
   (its rear past its band, the stretch where the two centre lines are within two
-  half widths, :class:`~braid_controller.box_order.Crossings`), the ego reaches
+  half widths, :class:`~braid_controller.crossings.Crossings`), the ego reaches
   its own band no sooner than ``order_gap`` s after the other's rear leaves the
   other's band at the other's speed now: it slows to pass behind, planning so
   only when the other clears within :data:`PLAN_AHEAD` s (until then it only
@@ -58,25 +58,24 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from .box_order import crossings
 from .config import BraidConfig
+from .crossings import crossings
 from .decision import Decision
 from .following import FOLLOW_DECEL
 from .geometry import movements_from
 from .observation import EXECUTION, Observation, Scene
 from .step_work import step_work
-from .stop_line import STOP_MARGIN, STOPPED
+from .thresholds import STANDING_SPEED, STOP_MARGIN
 
-# shared with the stop line: a car below STOPPED counts as not started (standing);
-# a waiting car stops STOP_MARGIN before the box entry (before its band once in
-# the box)
+# a car below STANDING_SPEED counts as not started (standing); a waiting car
+# stops STOP_MARGIN before the box entry (before its band once in the box)
 
 #: Below this speed (m/s) a car's time to the box entry counts at this speed.
 #: With a distance-only order (every car at 13.9 m/s) a car far away that had
 #: chosen its slow option held the faster cars behind it for tens of metres (T2).
-CRAWL = 1.0
+ORDER_CRAWL = 1.0
 #: Keys closer than this (s) are a tie, broken by vehicle id.
-TIE = 0.05
+ORDER_TIE = 0.05
 #: An earlier car that clears the crossing within this time (s) at its speed now
 #: is passed behind by slowing; one that needs longer only keeps the ego able to
 #: stop before its band.
@@ -85,58 +84,53 @@ PLAN_AHEAD = 4.0
 
 @dataclass(frozen=True)
 class PassOrder:
-    """order_gap: s between the earlier car's rear leaving its band and the
+    """The order of passage's settings. Defaults: the recommended driver's
+    (``braid``); the historical C8-C11 turn some of them off (their recipes in
+    :mod:`braid_controller.history`, their incidents in EXPERIMENTS.md).
+
+    order_gap: s between the earlier car's rear leaving its band and the
         ego's front reaching its own (a post-encroachment time; 0.5 s at the
         paper's speeds is 4-5 m).
     commit_decel: m/s^2; a car that could stop before its band only braking
-        harder than this is committed and goes first, whatever the order (a car
-        does not pull out in front of one that would have to brake hard:
-        SUMO's drivers in mixed traffic keep their right of way; inf: only a
-        car already in its band is committed).
-    box_clear: a car waits before the box entry while a car before it in the
-        order whose path meets its own is in the box and has not cleared the
-        crossing, instead of entering to pass behind it (with SUMO's drivers,
-        who stop in the box where the order would not, cars that had entered
-        behind one another locked the box in a ring).
+        harder than this is committed and goes first, whatever the order: a
+        car does not pull out in front of one that would have to brake hard,
+        and SUMO's drivers in mixed traffic keep their right of way (inf: only
+        a car already in its band is committed).
+    box_clear: a car also waits before the box entry while an earlier car
+        whose path meets its own is in the box and has not cleared the
+        crossing (off: ``enter_clear`` already times its entry after that car
+        has cleared, and waiting at the entry made the next car start from a
+        crawl).
     enter_clear: a car before the box reaches its entry no sooner than an
         earlier car whose path meets its own has cleared the crossing (at that
-        car's speed now), so that it never stands in the box waiting for a car
-        that stopped on its path: it passes behind by timing its entry, not by
-        entering and slowing there (mixed traffic, 600 veh/h, 20 % braid cars: a
-        braid car entered to pass behind a SUMO left-turner, which stopped in
-        the box for the oncoming car, which waited for the braid car: 0 veh/h).
+        car's speed now): it never stands in the box waiting for a car that
+        stopped on its path (with SUMO's drivers, who stop in the box where
+        the order would not, entering to pass behind locked the box).
     box_standing: a car does not count itself committed against one standing
         in the box (that car is an obstacle the following cap stops it for
-        anyway: counted, a car entered over one standing in the box a metre
-        short of its band, was stopped a metre in, and the two locked the box,
-        900 veh/h per approach with hold_near 0).
+        anyway; counted, the two could lock the box).
     until_revealed: an earlier car that only *may* be on a path that meets the
         ego's (its path unrevealed, and not every path from its lane meets the
         ego's) is not passed behind at once: the ego keeps only able to stop
         before its band (its entry with ``enter_clear``) until that car reveals
         its path by entering the box, and passes behind it only if the
-        revealed path meets its own (C11). Without it the ego slowed to pass
-        behind every path the other might take: with every path known, C10's
-        turning protocol T2 took 18.1 s against 18.7 s (EXPERIMENTS.md, "C11").
+        revealed path meets its own (slowing for every path it might take cost
+        0.6 s of the turning protocol's median time).
     hard_decel: m/s^2; when both cars of a pair are committed (at
         ``commit_decel``), the one that could not stop before its band (driving
-        one step at its speed, then braking at this rate) goes first, if the
-        other could; otherwise (both or neither) the order (inf: off, the order
-        alone, C8-C11). Without it a car
-        in the box that had become committed by creeping towards its band went
-        first over one arriving at 7.6 m/s 3 m from its own band, which then
-        stopped 0.85 m inside it: each car's front on the other's path, both
-        stood until SUMO teleported them 300 s later (C11, an hour at 600 veh/h
-        per approach, twice; EXPERIMENTS.md, "C12").
+        one step at its speed, then braking at this rate, the following cap's)
+        goes first, if the other could; otherwise (both or neither) the order
+        (inf: the order alone). Without it two committed cars could each stop
+        with its front on the other's path, and stand there for good.
     """
 
     order_gap: float = 0.5
     commit_decel: float = 3.0
-    box_clear: bool = True
+    box_clear: bool = False
     enter_clear: bool = True
     box_standing: bool = True
-    until_revealed: bool = False
-    hard_decel: float = math.inf
+    until_revealed: bool = True
+    hard_decel: float = FOLLOW_DECEL
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.order_gap) and self.order_gap >= 0.0):
@@ -184,7 +178,7 @@ class OrderKeys:
             if not c or not math.isfinite(s):
                 continue
             d = scene.movements[c[0]].entry_s - s
-            self.time[j] = d / max(self.speed[j], CRAWL)
+            self.time[j] = d / max(self.speed[j], ORDER_CRAWL)
             if not self.in_box[j]:
                 lanes.setdefault(scene.approach[j], []).append((-s, j))
         for queue in lanes.values():
@@ -198,7 +192,7 @@ class OrderKeys:
         if rj != rk:
             return rj < rk
         tj, tk = self.time[j], self.time[k]
-        if abs(tj - tk) < TIE:
+        if abs(tj - tk) < ORDER_TIE:
             return self.ids[j] < self.ids[k]
         return tj < tk
 
@@ -272,7 +266,7 @@ class _PassOrderFilter:
         # in, and the two locked it with their fronts on each other's paths: 900
         # veh/h, hold_near 0); our cars can stop at once, SUMO's committed cars
         # are still yielded to
-        standing_in_box = self.box_standing and v_j < STOPPED and keys.in_box[j]
+        standing_in_box = self.box_standing and v_j < STANDING_SPEED and keys.in_box[j]
         v_me = keys.speed[obs.ego]
         me_committed = not standing_in_box and self._committed(v_me, d_me)
         if j_committed != me_committed:
@@ -291,7 +285,7 @@ class _PassOrderFilter:
         # stood within STOP_MARGIN of their bands as committed locked four first
         # cars at their lines, each yielding to the next)
         b = self.commit_decel
-        return math.isfinite(b) and v >= STOPPED and v * v > 2.0 * b * (d - STOP_MARGIN)
+        return math.isfinite(b) and v >= STANDING_SPEED and v * v > 2.0 * b * (d - STOP_MARGIN)
 
     def _cannot_stop(self, v: float, d: float, dt: float) -> bool:
         # before the band itself, not STOP_MARGIN before it, and after one step at
@@ -299,7 +293,7 @@ class _PassOrderFilter:
         # 1.3 m before its band at 1.6 m/s counted as unable to stop, and a car
         # arriving at 8 m/s 3 m before its own was told to yield to it (and ended
         # in its band: the lock again, mixed traffic at 600 veh/h per approach)
-        return v >= STOPPED and v * dt + v * v / (2.0 * self.hard) > d
+        return v >= STANDING_SPEED and v * dt + v * v / (2.0 * self.hard) > d
 
     def _behind(
         self,
@@ -326,7 +320,7 @@ class _PassOrderFilter:
         v_j = keys.speed[j]
         s_me = keys.s[obs.ego]
         d_entry = obs.movements[obs.own_movement].entry_s - s_me
-        if v_j < STOPPED or (self.box_clear and not in_box and keys.in_box[j]):
+        if v_j < STANDING_SPEED or (self.box_clear and not in_box and keys.in_box[j]):
             stop = (d_me if in_box else d_entry) - STOP_MARGIN
             return math.sqrt(2.0 * self.brake * max(stop, 0.0))
         if d_me <= STOP_MARGIN:

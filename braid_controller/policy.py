@@ -8,8 +8,9 @@ option within the cost bound (:mod:`~braid_controller.budget`,
 :mod:`~braid_controller.inference`), adds the objective's terms
 (:mod:`~braid_controller.objective`) and picks the cheaper option (ties to
 v_high); then the recipe's command filters apply in order
-(:mod:`~braid_controller.stop_line`, :mod:`~braid_controller.pass_order`,
-:mod:`~braid_controller.following`, :mod:`~braid_controller.dynamics`).
+(:mod:`~braid_controller.pass_order`, :mod:`~braid_controller.following`,
+:mod:`~braid_controller.dynamics`). :func:`braid_controller.catalogue.make_controller`
+builds one for a condition by name.
 """
 
 from __future__ import annotations
@@ -19,7 +20,6 @@ import math
 import time
 import zlib
 from array import array
-from collections.abc import Mapping
 from dataclasses import asdict
 from typing import Any
 
@@ -31,7 +31,7 @@ from .inference import Inference, infer
 from .modelling import hypotheses
 from .objective import total_cost
 from .observation import Observation
-from .recipes import PAPER, Recipe, recipe
+from .recipes import PAPER, Recipe
 from .rollouts import AgentOptions
 from .step_work import step_work
 
@@ -259,20 +259,3 @@ def _warn_budget(vehicles: int, budget: int, approximation: str) -> None:
             budget,
             how,
         )
-
-
-def make_controller(
-    condition: str,
-    v_high: float,
-    p_high: float,
-    params: Mapping[str, Any] | None = None,
-    *,
-    inattentive: bool = False,
-) -> BraidController:
-    """The controller of one vehicle under a condition of
-    :data:`~braid_controller.recipes.BRAID_CONDITIONS` (``"C1"``..``"C8"``) with
-    a user's ``params`` (flat names: see
-    :func:`~braid_controller.recipes.parameter_fields`), which win over the
-    condition's own values but for what defines C1-C5."""
-    cfg, rec = recipe(condition).configured(params)
-    return BraidController(v_high, p_high, cfg, rec, inattentive=inattentive)

@@ -11,13 +11,13 @@ while its situation is unchanged, and decides at once when it changes. Its
 situation (:func:`situation`) is which other vehicles can still meet it (not
 behind it on its own approach lane, not past the junction box), which of their
 paths are revealed, which of them stand or move, and its own zone; besides, it
-decides every step while its chosen option's collision mass exceeds
-``hold_risk``, and at least every ``hold_max`` s. With ``hold_queued`` a car
-behind another on its approach lane (not the first car before the junction
-there) decides at most every ``hold_max`` s whatever else happens
+decides at least every ``hold_max`` s (a held command is not re-decided for
+its risk: the order of passage and the following cap act on it every step).
+With ``hold_queued`` a car behind another on its approach lane (not the first
+car before the junction there) decides at most every ``hold_max`` s whatever else happens
 (:attr:`Clock.queued_now`; the controller then commands its desired speed): it
 cannot reach the junction before the car ahead of it, and its decision starts
-to matter when it is the first. The command filters (stop line, box order,
+to matter when it is the first. The command filters (order of passage,
 safe following speed) still run every step on the held command.
 """
 
@@ -26,54 +26,52 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from .decision import Decision, risk_of
+from .decision import Decision
 from .observation import EXECUTION, Observation
 from .step_work import lane_fronts, step_work
-
-#: Below this speed (m/s) another vehicle counts as standing in a situation.
-STANDING = 0.5
+from .thresholds import STANDING_SPEED
 
 
 @dataclass(frozen=True)
 class Schedule:
-    """decide_in_box: keep deciding in the execution zone (the paper holds the
-        entry speed there; C6 decides, so a car may still brake inside the
-        junction).
+    """When a car decides. Defaults: the recommended driver's (``braid``); the
+    paper's (:data:`PAPER_SCHEDULE`) decides every step before the junction and
+    holds its entry speed in it.
+
+    decide_in_box: keep deciding in the execution zone (the paper holds the
+        entry speed there; the historical C6 and C7 re-decide there).
     decision_period: decide every this many calls (simulation steps), holding
-        the speed in between (1: every 0.1 s step, the prototype's choice).
-    hold_max: s; above 0, decide only when the situation changed, the last
-        decision was risky, or this long has passed (0: on every due call, the
-        paper).
-    hold_risk: with ``hold_max``, decide every due call while the chosen
-        option's collision mass exceeds this.
+        the speed in between (1: every 0.1 s step, the prototype's choice; a
+        knob for studies of decision cost, no recipe turns it).
+    hold_max: s; above 0, decide only when the situation changed or this long
+        has passed (0: on every due call, the paper). 2 s: the recommended
+        driver's screening (1 s decided twice as often for the same delay).
     hold_near: m; with ``hold_max``, decide every due call from this far before
-        the junction entry on (where the stop line acts on a fresh risk), and in
-        the box.
+        the junction entry on, and in the box (0: the order of passage and the
+        following cap act every step near the line, so no fresh decision is
+        needed there).
     hold_queued: with ``hold_max``, a car behind another before the junction on
         its approach lane decides only every ``hold_max`` s and drives at its
-        desired speed under the following cap meanwhile (see the module; C7).
+        desired speed under the following cap meanwhile (see the module): it
+        cannot reach the junction before the car ahead.
     box_desired: without ``decide_in_box``, a car in the junction drives at its
-        desired speed (under the command filters) instead of the command it
-        entered with (C8: its order of passage acts in the box every step; a car
-        that entered at its slow option crawled through the box, 2.5 s control
-        delay at 150 veh/h per approach against 1.7 s re-deciding there).
+        desired speed under the command filters instead of the command it
+        entered with (the order of passage acts in the box every step; a car
+        that kept a slow option crawled through the box).
     """
 
     decide_in_box: bool = False
     decision_period: int = 1
-    hold_max: float = 0.0
-    hold_risk: float = 0.05
+    hold_max: float = 2.0
     hold_near: float = 0.0
-    hold_queued: bool = False
-    box_desired: bool = False
+    hold_queued: bool = True
+    box_desired: bool = True
 
     def __post_init__(self) -> None:
         if not (isinstance(self.decision_period, int) and self.decision_period >= 1):
             raise ValueError("Schedule: decision_period must be an integer >= 1 (steps)")
         if not (math.isfinite(self.hold_max) and self.hold_max >= 0):
             raise ValueError("Schedule: hold_max must be >= 0 (s)")
-        if not 0.0 <= self.hold_risk <= 1.0:
-            raise ValueError("Schedule: hold_risk must be in [0, 1]")
         if not (math.isfinite(self.hold_near) and self.hold_near >= 0):
             raise ValueError("Schedule: hold_near must be >= 0 (m)")
         if not isinstance(self.hold_queued, bool):
@@ -90,6 +88,11 @@ class Schedule:
         return Clock(self)
 
 
+#: The paper's schedule: decide every step before the junction, hold the entry
+#: speed in it (C1-C5).
+PAPER_SCHEDULE = Schedule(hold_max=0.0, hold_queued=False, box_desired=False)
+
+
 class Clock:
     """One vehicle's decision clock: every ``decision_period``-th call is due,
     the first one included; with ``hold_max`` a due call decides only when it
@@ -98,7 +101,6 @@ class Clock:
     def __init__(self, schedule: Schedule) -> None:
         self.period = schedule.decision_period
         self.hold_max = schedule.hold_max
-        self.hold_risk = schedule.hold_risk
         self.hold_near = schedule.hold_near
         self.hold_queued = schedule.hold_queued
         self.calls = 0
@@ -129,12 +131,7 @@ class Clock:
             self.decided_at = obs.time
             return True  # near the line or in the box (for good: s only grows)
         now = situation(obs)
-        if (
-            last is None
-            or now != self.seen
-            or risk_of(last) > self.hold_risk
-            or late
-        ):
+        if last is None or now != self.seen or late:
             self.seen, self.decided_at = now, obs.time
             return True
         self.held += 1
@@ -179,6 +176,6 @@ def _step_lists(scene) -> tuple:
         scene.s.tolist(),
         scene.zone.tolist(),
         scene.known_movement.tolist(),
-        (scene.speed >= STANDING).tolist(),
+        (scene.speed >= STANDING_SPEED).tolist(),
         [m.exit_s for m in scene.movements],
     )

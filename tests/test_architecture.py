@@ -54,30 +54,41 @@ def test_conditions_command_lists_every_registered_condition(capsys):
 
     assert cli.main(["conditions"]) == 0
     lines = capsys.readouterr().out.splitlines()
-    assert [ln.split()[0] for ln in lines] == list(conditions.names())
-    for ln, c in zip(lines, conditions.REGISTRY.values(), strict=True):
-        assert ln.endswith(c.description)
+    listed = [ln.split()[0] for ln in lines if ln.startswith("  ")]
+    assert sorted(listed) == sorted(conditions.names())
+    # the recommended driver is listed first, under its own heading
+    assert lines[0].startswith("Recommended") and listed[0] == "braid"
+    for c in conditions.REGISTRY.values():
+        (ln,) = [ln for ln in lines if ln.split()[:1] == [c.name]]
+        assert c.description in ln
     braid = [c for c in conditions.REGISTRY.values() if c.junction_type is None]
-    names = ["C1", "C2", "C3", "C4", "C5", "C6", "C7", "C8", "C9", "C10", "C11", "C12"]
+    names = ["braid", "C1", "C2", "C3", "C4", "C5", "C6", "C7", "C8", "C9", "C10", "C11", "C12"]
     assert [c.name for c in braid] == names
     assert [c.name for c in braid if c.paper] == ["C1", "C2", "C3", "C4", "C5"]
-    assert all(c.description.startswith("braid") for c in braid)
     assert [c.kind for c in braid] == ["braid"] * len(names)
     assert {c.kind for c in conditions.REGISTRY.values() if c.junction_type} == {"sumo"}
     assert conditions.paper_braid_names() == ("C1", "C2", "C3", "C4", "C5")
-    # exactly one condition is the one recommended for real traffic, not a paper one
-    marked = [c for c in conditions.REGISTRY.values() if "recommended" in c.description]
-    assert len(marked) == 1 and not marked[0].paper and marked[0].kind == "braid"
-    assert conditions.DEFAULT in conditions.names()
+    # exactly one condition is the one recommended for real traffic, not a paper one,
+    # and it is what a scenario runs when it names none
+    marked = [c for c in conditions.REGISTRY.values() if c.recommended]
+    assert [c.name for c in marked] == ["braid"] and marked[0].kind == "braid"
+    assert not marked[0].paper and marked[0].version.startswith("braid-")
+    assert conditions.DEFAULT == "braid"
 
 
 def test_the_study_layer_names_no_condition_but_through_the_registry():
     """Condition names appear in the code only where conditions are defined
-    (the recipes and the registry); the report, the command line, the scenario
+    (the recipes, the history, the catalogue and the registry); the report, the command line, the scenario
     reader and the tools ask the registry."""
     import re
 
-    allowed = {"braid_controller/recipes.py", "sumo_net/study/conditions.py", "tools/why_c4.py"}
+    allowed = {
+        "braid_controller/recipes.py",
+        "braid_controller/catalogue.py",
+        "braid_controller/history/__init__.py",
+        "sumo_net/study/conditions.py",
+        "tools/why_c4.py",
+    }
     for p in SOURCES:
         rel = str(p.relative_to(ROOT))
         if rel in allowed:

@@ -1,4 +1,4 @@
-"""Who passes first inside the junction box (braid_controller.box_order)."""
+"""Who passes first inside the junction box (braid_controller.history.box_order)."""
 
 from __future__ import annotations
 
@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 from scenes import Line, obs_for
 
-from braid_controller.box_order import BoxOrder, crossings
 from braid_controller.config import BraidConfig
+from braid_controller.crossings import crossings
+from braid_controller.history.box_order import BoxOrder
 from braid_controller.observation import EXECUTION, NEGOTIATION
 
 NORTH = Line(0, (0, -60), (0, 1), length=120, entry=57, lane="S")  # crosses EAST at s = 60

@@ -35,20 +35,20 @@ def test_factored_core_fits_the_budget_and_takes_the_most_relevant_first():
 
 
 def test_the_plan_says_how_each_decision_is_formed():
-    from braid_controller.budget import Budget, fits_budget, sample_size
+    from braid_controller.budget import PAPER_BUDGET, Budget, fits_budget, sample_size
 
     _, o = five_cars()
     ctl = BraidController(8.0, 0.7)
     agents, k, tab = tables(o, ctl)
-    plan = Budget().plan(tab)  # 2 x 6^4 = 2,592 rollouts: exact at the default
+    plan = PAPER_BUDGET.plan(tab)  # 2 x 6^4 = 2,592 rollouts: exact at the paper's bound
     assert plan.method == "exact" and plan.exact and plan.core == (0, 1, 2, 3, 4)
-    sampled = Budget(rollout_budget=1000).plan(tab)  # five cars <= eight: everyone sampled
+    sampled = Budget(rollout_budget=1000, approximation="sample").plan(tab)  # five cars <= eight: everyone sampled
     assert sampled.method == "sample" and not sampled.exact
     assert sampled.core == (0, 1, 2, 3, 4) and sampled.draws == sample_size(tab.sizes, 1000)
-    fac = Budget(rollout_budget=432, approximation="factored").plan(tab)
+    fac = Budget().plan(tab)  # the recommended driver's: 432, factored
     assert fac.method == "factored" and fac.draws is None and len(fac.core) == 4
     assert fits_budget([tab.sizes[j] for j in fac.core], 432)
-    pair = Budget().plan(tab.subset([0, 1]))
+    pair = PAPER_BUDGET.plan(tab.subset([0, 1]))
     assert pair.method == "pair" and pair.exact
     with pytest.raises(ValueError, match="approximation"):
         Budget(approximation="guess")

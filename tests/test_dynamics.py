@@ -9,12 +9,11 @@ import numpy as np
 import pytest
 from scenes import Line, obs_for
 
+from braid_controller.catalogue import make_controller, recipe
 from braid_controller.config import BraidConfig
 from braid_controller.dynamics import Dynamics
 from braid_controller.following import FOLLOW_DECEL, FollowCap, follow_speed
 from braid_controller.observation import NEGOTIATION
-from braid_controller.policy import make_controller
-from braid_controller.recipes import recipe
 from braid_controller.rollouts import FOLLOW_GAP
 
 LANE = Line(0, (0, -60), (0, 1), length=120, entry=57, lane="S")
@@ -101,7 +100,8 @@ def test_the_bounded_follow_cap_stops_behind_the_car_ahead_on_the_route():
     assert bounded(seen, 13.9, None) == pytest.approx(safe_speed(12.0 - FOLLOW_GAP, 0.0, 0.1))
     assert bounded(seen, 13.9, None) < 10.0
     assert bounded(alone, 13.9, None) == 13.9  # nothing read: nothing to stop for
-    assert bounded.senses_leader and not FollowCap().build(BraidConfig()).senses_leader
-    assert FollowCap().build(BraidConfig())(seen, 13.9, None) == 13.9
+    unbounded = FollowCap(follow_bounded=False).build(BraidConfig())
+    assert bounded.senses_leader and not unbounded.senses_leader
+    assert unbounded(seen, 13.9, None) == 13.9
     assert make_controller("C10", 13.9, 0.7).senses_leader
     assert not make_controller("C9", 13.9, 0.7).senses_leader

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 from scenes import Line, obs_for
 
+from braid_controller.catalogue import make_controller
 from braid_controller.observation import NEGOTIATION
-from braid_controller.policy import make_controller
 
 
 def test_follow_speed_caps_the_command_behind_a_car_ahead():

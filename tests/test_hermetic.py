@@ -149,9 +149,7 @@ def test_sigint_removes_the_run_folder(tmp_path, private_tmpdir, start):
 
 
 @pytest.mark.slow
-def test_sigterm_to_a_sweeps_group_removes_every_workers_folder(
-    tmp_path, private_tmpdir, start
-):
+def test_sigterm_to_a_sweeps_group_removes_every_workers_folder(tmp_path, private_tmpdir, start):
     """A timeout or ``kill -- -PGID`` sends SIGTERM to the sweep and its workers:
     each worker closes SUMO and removes its folder before it exits."""
     sweep = '[sweep]\n"flows.*.rate" = [300.0, 600.0, 900.0]'

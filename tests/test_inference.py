@@ -7,9 +7,10 @@ import pytest
 from scenes import Line, five_cars, obs_for, tables
 
 from braid_controller.belief import beliefs, braid_classes, collision_probability, entropy
+from braid_controller.catalogue import make_controller
 from braid_controller.config import BraidConfig
 from braid_controller.observation import NEGOTIATION
-from braid_controller.policy import BraidController, make_controller
+from braid_controller.policy import BraidController
 from braid_controller.rollouts import build_rollouts
 
 SAMPLED = {"rollout_budget": 2000, "approximation": "sample"}
@@ -86,7 +87,7 @@ def test_ego_risk_counts_only_the_egos_own_collisions():
     o = obs_for(0, [10.0, 50.0, 50.0], [8, 8, 8], [NEGOTIATION] * 3, mv, ["X", "E", "N"], [0, 1, 2])
     joint = BraidController(8.0, 0.7)
     joint.choose(o)
-    ego_recipe = replace(PAPER, modelling=Modelling(risk_pairs="ego"))
+    ego_recipe = replace(PAPER, modelling=replace(PAPER.modelling, risk_pairs="ego"))
     ego_only = BraidController(8.0, 0.7, recipe=ego_recipe)
     ego_only.choose(o)
     assert (joint.last.mass < 0.9).all()  # the others' crossing weighs the joint mass

@@ -7,8 +7,9 @@ import math
 import numpy as np
 from scenes import Line, obs_for
 
+from braid_controller.catalogue import make_controller
 from braid_controller.observation import EXECUTION, NEGOTIATION
-from braid_controller.policy import BraidController, make_controller
+from braid_controller.policy import BraidController
 
 
 def test_paths_revealed_collapse_hypotheses():
@@ -62,7 +63,8 @@ def test_rollout_accel_starts_every_vehicle_at_its_speed_now():
     o = obs_for(0, [20.0, 15.0], [3.0, 0.0], [NEGOTIATION] * 2, mv, ["S", "E"], [0, -1])
     agents, k = BraidController(8.0, 0.7).agents(o)
     assert [a.v0 for a in agents] == [3.0, 0.0] and all(a.accel == 0.0 for a in agents)
-    picked, _ = Modelling(rollout_accel=2.6).select(
+    paper_accel = Modelling(interaction="never", follow_in_rollouts=False, rollout_accel=2.6)
+    picked, _ = paper_accel.select(
         o, agents, k, budget=Budget(), horizon=10.0, length=4.7
     )
     assert [a.accel for a in picked] == [2.6, 2.6] and [a.v0 for a in picked] == [3.0, 0.0]

@@ -21,6 +21,24 @@ LEN = BraidConfig().vehicle_length
 BAND_IN, BAND_OUT = 58.25, 61.75
 
 
+#: The order's settings these tests were written for (the historical C9's, with
+#: every later option off); each test turns on what it is about. The defaults
+#: are the recommended driver's (test_the_defaults_are_the_recommended_drivers).
+C9_ORDER = dict(box_clear=True, until_revealed=False, hard_decel=math.inf)
+
+
+def _order(**kw) -> PassOrder:
+    return PassOrder(**{**C9_ORDER, **kw})
+
+
+def test_the_defaults_are_the_recommended_drivers():
+    from braid_controller.recipes import BRAID
+
+    (order,) = [p for p in BRAID.filters if isinstance(p, PassOrder)]
+    assert order == PassOrder()
+
+
+
 def scene(s, v, zones=None, ids=None, lanes=("S", "W"), known=None):
     n = len(s)
     zones = zones or [EXECUTION if x >= 57 else NEGOTIATION for x in s]
@@ -29,7 +47,7 @@ def scene(s, v, zones=None, ids=None, lanes=("S", "W"), known=None):
 
 
 def f():
-    return PassOrder().build(BraidConfig())
+    return _order().build(BraidConfig())
 
 
 def test_the_nearer_car_goes_and_the_later_one_slows_to_pass_behind():
@@ -88,7 +106,7 @@ def test_every_car_derives_the_same_order():
     keys = OrderKeys(o.scene)
     assert keys.earlier(0, 1) and not keys.earlier(1, 0)  # a tie: by id
     with pytest.raises(ValueError, match="order_gap"):
-        PassOrder(order_gap=-1.0)
+        _order(order_gap=-1.0)
 
 
 def test_a_car_that_cannot_stop_comfortably_goes_first_whatever_the_order():
@@ -100,10 +118,10 @@ def test_a_car_that_cannot_stop_comfortably_goes_first_whatever_the_order():
     assert keys.earlier(0, 1)
     assert f()(o, 8.0, None) < 8.0
     # without commitment by braking (inf) the order alone decides: the ego goes
-    g = PassOrder(commit_decel=math.inf).build(BraidConfig())
+    g = _order(commit_decel=math.inf).build(BraidConfig())
     assert g(o, 8.0, None) == 8.0
     with pytest.raises(ValueError, match="commit_decel"):
-        PassOrder(commit_decel=0.0)
+        _order(commit_decel=0.0)
 
 
 def test_a_car_waits_before_the_box_while_an_earlier_one_in_it_has_not_cleared():
@@ -112,7 +130,7 @@ def test_a_car_waits_before_the_box_while_an_earlier_one_in_it_has_not_cleared()
     u = f()(o, 8.0, None)
     assert u == pytest.approx(math.sqrt(2 * 3.0 * (57.0 - STOP_MARGIN - 52.0)))
     # without box_clear it times its arrival at its band to pass behind instead
-    g = PassOrder(box_clear=False, enter_clear=False).build(BraidConfig())
+    g = _order(box_clear=False, enter_clear=False).build(BraidConfig())
     t_clear = (BAND_OUT - 57.25 + LEN) / 6.0
     assert g(o, 8.0, None) == pytest.approx((BAND_IN - 52.0) / (t_clear + 0.5))
 
@@ -122,7 +140,7 @@ def test_with_enter_clear_alone_a_car_times_its_entry_behind_one_moving_in_the_b
     box a car times its arrival at the entry for when that car has cleared,
     instead of keeping able to stop there and starting from a crawl; if that
     car stands, it stops before the entry all the same."""
-    from braid_controller.recipes import recipe
+    from braid_controller.catalogue import recipe
 
     (order,) = [p for p in recipe("C10").filters if isinstance(p, PassOrder)]
     assert not order.box_clear and order.enter_clear
@@ -165,7 +183,7 @@ def test_a_car_does_not_count_itself_committed_against_one_standing_in_the_box()
     u = f()(o, 8.0, None)
     assert u == pytest.approx(math.sqrt(2 * 3.0 * max(57.0 - STOP_MARGIN - 54.0, 0.0)))
     # without box_standing (C8) its commitment counts: it goes first
-    assert PassOrder(box_standing=False).build(BraidConfig())(o, 8.0, None) == 8.0
+    assert _order(box_standing=False).build(BraidConfig())(o, 8.0, None) == 8.0
     # against a car that stands before the box the ego still counts as
     # committed and goes first
     o = scene([54.0, 56.0], [6.0, 0.0], known=[0, 1])
@@ -190,7 +208,7 @@ def test_a_car_times_its_entry_to_follow_an_earlier_one_that_has_cleared():
     enter = (57.0 - STOP_MARGIN - 54.0) / t_clear
     assert enter < behind
     assert f()(o, 8.0, None) == pytest.approx(enter)
-    g = PassOrder(enter_clear=False).build(BraidConfig())
+    g = _order(enter_clear=False).build(BraidConfig())
     assert g(o, 8.0, None) == pytest.approx(behind)
     # within the stop margin of the entry it waits there
     o = scene([56.5, 54.25], [1.0, 6.0], known=[0, 1])
@@ -210,8 +228,8 @@ def test_until_revealed_a_car_that_may_not_meet_the_ego_is_not_passed_behind_yet
     def obs(known):
         return obs_for(0, [37.0, 47.0], [8.0, 8.0], [NEGOTIATION] * 2, movements, ["S", "W"], known)
 
-    c10 = PassOrder(box_clear=False).build(BraidConfig())
-    c11 = PassOrder(box_clear=False, until_revealed=True).build(BraidConfig())
+    c10 = _order(box_clear=False).build(BraidConfig())
+    c11 = _order(box_clear=False, until_revealed=True).build(BraidConfig())
     t_clear = (BAND_OUT - 47.0 + LEN) / 8.0
     behind = min((BAND_IN - 37.0) / (t_clear + 0.5), (57.0 - STOP_MARGIN - 37.0) / t_clear)
     stoppable = math.sqrt(2 * 3.0 * (57.0 - STOP_MARGIN - 37.0))
@@ -247,8 +265,8 @@ def test_with_hard_decel_of_two_committed_cars_the_one_that_cannot_stop_goes_fir
         # the known list gives each ego its own path (the other's lane has one)
         return obs_for(ego, s, speeds, zones, [NORTH, EAST, NORTH2], ["S", "W"], [0, 1])
 
-    c11 = PassOrder(box_clear=False, until_revealed=True).build(BraidConfig())
-    c12 = PassOrder(box_clear=False, until_revealed=True, hard_decel=4.5).build(BraidConfig())
+    c11 = _order(box_clear=False, until_revealed=True).build(BraidConfig())
+    c12 = _order(box_clear=False, until_revealed=True, hard_decel=4.5).build(BraidConfig())
     assert c11(obs(0), 8.0, None) == 8.0 and c11(obs(1), 8.0, None) < 7.6
     assert c12(obs(0), 8.0, None) < 1.6 and c12(obs(1), 8.0, None) == 8.0
     # both committed at 3 m/s^2, both able to stop at 4.5 (the other at 4 m/s):
@@ -257,4 +275,4 @@ def test_with_hard_decel_of_two_committed_cars_the_one_that_cannot_stop_goes_fir
         o = obs(ego, [1.6, 4.0])
         assert c12(o, 8.0, None) == c11(o, 8.0, None)
     with pytest.raises(ValueError, match="hard_decel"):
-        PassOrder(hard_decel=2.0)
+        _order(hard_decel=2.0)

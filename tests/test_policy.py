@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 from scenes import Line, five_cars, obs_for
 
+from braid_controller.catalogue import make_controller
 from braid_controller.observation import EXECUTION, NEGOTIATION
-from braid_controller.policy import BraidController, make_controller
+from braid_controller.policy import BraidController
 from braid_controller.schedule import Schedule
 
 

@@ -6,17 +6,17 @@ import logging
 
 import pytest
 
-from braid_controller.config import BraidConfig, draw_p_high
-from braid_controller.objective import CollisionRisk
-from braid_controller.policy import make_controller
-from braid_controller.recipes import (
+from braid_controller.catalogue import (
     BRAID_CONDITIONS,
     PART_TYPES,
     check_params,
+    make_controller,
     parameter_fields,
     recipe,
 )
-from braid_controller.stop_line import StopLine
+from braid_controller.config import BraidConfig, draw_p_high
+from braid_controller.history.stop_line import StopLine
+from braid_controller.objective import CollisionRisk
 
 
 def test_conditions_set_what_defines_them():

@@ -7,13 +7,13 @@ import pytest
 from scenes import Line, obs_for
 
 from braid_controller.observation import EXECUTION, NEGOTIATION
-from braid_controller.schedule import Schedule
+from braid_controller.schedule import PAPER_SCHEDULE, Schedule
 
 
 def test_the_clock_is_due_on_the_first_call_and_every_period_after():
-    clock = Schedule(decision_period=3).clock()
+    clock = Schedule(decision_period=3, hold_max=0.0).clock()
     assert [clock.due() for _ in range(7)] == [True, False, False, True, False, False, True]
-    assert all(Schedule().clock().due() for _ in range(3))
+    assert all(PAPER_SCHEDULE.clock().due() for _ in range(3))
     with pytest.raises(ValueError, match="decision_period"):
         Schedule(decision_period=0)
 
@@ -22,7 +22,7 @@ def test_the_paper_holds_in_the_box_and_a_schedule_may_decide_there():
     mv = [Line(0, (1.8, -50), (0, 1), lane="S"), Line(1, (50, 1.8), (-1, 0), lane="E")]
     inside = obs_for(0, [50.5, 10], [4, 8], [EXECUTION, NEGOTIATION], mv, ["S", "E"], [0, -1])
     before = obs_for(0, [20.0, 10], [4, 8], [NEGOTIATION] * 2, mv, ["S", "E"], [0, -1])
-    assert Schedule().holds(inside) and not Schedule().holds(before)
+    assert PAPER_SCHEDULE.holds(inside) and not PAPER_SCHEDULE.holds(before)
     assert not Schedule(decide_in_box=True).holds(inside)
 
 
@@ -43,7 +43,7 @@ def test_a_hold_schedule_decides_when_the_situation_changes_and_holds_otherwise(
         return o
 
     safe = Decision((4.0, 8.0), (0.0, 0.0), (0.05, 0.0), 8.0, mass=np.ones(2))
-    clock = Schedule(hold_max=1.0, hold_risk=0.5, hold_near=20.0).clock()
+    clock = Schedule(hold_max=1.0, hold_near=20.0, hold_queued=False).clock()
     assert clock.due(obs(0.0), None)  # the first call decides
     assert not clock.due(obs(0.1), safe) and clock.held == 1  # nothing changed: held
     assert clock.due(obs(0.2, others=((10.0, 0.0),)), safe)  # the other car stopped
@@ -51,7 +51,8 @@ def test_a_hold_schedule_decides_when_the_situation_changes_and_holds_otherwise(
     assert not clock.due(obs(0.4, others=((10.0, 0.0), (5.0, 8.0))), safe)
     assert clock.due(obs(1.3, others=((10.0, 0.0), (5.0, 8.0))), safe)  # 1 s has passed
     risky = Decision((4.0, 8.0), (0.0, 0.0), (0.05, 0.0), 8.0, mass=np.array([0.2, 0.3]))
-    assert clock.due(obs(1.4, others=((10.0, 0.0), (5.0, 8.0))), risky)  # risk 0.7 > 0.5
+    # a risky option alone does not re-decide: the filters act on it every step
+    assert not clock.due(obs(1.4, others=((10.0, 0.0), (5.0, 8.0))), risky)
     near = obs(1.5, s_ego=40.0, others=((10.0, 0.0), (5.0, 8.0)))  # 17 m from the entry
     assert clock.due(near, safe) and clock.due(near, safe)  # near the line: every call
     with pytest.raises(ValueError, match="hold_max"):
@@ -81,7 +82,7 @@ def test_a_queued_car_keeps_its_command_until_it_is_first_on_its_lane():
         return o
 
     safe = Decision((4.0, 8.0), (0.0, 0.0), (0.05, 0.0), 8.0, mass=np.ones(2))
-    sched = Schedule(hold_max=1.0, hold_risk=0.5, hold_near=20.0, hold_queued=True)
+    sched = Schedule(hold_max=1.0, hold_near=20.0, hold_queued=True)
     clock = sched.clock()
     assert clock.due(obs(0.0, 52.0), None)  # the first call decides
     # behind its leader: held though it is near the line and the crossing car stopped
@@ -93,14 +94,14 @@ def test_a_queued_car_keeps_its_command_until_it_is_first_on_its_lane():
     assert clock.due(obs(1.2, 58.0, EXECUTION), safe)
     assert clock.due(obs(1.3, 58.5, EXECUTION), safe)
     # without hold_queued the same car decides every call near the line
-    plain = Schedule(hold_max=1.0, hold_risk=0.5, hold_near=20.0).clock()
+    plain = Schedule(hold_max=1.0, hold_near=20.0, hold_queued=False).clock()
     assert plain.due(obs(0.0, 52.0), None) and plain.due(obs(0.1, 52.5), safe)
     with pytest.raises(ValueError, match="hold_queued"):
         Schedule(hold_queued=1)
 
 
 def test_a_queued_car_keeps_up_at_its_desired_speed():
-    from braid_controller.policy import make_controller
+    from braid_controller.catalogue import make_controller
 
     mv = [
         Line(0, (1.8, -60), (0, 1), length=120, entry=57, lane="S"),
@@ -128,7 +129,7 @@ def test_a_queued_car_keeps_up_at_its_desired_speed():
 
 
 def test_box_desired_drives_at_the_desired_speed_in_the_box_without_deciding():
-    from braid_controller.policy import make_controller
+    from braid_controller.catalogue import make_controller
 
     with pytest.raises(ValueError, match="box_desired"):
         Schedule(box_desired=1)

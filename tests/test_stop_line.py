@@ -1,4 +1,4 @@
-"""The stop line state machine (braid_controller.stop_line)."""
+"""The stop line state machine (braid_controller.history.stop_line)."""
 
 from __future__ import annotations
 
@@ -15,7 +15,7 @@ from braid_controller.recipes import PAPER
 
 
 def test_stop_line_holds_a_car_whose_options_are_both_risky_then_patience_releases_it():
-    from braid_controller.stop_line import STOP_MARGIN, StopLine
+    from braid_controller.history.stop_line import STOP_MARGIN, StopLine
 
     north = Line(0, (1.8, -60), (0, 1), length=120, entry=57, lane="S")
     west = Line(1, (60, 1.8), (-1, 0), length=120, entry=57, lane="E")
@@ -40,8 +40,8 @@ def test_stop_line_holds_a_car_whose_options_are_both_risky_then_patience_releas
 
 
 def test_movers_are_the_cars_that_keep_the_junction_from_being_quiet():
+    from braid_controller.history.stop_line import anyone_moving, movers
     from braid_controller.observation import EXECUTION
-    from braid_controller.stop_line import anyone_moving, movers
 
     north = Line(0, (1.8, -60), (0, 1), length=120, entry=57, lane="S")
     west = Line(1, (60, 1.8), (-1, 0), length=120, entry=57, lane="E")
@@ -64,7 +64,7 @@ def test_movers_are_the_cars_that_keep_the_junction_from_being_quiet():
 
 
 def test_a_released_car_creeps_while_a_back_off_can_still_stop_it():
-    from braid_controller.stop_line import BACK_OFF_WINDOW, StopLine
+    from braid_controller.history.stop_line import BACK_OFF_WINDOW, StopLine
 
     north = Line(0, (1.8, -60), (0, 1), length=120, entry=57, lane="S")
     west = Line(1, (60, 1.8), (-1, 0), length=120, entry=57, lane="E")

@@ -19,9 +19,10 @@ import time
 
 import numpy as np
 
+from braid_controller.catalogue import make_controller
 from braid_controller.config import draw_p_high
 from braid_controller.observation import NEGOTIATION
-from braid_controller.policy import BraidController, make_controller
+from braid_controller.policy import BraidController
 from sumo_net import build_four_way, load_junction
 from sumo_net.runtime import RunConfig, VehicleSpec, run
 from sumo_net.study import conditions

@@ -19,8 +19,8 @@ import time
 import numpy as np
 
 from braid_controller.budget import Budget
+from braid_controller.catalogue import make_controller
 from braid_controller.observation import NEGOTIATION, Observation, Scene
-from braid_controller.policy import make_controller
 from sumo_net import build_four_way, load_junction
 from sumo_net.study import conditions
 

@@ -42,14 +42,14 @@ import numpy as np
 import pandas as pd
 from diagnose import spied_run  # tools/ is on the path when a tool runs
 
-from braid_controller.box_order import BoxOrder
 from braid_controller.config import BraidConfig
 from braid_controller.decision import risk_of
 from braid_controller.following import FollowCap
+from braid_controller.history.box_order import BoxOrder
+from braid_controller.history.stop_line import StopLineState, movers
 from braid_controller.interaction import conflict_zones
 from braid_controller.observation import EXECUTION
 from braid_controller.policy import BraidController
-from braid_controller.stop_line import StopLineState, movers
 from sumo_net.study import conditions
 from sumo_net.study.scenario import load_scenario
 

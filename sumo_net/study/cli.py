@@ -160,7 +160,9 @@ def cmd_run(args) -> int:
         write_atomic(out / "measures.json", measures_json(outcome))
         wrote.append(out / "measures.json")
         controlled = getattr(j, "junction_ids", None) or (j.id,)
-        wrote.append(write_run_info(out, j.net_path, list(controlled)))
+        what = ("scenario", "condition", "condition_version", "index", "seed")
+        info = {k: row[k] for k in what if k in row}
+        wrote.append(write_run_info(out, j.net_path, list(controlled), info))
         if "junctions" in outcome.measures:
             per = outcome.measures["junctions"]
             wrote.append(network_map(j.net_path, per, out / "map.png", j.vclass))
@@ -419,10 +421,24 @@ def cmd_animate(args) -> int:
     return 0
 
 
+_GROUPS = (
+    ("recommended", "Recommended for real traffic"),
+    ("baseline", "SUMO's own junction models (baselines)"),
+    ("paper", "The paper's conditions (the reproduction)"),
+    ("history", "Earlier stages of the braid driver (EXPERIMENTS.md has their numbers)"),
+)
+
+
 def cmd_conditions(args) -> int:
     width = max(len(n) for n in conditions.names())
-    for c in conditions.REGISTRY.values():
-        print(f"{c.name:{width}s}  {c.description}")
+    for group, title in _GROUPS:
+        members = [c for c in conditions.REGISTRY.values() if conditions.group_of(c) == group]
+        if not members:
+            continue
+        print(f"{title}:")
+        for c in members:
+            version = f" [{c.version}]" if c.version != c.name else ""
+            print(f"  {c.name:{width}s}  {c.description}{version}")
     return 0
 
 

@@ -3,9 +3,10 @@
 One entry per condition, and nothing else to touch when one is added: the
 scenario validator, the command line (``--condition``, ``braid-junctions
 conditions``), the experiment runner and the report all read this registry.
-Braid conditions come from :data:`braid_controller.recipes.BRAID_CONDITIONS`
-(one recipe there); SUMO's own right-of-way models are registered here, each
-rebuilding the scenario's junction with its type.
+Braid conditions come from :data:`braid_controller.catalogue.BRAID_CONDITIONS`
+(one recipe there; the recommended driver, ``braid``, first); SUMO's own
+right-of-way models are registered here, each rebuilding the scenario's junction
+with its type.
 """
 
 from __future__ import annotations
@@ -15,10 +16,15 @@ from dataclasses import dataclass, field
 from functools import partial
 from typing import Any
 
+from braid_controller.catalogue import (
+    BRAID_CONDITIONS,
+    DEFAULT_CONDITION,
+    RECOMMENDED,
+    configured,
+)
 from braid_controller.config import draw_p_high
 from braid_controller.observation import Controller
 from braid_controller.policy import BraidController
-from braid_controller.recipes import BRAID_CONDITIONS, DEFAULT_CONDITION, recipe
 
 from ..specs import SumoNative
 
@@ -43,17 +49,21 @@ class VehicleContext:
 class Condition:
     """One condition: ``make`` builds a vehicle's driver; ``junction_type``, when
     set, is the SUMO junction type the network is rebuilt with (SUMO's own
-    right-of-way models); ``paper``: part of the paper's protocol."""
+    right-of-way models); ``paper``: part of the paper's protocol;
+    ``recommended``: the driver to use for real traffic; ``version``: what the
+    name runs now (rows and ``run.json`` record it)."""
 
     name: str
     description: str
     make: Callable[[VehicleContext], Controller | SumoNative]
     junction_type: str | None = None
     paper: bool = False
+    recommended: bool = False
+    version: str = ""
 
     @property
     def kind(self) -> str:
-        """"sumo" for SUMO's own right-of-way models, else "braid" (any condition
+        """``"sumo"`` for SUMO's own right-of-way models, else "braid" (any condition
         that drives vehicles with a controller of ours)."""
         return "sumo" if self.junction_type is not None else "braid"
 
@@ -61,6 +71,8 @@ class Condition:
 REGISTRY: dict[str, Condition] = {}
 #: The condition used when none is named (a scenario's controller.condition, the tools).
 DEFAULT = DEFAULT_CONDITION
+#: The condition recommended for real traffic (listed first).
+RECOMMENDED_CONDITION = RECOMMENDED
 
 
 def register(condition: Condition) -> Condition:
@@ -84,6 +96,22 @@ def names() -> tuple[str, ...]:
     return tuple(REGISTRY)
 
 
+def version_of(name: str) -> str:
+    """What a condition's name runs now ("" when it is not registered)."""
+    c = REGISTRY.get(name)
+    return c.version if c else ""
+
+
+def group_of(c: Condition) -> str:
+    """Where the condition list shows ``c``: "recommended", "baseline" (SUMO's
+    models), "paper" (C1-C5) or "history" (earlier stages of the driver)."""
+    if c.recommended:
+        return "recommended"
+    if c.kind == "sumo":
+        return "baseline"
+    return "paper" if c.paper else "history"
+
+
 def kind_of(name: str) -> str:
     """The kind of a condition by name ("braid" or "sumo"; "" when it is not
     registered, e.g. a results file of a condition since removed)."""
@@ -98,7 +126,7 @@ def paper_braid_names() -> tuple[str, ...]:
 
 
 def _braid(name: str, ctx: VehicleContext) -> Controller:
-    cfg, rec = recipe(name).configured(ctx.params)
+    cfg, rec = configured(name, ctx.params)
     p = draw_p_high(ctx.seed, ctx.index, cfg.p_high_range)
     return BraidController(ctx.v_high, p, cfg, rec, inattentive=ctx.inattentive)
 
@@ -108,7 +136,16 @@ def _sumo(ctx: VehicleContext) -> SumoNative:
 
 
 for _name, _bc in BRAID_CONDITIONS.items():
-    register(Condition(_name, _bc.description, partial(_braid, _name), paper=_bc.paper))
+    register(
+        Condition(
+            _name,
+            _bc.description,
+            partial(_braid, _name),
+            paper=_bc.paper,
+            recommended=_name == RECOMMENDED,
+            version=_bc.version or _name,
+        )
+    )
 
 for _jt, _what in (
     ("priority", "major road first, minor road yields"),
@@ -121,6 +158,7 @@ for _jt, _what in (
             f"SUMO's own driver model, junction type {_jt}: {_what}",
             _sumo,
             junction_type=_jt,
+            version=f"SUMO-{_jt}",
             paper=True,
         )
     )

@@ -44,7 +44,7 @@ from ..runtime import Progress, RunConfig, run
 from ..session import SessionOptions, SumoInputError
 from ..specs import SumoNative, VehicleSpec, VehicleType
 from ..spool import spool_suffix
-from .conditions import Condition, VehicleContext, condition
+from .conditions import Condition, VehicleContext, condition, version_of
 from .measures import RunRecord, measures, read_ssm, read_tripinfo
 from .network_measures import junction_table, network_measures
 from .networks import is_network, junction_of, network_of
@@ -276,6 +276,7 @@ def _inputs(exp: Experiment, condition_name: str) -> dict:
     row = {
         "scenario": exp.scenario.name,
         "condition": condition_name,
+        "condition_version": version_of(condition_name),
         "index": exp.index,
         "seed": exp.seed,
         "inattentive": ",".join(v.id for v in exp.vehicles if v.inattentive),

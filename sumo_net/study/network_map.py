@@ -92,11 +92,15 @@ def _conflicts(m: dict) -> float:
     return float(hits + (pet if isinstance(pet, int | float) and pet == pet else 0))
 
 
-def write_run_info(out: Path, net_path: Path, junctions: list[str]) -> Path:
+def write_run_info(
+    out: Path, net_path: Path, junctions: list[str], run: dict | None = None
+) -> Path:
     """``run.json`` of a run folder: what :func:`animate` needs besides the
-    trajectories (the network file and the controlled junctions)."""
+    trajectories (the network file and the controlled junctions), and ``run``:
+    what ran (scenario, condition and its version, index, seed)."""
     p = Path(out) / "run.json"
-    p.write_text(json.dumps({"net": str(net_path), "junctions": junctions}, indent=1))
+    info = {"net": str(net_path), "junctions": junctions, **(run or {})}
+    p.write_text(json.dumps(info, indent=1))
     return p
 
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from braid_controller.recipes import check_params, parameter_fields
+from braid_controller.catalogue import check_params, parameter_fields
 
 from ..build import JUNCTION_TYPES
 from . import conditions

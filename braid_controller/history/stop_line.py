@@ -1,5 +1,6 @@
 """The stop line: a chance constraint before the junction, as its own state
-machine (a command filter of C6).
+machine (a command filter of C6 and C7: history; the order of passage,
+``pass_order.py``, replaced it from C8 on).
 
 While the chosen option's collision mass exceeds ``stop_risk`` neither speed is
 safe enough: the car stops before the junction entry and decides again. Cars
@@ -24,17 +25,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .config import BraidConfig
-from .decision import Decision, risk_of
-from .following import FOLLOW_DECEL, follow_speed
-from .interaction import conflict_zones
-from .observation import EXECUTION, Observation
-from .step_work import lane_fronts
+from ..config import BraidConfig
+from ..decision import Decision, risk_of
+from ..following import FOLLOW_DECEL, follow_speed
+from ..interaction import conflict_zones
+from ..observation import EXECUTION, Observation
+from ..step_work import lane_fronts
+from ..thresholds import STANDING_SPEED, STOP_MARGIN
 
-#: Below this speed (m/s) a car counts as standing.
-STOPPED = 0.5
-#: Where a car waiting at the line stops (m before the junction entry).
-STOP_MARGIN = 1.0
 #: A car held at the line goes on its own only below this share of stop_risk.
 HOLD_FACTOR = 0.5
 #: A car that went sees another go within this time (s): both back off.
@@ -133,7 +131,7 @@ class StopLineState:
         """The ego stands at the line, no car that can meet its path is in the
         junction or moving near it (:func:`anyone_moving`), and no car's body is
         on the ego's path through it."""
-        if float(obs.speed[obs.ego]) >= STOPPED or anyone_moving(obs):
+        if float(obs.speed[obs.ego]) >= STANDING_SPEED or anyone_moving(obs):
             return False
         through = mv.exit_s - s + self.length
         return math.isinf(follow_speed(obs, self.length, horizon=through))
@@ -152,7 +150,7 @@ class StopLineState:
 def anyone_moving(obs: Observation) -> bool:
     """Whether another car that can meet the ego's path is in the junction box
     (moving or not), or is the first car of its approach lane and moves (at
-    STOPPED m/s or more) within NEAR_JUNCTION m of its entry. Cars queued behind
+    STANDING_SPEED m/s or more) within NEAR_JUNCTION m of its entry. Cars queued behind
     another do not count (under continuous demand someone always drives up to a
     queue, and the junction would never look quiet), nor cars whose paths never
     come near the ego's or that are past that place."""
@@ -180,7 +178,7 @@ def movers(obs: Observation) -> Iterator[int]:
             if in_box and meets(j):
                 yield j
     for j in lane_fronts(obs.scene).values():  # each approach lane's first car
-        if j == obs.ego or obs.speed[j] < STOPPED:
+        if j == obs.ego or obs.speed[j] < STANDING_SPEED:
             continue
         cands = obs.movements_from(obs.approach[j])
         near = cands and obs.s[j] >= obs.movements[cands[0]].entry_s - NEAR_JUNCTION

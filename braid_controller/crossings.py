@@ -1,0 +1,64 @@
+"""Where two paths of a junction cross: each path's band around the crossing,
+for every pair of paths (the order of passage reads it every step).
+
+Units: m.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from .following import ON_PATH
+from .geometry import PathGeometry, shared_for_paths
+from .interaction import distance_to_path
+
+#: Two centre lines closer than this (m) are where two bodies would touch: the
+#: following cap's ON_PATH (two half widths). At 2.5 m the bands of two opposing
+#: left turns on the paper's junction spanned the whole box (their centre lines
+#: run within 2.5 m of each other all through it), so no car was ever before its
+#: band inside the box.
+TOUCH = ON_PATH
+#: Sampling step (m) of the paths for the bands.
+STEP = 0.25
+
+
+class Crossings:
+    """``enter[a, b]`` / ``leave[a, b]``: where (arc length on path a, m) path a's
+    band around its crossing with path b starts and ends (NaN: they do not come
+    within TOUCH m; the band ends at path a's exit from the box at the latest),
+    for every pair of a junction's paths."""
+
+    def __init__(self, paths: Sequence[PathGeometry]) -> None:
+        n = len(paths)
+        self.enter = np.full((n, n), np.nan)
+        self.leave = np.full((n, n), np.nan)
+        samples = [np.arange(0.0, p.length + STEP, STEP) for p in paths]
+        for a, pa in enumerate(paths):
+            pts = pa.point_at(samples[a])
+            for b, pb in enumerate(paths):
+                if a == b or pa.from_lane == pb.from_lane:
+                    continue  # one approach: the following cap's business
+                d = distance_to_path(pts, pb)
+                k = int(d.argmin())
+                if d[k] >= TOUCH:
+                    continue
+                lo, hi = k, k
+                while lo > 0 and d[lo - 1] < TOUCH:
+                    lo -= 1
+                while hi + 1 < len(d) and d[hi + 1] < TOUCH:
+                    hi += 1
+                # a merge's band runs on along the shared exit lane: past the box
+                # the following cap keeps the order, so the band ends at the exit
+                self.enter[a, b] = samples[a][lo]
+                self.leave[a, b] = min(samples[a][hi], pa.exit_s)
+        #: the same as nested lists of floats, for the per-car loops of the
+        #: order of passage (an element of a list costs a tenth of an array's)
+        self.enter_rows: list[list[float]] = self.enter.tolist()
+        self.leave_rows: list[list[float]] = self.leave.tolist()
+
+
+def crossings(paths: Sequence[PathGeometry]) -> Crossings:
+    """The :class:`Crossings` of a movement tuple (built once per process)."""
+    return shared_for_paths(paths, Crossings)
