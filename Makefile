@@ -15,7 +15,9 @@ $(STAMP): pyproject.toml
 setup: $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/braid-junctions run scenarios/s3.toml --condition C2 --index 40 --out out/demo
+	$(BIN)/braid-junctions sweep scenarios/demo.toml --conditions braid,SUMO-priority \
+		--jobs 2 --resume --out out/demo
+	$(BIN)/braid-junctions report out/demo
 
 test: $(STAMP)
 	$(BIN)/python -m ruff check .

@@ -78,8 +78,8 @@ def test_conditions_command_lists_every_registered_condition(capsys):
 
 def test_the_study_layer_names_no_condition_but_through_the_registry():
     """Condition names appear in the code only where conditions are defined
-    (the recipes, the history, the catalogue and the registry); the report, the command line, the scenario
-    reader and the tools ask the registry."""
+    (the recipes, the history, the catalogue and the registry); the report, the
+    command line, the scenario reader and the tools ask the registry."""
     import re
 
     allowed = {

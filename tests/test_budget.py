@@ -42,7 +42,8 @@ def test_the_plan_says_how_each_decision_is_formed():
     agents, k, tab = tables(o, ctl)
     plan = PAPER_BUDGET.plan(tab)  # 2 x 6^4 = 2,592 rollouts: exact at the paper's bound
     assert plan.method == "exact" and plan.exact and plan.core == (0, 1, 2, 3, 4)
-    sampled = Budget(rollout_budget=1000, approximation="sample").plan(tab)  # five cars <= eight: everyone sampled
+    # five cars <= eight: everyone sampled
+    sampled = Budget(rollout_budget=1000, approximation="sample").plan(tab)
     assert sampled.method == "sample" and not sampled.exact
     assert sampled.core == (0, 1, 2, 3, 4) and sampled.draws == sample_size(tab.sizes, 1000)
     fac = Budget().plan(tab)  # the recommended driver's: 432, factored

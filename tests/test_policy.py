@@ -118,3 +118,23 @@ def test_two_left_turners_with_equal_arrival_times_c6_safe_c1_collides(paper_jun
     r6 = run(paper_junction, specs("C6"))
     assert r6.collisions == [] and r6.sumo_collisions == []
     assert set(r6.arrival_time) == {"a", "b"}  # nobody waits for good
+
+
+def test_the_recommended_driver_drives_cars_through_a_junction(paper_junction):
+    """The recipe users run (``braid``), built by name as a scenario builds it,
+    on real SUMO: three cars whose paths cross, two left-turners among them, all
+    arrive without collision, each having decided, and within twice its
+    free-flow time."""
+    from braid_controller.catalogue import RECOMMENDED, recipe
+    from braid_controller.recipes import BRAID
+    from sumo_net.runtime import VehicleSpec, run
+
+    assert recipe(RECOMMENDED) is BRAID
+    routes = {"a": ("S2C", "C2W"), "b": ("E2C", "C2S"), "c": ("N2C", "C2S")}
+    cars = {v: make_controller(RECOMMENDED, 8.0, 0.7) for v in routes}
+    res = run(paper_junction, [VehicleSpec(v, r, cars[v], 8.0) for v, r in routes.items()])
+    assert res.collisions == [] and res.sumo_collisions == [] and not res.timeout
+    assert set(res.arrival_time) == set(routes)
+    assert all(c.stats()["decisions"] > 0 for c in cars.values())
+    free = max(paper_junction.movement(*r).length for r in routes.values()) / 8.0
+    assert res.max_time_to_destination < 2 * free
