@@ -5,8 +5,10 @@ Hermetic: every test runs with ``TMPDIR`` (and :data:`tempfile.tempdir`) pointed
 at a folder of its own, so that the tool and every process a test starts write
 their temporary files there, and a leftover of any other process in the
 machine's shared temporary folder cannot change a result. After each test its
-folder must be empty (a run cleans up on every exit it can see) and the shared
-folder must hold no new ``bj-*`` entry (nothing bypasses ``TMPDIR``).
+folder must be empty (a run cleans up on every exit it can see); at the end of
+the session the shared folder must hold no new ``bj-*`` entry (nothing bypasses
+``TMPDIR``; checked once per session, not per test, so that a run of the tool
+that someone starts beside the suite trips it as rarely as possible).
 """
 
 from __future__ import annotations
@@ -57,6 +59,18 @@ def _ours(folder: Path) -> set[str]:
     return {p.name for p in folder.glob(f"{OUR_PREFIX}*")}
 
 
+@pytest.fixture(scope="session", autouse=True)
+def _shared_tmp_untouched():
+    """No test writes the tool's files into the shared temporary folder."""
+    before = _ours(SHARED_TMP)
+    yield
+    new = sorted(_ours(SHARED_TMP) - before)
+    assert not new, (
+        f"the suite wrote to the shared temporary folder {SHARED_TMP}: {new} "
+        "(or a run of the tool outside the suite did, at the same time)"
+    )
+
+
 @pytest.fixture(autouse=True)
 def private_tmpdir(tmp_path_factory, request) -> Path:
     """This test's own temporary folder, as ``TMPDIR`` for the tool and for
@@ -64,7 +78,6 @@ def private_tmpdir(tmp_path_factory, request) -> Path:
     marks itself ``leaves_tmp(name, ...)`` with the names it may leave."""
     folder = tmp_path_factory.mktemp("tmpdir")
     old_env, old_tempdir = os.environ.get("TMPDIR"), tempfile.tempdir
-    shared_before = _ours(SHARED_TMP)
     os.environ["TMPDIR"] = str(folder)
     tempfile.tempdir = str(folder)
     try:
@@ -76,8 +89,6 @@ def private_tmpdir(tmp_path_factory, request) -> Path:
     allowed = set(marker.args) if marker is not None else set()
     left = sorted(p.name for p in folder.iterdir() if p.name not in allowed)
     assert not left, f"the test left temporary files in its TMPDIR: {left}"
-    new = sorted(_ours(SHARED_TMP) - shared_before)
-    assert not new, f"the test wrote to the shared temporary folder {SHARED_TMP}: {new}"
 
 
 @pytest.fixture(scope="session")

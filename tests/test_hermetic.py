@@ -88,7 +88,7 @@ def test_clean():
         result.assert_outcomes(passed=4, errors=2)
         text = result.stdout.str()
         assert "the test left temporary files in its TMPDIR: ['bj-run-leak']" in text
-        assert "the test wrote to the shared temporary folder" in text
+        assert "the suite wrote to the shared temporary folder" in text
         assert "['bj-shared-leak']" in text
     finally:
         # the inner session's shared folder is this test's TMPDIR
