@@ -34,6 +34,11 @@ _ORDER_C8 = dict(
     hard_decel=float("inf"),
 )
 
+#: C9's schedule, kept by C10 and C11: C8's without deciding near the line.
+_HOLD_NEAR0 = Schedule(**{**_HOLD, "decide_in_box": False, "box_desired": True, "hold_near": 0.0})
+#: C10's following cap and speed changes, kept by C11 and C12.
+_BOUNDED = (FollowCap(follow_bounded=True), Dynamics(accel_limit=2.6, brake_limit=9.0))
+
 HISTORY: dict[str, Recipe] = {
     "C6": Recipe(
         "C6 (history): braid inference as C2 for real traffic: car-following rollouts, a "
@@ -68,9 +73,7 @@ HISTORY: dict[str, Recipe] = {
         "C9 (history): C8 deciding less, with the paper's objective, the slow option at "
         "0.85 v_high and an order that times a car's entry; it collided on a town network",
         method=(("v_low_ratio", 0.85),),
-        schedule=Schedule(
-            **{**_HOLD, "decide_in_box": False, "box_desired": True, "hold_near": 0.0}
-        ),
+        schedule=_HOLD_NEAR0,
         modelling=_MODELLING,
         budget=_SAMPLED,
         terms=PAPER_OBJECTIVE,
@@ -83,9 +86,7 @@ HISTORY: dict[str, Recipe] = {
         "C10 (history): C9 with bounded speed changes (2.6 m/s^2 up, 9 down) and a "
         "following cap that plans one step ahead and reads the car ahead on its route",
         method=(("v_low_ratio", 0.85),),
-        schedule=Schedule(
-            **{**_HOLD, "decide_in_box": False, "box_desired": True, "hold_near": 0.0}
-        ),
+        schedule=_HOLD_NEAR0,
         modelling=_MODELLING,
         budget=_SAMPLED,
         terms=PAPER_OBJECTIVE,
@@ -97,17 +98,14 @@ HISTORY: dict[str, Recipe] = {
                 until_revealed=False,
                 hard_decel=float("inf"),
             ),
-            FollowCap(follow_bounded=True),
-            Dynamics(accel_limit=2.6, brake_limit=9.0),
+            *_BOUNDED,
         ),
     ),
     "C11": Recipe(
         "C11 (history): C10 not passing behind a car that only may be on a meeting path "
         "before it shows its path; an hour at 600 veh/h per approach locked two cars",
         method=(("v_low_ratio", 0.85),),
-        schedule=Schedule(
-            **{**_HOLD, "decide_in_box": False, "box_desired": True, "hold_near": 0.0}
-        ),
+        schedule=_HOLD_NEAR0,
         modelling=_MODELLING,
         budget=_SAMPLED,
         terms=PAPER_OBJECTIVE,
@@ -119,8 +117,7 @@ HISTORY: dict[str, Recipe] = {
                 until_revealed=True,
                 hard_decel=float("inf"),
             ),
-            FollowCap(follow_bounded=True),
-            Dynamics(accel_limit=2.6, brake_limit=9.0),
+            *_BOUNDED,
         ),
     ),
     "C12": Recipe(
@@ -142,8 +139,7 @@ HISTORY: dict[str, Recipe] = {
                 until_revealed=True,
                 hard_decel=FOLLOW_DECEL,
             ),
-            FollowCap(follow_bounded=True),
-            Dynamics(accel_limit=2.6, brake_limit=9.0),
+            *_BOUNDED,
         ),
     ),
 }
