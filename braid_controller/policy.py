@@ -15,12 +15,14 @@ builds one for a condition by name.
 
 from __future__ import annotations
 
+import copy
 import logging
 import math
 import time
 import zlib
 from array import array
 from dataclasses import asdict
+from functools import partial
 from typing import Any
 
 import numpy as np
@@ -31,8 +33,10 @@ from .inference import Inference, infer
 from .modelling import hypotheses
 from .objective import total_cost
 from .observation import Observation
+from .observers import ACTIVE, FilterStep
 from .recipes import PAPER, Recipe
 from .rollouts import AgentOptions
+from .schedule import Verdict
 from .step_work import step_work
 
 log = logging.getLogger(__name__)
@@ -82,11 +86,31 @@ class BraidController:
         self._log_k, self._log_r, self._log_x = array("l"), array("q"), array("b")
         self.last: Decision | None = None
         self._v_seen: dict[str, float] = {}
-        self._clock = self.recipe.schedule.clock()
+        self._clock = self.recipe.schedule.clock(always_desired=self.w >= 1.0)
         self._filters = [f.build(self.config) for f in self.recipe.filters]
         #: the runtime reads the car ahead on the route (Observation.ahead) for it
         self.senses_leader = any(getattr(f, "senses_leader", False) for f in self._filters)
         self._ego_id = ""
+        self._select, self._infer = _wiring(self.recipe, self.config)
+
+    @property
+    def filters(self) -> tuple:
+        """The command filters' per-vehicle states, in the order they apply."""
+        return tuple(self._filters)
+
+    def what_if(self, recipe: Recipe) -> BraidController:
+        """A copy of this controller, as it is now (speeds seen, clock, filters'
+        states), under another ``recipe``: for tools that ask what a car would
+        have decided otherwise. Its statistics start from this one's and are its
+        own."""
+        other = copy.copy(self)
+        other.recipe = recipe
+        other.counts = copy.copy(self.counts)
+        other._v_seen = dict(self._v_seen)
+        other._log_t, other._log_ms = array("d"), array("d")
+        other._log_k, other._log_r, other._log_x = array("l"), array("q"), array("b")
+        other._select, other._infer = _wiring(recipe, self.config)
+        return other
 
     def stats(self) -> dict[str, Any]:
         """Plain-data statistics of this controller's run: the decision counts of
@@ -126,7 +150,7 @@ class BraidController:
             self.v_low = self.config.v_low_ratio * self.v_high
         held = self._clock.held
         self.last = None
-        self._clock = self.recipe.schedule.clock()
+        self._clock = self.recipe.schedule.clock(always_desired=self.w >= 1.0)
         self._clock.held = held
         self._filters = [f.build(self.config) for f in self.recipe.filters]
 
@@ -135,22 +159,27 @@ class BraidController:
         for vid, v in zip(obs.ids, obs.speed.tolist(), strict=True):
             if v > self._v_seen.get(vid, -1.0):
                 self._v_seen[vid] = v
-        if self.recipe.schedule.holds(obs):
-            if self.recipe.schedule.box_desired:
-                self.command = self.v_high  # the filters keep the box safe (C8)
-            # else: hold the speed the junction was entered with
-        elif self.w >= 1.0:
-            self.command = self.v_high  # C_d alone: the desired speed
-        elif self._clock.due(obs, self.last):
+        verdict = self._clock.verdict(obs, self.last)
+        if verdict is Verdict.DECIDE:
             self.command = self.choose(obs)
-        elif self._clock.queued_now:
-            # queued behind another car: it cannot reach the junction first, so it
-            # keeps up at its desired speed under the following cap instead of a
-            # slower option chosen before it was queued
+        elif verdict is Verdict.DESIRED:
             self.command = self.v_high
         u = self.command
+        if ACTIVE:
+            return self._watched(obs, u)
         for f in self._filters:
             u = f(obs, u, self.last)
+        return u
+
+    def _watched(self, obs: Observation, u: float) -> float:
+        """The command filters with every step shown to the observers."""
+        steps = []
+        for f in self._filters:
+            v = f(obs, u, self.last)
+            steps.append(FilterStep(f, u, v))
+            u = v
+        for o in tuple(ACTIVE):
+            o.commanded(self, obs, steps, u)
         return u
 
     def agents(self, obs: Observation) -> tuple[list[AgentOptions], int]:
@@ -170,15 +199,7 @@ class BraidController:
         modelling: the interaction set, car-following links) and the ego's
         index among them."""
         agents, k = self.agents(obs)
-        cfg = self.config
-        return self.recipe.modelling.select(
-            obs,
-            agents,
-            k,
-            budget=self.recipe.budget,
-            horizon=cfg.horizon,
-            length=cfg.vehicle_length,
-        )
+        return self._select(obs, agents, k)
 
     def choose(self, obs: Observation) -> float:
         """Make one decision now (whatever the zone and schedule): model the
@@ -187,15 +208,12 @@ class BraidController:
         t0 = time.perf_counter()
         agents, k = self.modelled_agents(obs)
         angle = obs.movements[obs.own_movement].projection_angle + self.config.tilt
-        inf = infer(
+        inf = self._infer(
             agents,
             k,
             angle,
-            config=self.config,
-            budget=self.recipe.budget,
             atlas=step_work(obs.scene).atlas,
             seed=lambda: (zlib.crc32(obs.ego_id.encode()), self.counts.decisions),
-            ego_risk=self.recipe.modelling.risk_pairs == "ego",
         )
         choice = self._record(inf, len(agents))
         ms = (time.perf_counter() - t0) * 1e3
@@ -205,6 +223,8 @@ class BraidController:
         self._log_k.append(d.modelled)
         self._log_r.append(d.rollouts)
         self._log_x.append(d.exact)
+        for o in tuple(ACTIVE):
+            o.decided(self, obs, choice)
         return choice
 
     def _record(self, inf: Inference, modelled: int) -> float:
@@ -236,6 +256,15 @@ class BraidController:
             modelled,
         )
         return choice
+
+
+def _wiring(recipe: Recipe, cfg: BraidConfig) -> tuple:
+    """What one part needs of another, bound once per controller: the
+    modelling's selection and the inference, within the recipe's budget and with
+    the rollouts' horizon (s) and vehicle length (m)."""
+    m, b = recipe.modelling, recipe.budget
+    select = partial(m.select, budget=b, horizon=cfg.horizon, length=cfg.vehicle_length)
+    return select, partial(infer, config=cfg, budget=b, ego_risk=m.risk_pairs == "ego")
 
 
 _WARNED = [False]  # process-local: the budget note is logged once per process

@@ -3,7 +3,9 @@
 The paper decides every step before the junction and holds the speed a vehicle
 entered the junction with while it is in it (the execution zone). A
 :class:`Schedule` is that rule with its parameters; :class:`Clock` is one
-vehicle's count of the calls it could have decided on.
+vehicle's count of the calls it could have decided on, whose
+:meth:`Clock.verdict` is the schedule's one answer per call: decide now, hold
+the command, or drive at the desired speed.
 
 A schedule may also decide **when it matters** (``hold_max`` > 0, the
 real-traffic condition): a vehicle then keeps its command between decisions
@@ -25,6 +27,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from enum import Enum
 
 from .decision import Decision
 from .observation import EXECUTION, Observation
@@ -83,9 +86,22 @@ class Schedule:
         """Whether the ego keeps the speed it entered the junction with."""
         return obs.zone[obs.ego] >= EXECUTION and not self.decide_in_box
 
-    def clock(self) -> Clock:
-        """A new vehicle's clock."""
-        return Clock(self)
+    def clock(self, always_desired: bool = False) -> Clock:
+        """A new vehicle's clock; ``always_desired``: the vehicle never decides
+        and drives at its desired speed before the junction (an inattentive car,
+        w = 1: the objective is C_d alone)."""
+        return Clock(self, always_desired)
+
+
+class Verdict(Enum):
+    """What a vehicle does with one call (:meth:`Clock.verdict`)."""
+
+    #: make a braid decision now
+    DECIDE = "decide"
+    #: keep the command it has (the paper: the entry speed in the box)
+    HOLD = "hold"
+    #: command its desired speed (the filters still act on it)
+    DESIRED = "desired"
 
 
 #: The paper's schedule: decide every step before the junction, hold the entry
@@ -98,7 +114,9 @@ class Clock:
     the first one included; with ``hold_max`` a due call decides only when it
     matters (see the module)."""
 
-    def __init__(self, schedule: Schedule) -> None:
+    def __init__(self, schedule: Schedule, always_desired: bool = False) -> None:
+        self.schedule = schedule
+        self.always_desired = always_desired
         self.period = schedule.decision_period
         self.hold_max = schedule.hold_max
         self.hold_near = schedule.hold_near
@@ -109,6 +127,22 @@ class Clock:
         self.held = 0  # due calls on which the command was kept
         #: the last call found the vehicle queued behind another (hold_queued)
         self.queued_now = False
+
+    def verdict(self, obs: Observation, last: Decision | None) -> Verdict:
+        """The schedule's answer for this call (``last``: the vehicle's last
+        decision): in the box, hold the entry speed (or the desired speed with
+        ``box_desired``) unless the schedule decides there; an inattentive car
+        drives at its desired speed; else decide if the call is due; a car queued
+        behind another drives at its desired speed meanwhile (``hold_queued``: it
+        cannot reach the junction first, so a slow option chosen before it was
+        queued no longer applies); otherwise it holds its command."""
+        if self.schedule.holds(obs):
+            return Verdict.DESIRED if self.schedule.box_desired else Verdict.HOLD
+        if self.always_desired:
+            return Verdict.DESIRED
+        if self.due(obs, last):
+            return Verdict.DECIDE
+        return Verdict.DESIRED if self.queued_now else Verdict.HOLD
 
     def due(self, obs: Observation | None = None, last: Decision | None = None) -> bool:
         """Count a call; whether the vehicle decides on it (``obs`` and the

@@ -138,3 +138,43 @@ def test_the_recommended_driver_drives_cars_through_a_junction(paper_junction):
     assert all(c.stats()["decisions"] > 0 for c in cars.values())
     free = max(paper_junction.movement(*r).length for r in routes.values()) / 8.0
     assert res.max_time_to_destination < 2 * free
+
+
+def test_observers_see_every_decision_and_every_filter_step_while_registered():
+    from braid_controller.observers import DecisionObserver, watching
+
+    _, o = five_cars()
+    seen, steps = [], []
+
+    class Watch(DecisionObserver):
+        def decided(self, controller, obs, speed):
+            seen.append((controller, speed, controller.last.choice))
+
+        def commanded(self, controller, obs, trace, speed):
+            steps.append((controller, [type(s.filter).__name__ for s in trace], trace, speed))
+
+    ctl = make_controller("braid", 8.0, 0.7)
+    with watching(Watch()):
+        u = ctl.decide(o)
+    assert len(seen) == 1 and seen[0][0] is ctl and seen[0][1] == seen[0][2]
+    (c, names, trace, speed), = steps
+    assert c is ctl and speed == u and len(names) == len(ctl.filters) == 3
+    assert trace[0].before == ctl.command and trace[-1].after == u
+    assert all(a.after == b.before for a, b in zip(trace, trace[1:], strict=False))
+    ctl.decide(o)  # no longer registered: nothing recorded
+    assert len(seen) == 1 and len(steps) == 1
+
+
+def test_what_if_decides_under_another_recipe_without_touching_the_original():
+    from dataclasses import replace
+
+    from braid_controller.budget import Budget
+
+    _, o = five_cars()
+    ctl = make_controller("C2", 8.0, 0.7)
+    ctl.choose(o)
+    exact = ctl.last
+    other = ctl.what_if(replace(ctl.recipe, budget=Budget(432, "factored")))
+    other.choose(o)
+    assert not other.last.exact and exact.exact and ctl.last is exact
+    assert ctl.counts.decisions == 1 and other.counts.decisions == 2

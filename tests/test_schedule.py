@@ -144,3 +144,25 @@ def test_box_desired_drives_at_the_desired_speed_in_the_box_without_deciding():
     paper = make_controller("C2", 8.0, 0.7)  # the paper holds the entry command
     paper.command = 4.0
     assert paper.decide(inside) == 4.0 and paper.counts.decisions == 0
+
+
+def test_the_verdict_is_one_answer_per_call():
+    from braid_controller.schedule import Verdict
+
+    mv = [Line(0, (1.8, -50), (0, 1), lane="S"), Line(1, (50, 1.8), (-1, 0), lane="E")]
+    inside = obs_for(0, [50.5, 10], [4, 8], [EXECUTION, NEGOTIATION], mv, ["S", "E"], [0, -1])
+    before = obs_for(0, [20.0, 10], [8, 8], [NEGOTIATION, NEGOTIATION], mv, ["S", "E"], [0, -1])
+    assert PAPER_SCHEDULE.clock().verdict(inside, None) is Verdict.HOLD
+    assert Schedule().clock().verdict(inside, None) is Verdict.DESIRED  # box_desired
+    assert Schedule(decide_in_box=True).clock().verdict(inside, None) is Verdict.DECIDE
+    assert PAPER_SCHEDULE.clock().verdict(before, None) is Verdict.DECIDE
+    # an inattentive car (w = 1) never decides and is not counted as holding
+    lazy = PAPER_SCHEDULE.clock(always_desired=True)
+    assert lazy.verdict(before, None) is Verdict.DESIRED and lazy.calls == 0
+    # between decision periods the command is held
+    slow = Schedule(decision_period=2, hold_max=0.0).clock()
+    assert [slow.verdict(before, None) for _ in range(3)] == [
+        Verdict.DECIDE,
+        Verdict.HOLD,
+        Verdict.DECIDE,
+    ]

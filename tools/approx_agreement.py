@@ -25,6 +25,7 @@ import numpy as np
 
 from braid_controller.budget import Budget, fits_budget
 from braid_controller.observation import NEGOTIATION
+from braid_controller.observers import DecisionObserver, watching
 from braid_controller.policy import BraidController
 from braid_controller.rollouts import option_count
 from sumo_net.study import conditions
@@ -40,20 +41,14 @@ def record(rate: int, duration: float, condition: str = conditions.DEFAULT) -> l
     exp = sc.experiment(0)
     exp = replace(exp, setup=replace(exp.setup, warmup=0.0, duration=duration))
     seen: list = []
-    real = BraidController.choose
 
-    def spy(self, obs):
-        seen.append((self, obs))
-        return real(self, obs)
+    class States(DecisionObserver):
+        def decided(self, controller, obs, speed):
+            # a copy as it decided (speeds seen included): the state is re-decided later
+            seen.append((controller.what_if(controller.recipe), obs))
 
-    BraidController.choose = spy
-    finish = BraidController.finish
-    BraidController.finish = lambda self: None  # keep the speeds seen: states are re-decided
-    try:
+    with watching(States()):
         out = run_experiment(exp, condition)
-    finally:
-        BraidController.choose = real
-        BraidController.finish = finish
     if out.failed:
         raise SystemExit(out.row["error"])
     return [(c, o) for c, o in seen if o.zone[o.ego] == NEGOTIATION]
@@ -72,7 +67,7 @@ def fits(agents: list, budget: int) -> bool:
 def decide(
     ctl: BraidController, obs, budget: int, approximation: str = "factored"
 ) -> tuple[float, tuple, int, float]:
-    ctl.recipe = replace(ctl.recipe, budget=Budget(budget, approximation))
+    ctl = ctl.what_if(replace(ctl.recipe, budget=Budget(budget, approximation)))
     t0 = time.perf_counter()
     u = ctl.choose(obs)
     dt = time.perf_counter() - t0

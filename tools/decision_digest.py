@@ -18,7 +18,7 @@ import hashlib
 import struct
 from dataclasses import replace
 
-from braid_controller.policy import BraidController
+from braid_controller.observers import DecisionObserver, watching
 from sumo_net.study import conditions
 from sumo_net.study.experiment import run_experiment
 from sumo_net.study.scenario import load_scenario
@@ -38,17 +38,14 @@ def digest(scenario: str, condition: str, indices: list[int], duration: float | 
     sc = load_scenario(scenario)
     h = hashlib.sha256()
     count = 0
-    real = BraidController.choose
 
-    def spy(self, obs):
-        nonlocal count
-        out = real(self, obs)
-        h.update(_record(self.last, obs.ego_id, obs.time))
-        count += 1
-        return out
+    class Digest(DecisionObserver):
+        def decided(self, controller, obs, speed):
+            nonlocal count
+            h.update(_record(controller.last, obs.ego_id, obs.time))
+            count += 1
 
-    BraidController.choose = spy
-    try:
+    with watching(Digest()):
         for i in indices:
             exp = sc.experiment(i)
             if duration is not None:
@@ -56,8 +53,6 @@ def digest(scenario: str, condition: str, indices: list[int], duration: float | 
             out = run_experiment(exp, condition)
             if out.failed:
                 raise SystemExit(out.row["error"])
-    finally:
-        BraidController.choose = real
     return count, h.hexdigest()
 
 

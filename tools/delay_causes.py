@@ -49,6 +49,7 @@ from braid_controller.history.box_order import BoxOrder
 from braid_controller.history.stop_line import StopLineState, movers
 from braid_controller.interaction import conflict_zones
 from braid_controller.observation import EXECUTION
+from braid_controller.observers import DecisionObserver
 from braid_controller.policy import BraidController
 from sumo_net.study import conditions
 from sumo_net.study.scenario import load_scenario
@@ -78,21 +79,8 @@ def conflict_kind(obs, j: int) -> str:
     return "crossing" if np.isfinite(zones.first[mine.index, theirs.index]) else "none"
 
 
-class Tap:
-    """Wraps a controller's filters for one call and records what each made of
-    the command."""
-
-    def __init__(self, f, out: list) -> None:
-        self.f, self.out = f, out
-
-    def __call__(self, obs, u, last):
-        v = self.f(obs, u, last)
-        self.out.append((type(self.f), u, v))
-        return v
-
-
 class Log:
-    """Every braid car's every step (the spy on ``BraidController.decide``)."""
+    """Every braid car's every step (an observer of every controller's commands)."""
 
     def __init__(self) -> None:
         self.steps: list[dict] = []
@@ -154,7 +142,7 @@ class Log:
 
     @staticmethod
     def _released(ctl) -> bool:
-        return any(isinstance(f, StopLineState) and f.released for f in ctl._filters)
+        return any(isinstance(f, StopLineState) and f.released for f in ctl.filters)
 
     def close(self, vid: str, how: str) -> None:
         ep = self.open.pop(vid)
@@ -167,20 +155,13 @@ class Log:
 def logged_run(exp, condition: str) -> tuple[Log, object]:
     """Run one experiment with every braid car's steps logged."""
     log = Log()
-    real = BraidController.decide
 
-    def spy(self, obs):
-        taps: list = []
-        filters = self._filters
-        self._filters = [Tap(f, taps) for f in filters]
-        try:
-            u = real(self, obs)
-        finally:
-            self._filters = filters
-        log.record(self, obs, u, taps)
-        return u
+    class Steps(DecisionObserver):
+        def commanded(self, controller, obs, steps, u):
+            taps = [(type(st.filter), st.before, st.after) for st in steps]
+            log.record(controller, obs, u, taps)
 
-    out = spied_run(exp, condition, "decide", spy)
+    out = spied_run(exp, condition, Steps())
     for vid in list(log.open):
         log.close(vid, "run ended")
     return log, out

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from braid_controller.policy import BraidController
+from braid_controller.observers import DecisionObserver, watching
 from sumo_net.study import conditions
 from sumo_net.study.experiment import run_experiment
 from sumo_net.study.networks import check_network
@@ -30,49 +30,42 @@ from sumo_net.study.scenario import load_scenario
 def logged_run(exp, condition: str) -> tuple[pd.DataFrame, list]:
     """Run one experiment and log every braid decision."""
     log: list[dict] = []
-    real = BraidController.choose
 
-    def spy(self, obs):
-        u = real(self, obs)
-        d = self.last
-        low, high = d.mass  # collision-free mass of each option
-        log.append(
-            {
-                "time": obs.time,
-                "vehicle": obs.ego_id,
-                "s": float(obs.s[obs.ego]),
-                "zone": int(obs.zone[obs.ego]),
-                "modelled": d.modelled,
-                "exact": d.exact,
-                "rollouts": d.rollouts,
-                "classes": d.classes,
-                "collision_mass_low": 1.0 - low,
-                "collision_mass_high": 1.0 - high,
-                "entropy_low": d.entropy[0],
-                "entropy_high": d.entropy[1],
-                "cost_low": d.cost[0],
-                "cost_high": d.cost[1],
-                "chose_low": u == self.v_low,
-            }
-        )
-        return u
+    class Decisions(DecisionObserver):
+        def decided(self, controller, obs, u):
+            d = controller.last
+            low, high = d.mass  # collision-free mass of each option
+            log.append(
+                {
+                    "time": obs.time,
+                    "vehicle": obs.ego_id,
+                    "s": float(obs.s[obs.ego]),
+                    "zone": int(obs.zone[obs.ego]),
+                    "modelled": d.modelled,
+                    "exact": d.exact,
+                    "rollouts": d.rollouts,
+                    "classes": d.classes,
+                    "collision_mass_low": 1.0 - low,
+                    "collision_mass_high": 1.0 - high,
+                    "entropy_low": d.entropy[0],
+                    "entropy_high": d.entropy[1],
+                    "cost_low": d.cost[0],
+                    "cost_high": d.cost[1],
+                    "chose_low": u == controller.v_low,
+                }
+            )
 
-    out = spied_run(exp, condition, "choose", spy)
+    out = spied_run(exp, condition, Decisions())
     return pd.DataFrame(log), out.result.collisions
 
 
-def spied_run(exp, condition: str, method: str, spy):
-    """Run one experiment with ``BraidController.<method>`` replaced by ``spy``
-    (which calls the real method itself) and put back afterwards: the run's
-    Outcome (SystemExit with its error if it failed). A streamed trajectory
-    table is not needed by the tools and is deleted. Shared by the tools that
-    log decisions (this one, ``delay_causes.py``)."""
-    real = getattr(BraidController, method)
-    setattr(BraidController, method, spy)
-    try:
+def spied_run(exp, condition: str, observer: DecisionObserver):
+    """Run one experiment with ``observer`` watching every braid controller:
+    the run's Outcome (SystemExit with its error if it failed). A streamed
+    trajectory table is not needed by the tools and is deleted. Shared by the
+    tools that log decisions (this one, ``delay_causes.py``)."""
+    with watching(observer):
         out = run_experiment(exp, condition, keep_result=True)
-    finally:
-        setattr(BraidController, method, real)
     if out.failed:
         raise SystemExit(out.row["error"])
     if out.result.trajectory_file is not None:

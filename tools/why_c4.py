@@ -9,11 +9,24 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from braid_controller.observers import DecisionObserver, watching
 from sumo_net.runtime import RunConfig, run
 from sumo_net.study.experiment import build_vehicles, experiment_junction
 from sumo_net.study.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
+
+
+class Masses(DecisionObserver):
+    """Per decision: each option's collision-free mass and whether the lower
+    speed was chosen."""
+
+    def __init__(self, log: list) -> None:
+        self.log = log
+
+    def decided(self, controller, obs, u):
+        low, high = controller.last.mass
+        self.log.append((low, high, u == controller.v_low))
 
 
 def main() -> None:
@@ -31,22 +44,14 @@ def main() -> None:
         riskier = total = collided = runs = 0
         for idx in range(0, sc.size, args.every):
             exp = sc.experiment(idx)
-            specs, ctrls = build_vehicles(exp, cond)
-            log = []
-            for c in ctrls:
-
-                def wrapped(obs, c=c, orig=c.choose, log=log):
-                    u = orig(obs)
-                    low, high = c.last.mass  # collision-free mass of each option
-                    log.append((low, high, u == c.v_low))
-                    return u
-
-                c.choose = wrapped
-            r = run(
-                experiment_junction(exp, cond),
-                specs,
-                RunConfig(time_limit=exp.setup.time_limit or 60.0),
-            )
+            specs, _ = build_vehicles(exp, cond)
+            log: list = []
+            with watching(Masses(log)):
+                r = run(
+                    experiment_junction(exp, cond),
+                    specs,
+                    RunConfig(time_limit=exp.setup.time_limit or 60.0),
+                )
             runs += 1
             collided += bool(r.collisions)
             for safe_low, safe_high, chose_low in log:
