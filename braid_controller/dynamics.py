@@ -1,12 +1,12 @@
-"""Bounded acceleration and braking: the last command filter of C10.
+"""Bounded acceleration and braking: the last command filter.
 
-Braid cars are driven exactly (SUMO's speed mode 32: no limits), so the
-paper's controller, C1-C9, changes speed at once: from 13.9 m/s to 6.9 m/s in
-one 0.1 s step, or to 0 when the order of passage or the following cap says
-stop. A car cannot do that, and the cars behind it do not expect it: SUMO's
-drivers and our following cap both allow for a leader braking at 4.5 m/s^2. On
-a town network (C9, EXPERIMENTS.md) a car stopped at once from 8.5 and 9.4 m/s
-and the car behind ran into it.
+Braid cars are driven exactly (SUMO's speed mode 32: no limits), so without
+this filter a command takes effect at once: from 13.9 m/s to 6.9 m/s in one
+0.1 s step, or to 0 when the order of passage or the following cap says stop
+(the paper's model, kept for C1-C5). A car cannot do that, and the cars behind
+it do not expect it: SUMO's drivers and our following cap both allow for a
+leader braking at 4.5 m/s^2, and on a town network a car that stopped at once
+from 9 m/s was run into (EXPERIMENTS.md, "C9").
 
 This filter makes the command one the car can realise from its speed now:
 never more than ``accel_limit * dt`` above it, never more than

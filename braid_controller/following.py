@@ -165,8 +165,8 @@ class FollowCap:
         ``step_ahead``), and it also keeps the car able to stop behind the car
         ahead on its route that its own sensor reads (``Observation.ahead``): on
         a network that car can be past a bend beyond the junction's exit, where
-        the bodies projected on the path do not reach. Off for the historical
-        C6-C9, whose cars change speed at once.
+        the bodies projected on the path do not reach. Off: the safe speed of a
+        car that changes speed at once (the historical C6-C9).
     """
 
     follow_bounded: bool = True

@@ -1,15 +1,10 @@
-"""Who passes first, before and inside the junction: a command filter (C8).
+"""Who passes first, before and inside the junction: a command filter.
 
-C6 and C7 stop a car at the line whenever the rollouts' collision mass of its
-chosen speed is high, and release it when the junction is quiet or its patience
-runs out (``stop_line.py``). The rollouts move every other car at a constant
-speed from now on, so two cars standing at their lines look like imminent
-crossers to each other and both wait (EXPERIMENTS.md, "Where C6's delay goes"):
-conflicting movements were served one car at a time, after a pause.
-
-This filter replaces that wait by an order that every car computes alike from
-what every car observes, so that the second of two cars whose paths cross
-passes *behind* the first instead of stopping:
+Every car computes the same order from what every car observes, so that the
+second of two cars whose paths cross passes *behind* the first instead of
+stopping at its line (a car standing at its line looks to the rollouts, which
+move every car at a constant speed, like one about to cross; waiting for the
+risk to fall served conflicting movements one car at a time):
 
 * **The order.** Every car near the junction gets a key: cars in the box come
   first (the one with the most negative time to the entry first), then the cars
@@ -85,8 +80,7 @@ PLAN_AHEAD = 4.0
 @dataclass(frozen=True)
 class PassOrder:
     """The order of passage's settings. Defaults: the recommended driver's
-    (``braid``); the historical C8-C11 turn some of them off (their recipes in
-    :mod:`braid_controller.history`, their incidents in EXPERIMENTS.md).
+    (``braid``); what each setting was measured to prevent is in EXPERIMENTS.md.
 
     order_gap: s between the earlier car's rear leaving its band and the
         ego's front reaching its own (a post-encroachment time; 0.5 s at the
@@ -99,13 +93,13 @@ class PassOrder:
     box_clear: a car also waits before the box entry while an earlier car
         whose path meets its own is in the box and has not cleared the
         crossing (off: ``enter_clear`` already times its entry after that car
-        has cleared, and waiting at the entry made the next car start from a
+        has cleared, and a wait at the entry makes the next car start from a
         crawl).
     enter_clear: a car before the box reaches its entry no sooner than an
         earlier car whose path meets its own has cleared the crossing (at that
         car's speed now): it never stands in the box waiting for a car that
-        stopped on its path (with SUMO's drivers, who stop in the box where
-        the order would not, entering to pass behind locked the box).
+        stopped on its path (SUMO's drivers stop in the box where the order
+        would not).
     box_standing: a car does not count itself committed against one standing
         in the box (that car is an obstacle the following cap stops it for
         anyway; counted, the two could lock the box).
@@ -114,8 +108,8 @@ class PassOrder:
         ego's) is not passed behind at once: the ego keeps only able to stop
         before its band (its entry with ``enter_clear``) until that car reveals
         its path by entering the box, and passes behind it only if the
-        revealed path meets its own (slowing for every path it might take cost
-        0.6 s of the turning protocol's median time).
+        revealed path meets its own (slowing for every path it might take
+        costs time for paths it is not on).
     hard_decel: m/s^2; when both cars of a pair are committed (at
         ``commit_decel``), the one that could not stop before its band (driving
         one step at its speed, then braking at this rate, the following cap's)

@@ -26,7 +26,6 @@ length; s, m, m/s.
 from __future__ import annotations
 
 import math
-import time
 from array import array
 from dataclasses import dataclass, field
 from typing import NamedTuple
@@ -34,14 +33,14 @@ from typing import NamedTuple
 import numpy as np
 import pandas as pd
 
-from braid_controller.observation import Observation, Scene
+from braid_controller.observation import Scene
 
 from .fleet import Fleet, LiveVehicle, Roster
 from .junction import Movement, arc_lengths
 from .network import Network
 from .recorder import Recorder
 from .result import RunResult
-from .runtime import RunConfig, StepLoop, checked_command
+from .runtime import RunConfig, StepLoop
 from .session import STRATEGIC_LANE_CHANGES, SumoSession
 from .specs import ControllerFactory, SumoNative
 
@@ -230,6 +229,7 @@ class _NetworkLoop(StepLoop):
             pos[off] = np.nan
             speed[off] = 0.0
             st = _States(pos, st.heading, speed, st.lanes, st.lane_pos, t)
+        self.heading, self.speed = st.heading, st.speed
         current, members = self._members(roster, st.lanes, st.pos)
         s = np.array(arc_lengths(current, st.lanes, st.lane_pos, st.pos))
         executing = np.zeros(roster.n, dtype=bool)
@@ -372,27 +372,8 @@ class _NetworkLoop(StepLoop):
             movements=self.network.by_id[jid].movement_tuple,
             step_length=self.dt,
         )
-        spent = 0.0
-        clock = time.perf_counter
-        for local, k, m in deciding:
-            d = self._driven[k]
-            x = d.vehicle
-            obs = Observation(
-                scene=scene,
-                ego=local,
-                own_movement=m.index,
-                true_movement=true_mv if d.sees_true_paths else None,
-                ahead=roster.ahead(ses, k, st.heading, st.speed) if d.senses_leader else None,
-            )
-            c0 = clock()
-            u = d.controller.decide(obs)
-            spent += clock() - c0
-            if type(u) is not float or not (0.0 <= u <= d.limit):
-                u = checked_command(self.faults, x, u, d.limit, t)
-            if u != x.command:
-                x.command = u
-                ses.set_speed(x.id, u)
-        return spent
+        jobs = [(local, self._driven[k], m.index) for local, k, m in deciding]
+        return self.decide_all(ses, roster, scene, jobs, true_mv)
 
     def _log_crossings(self, roster: Roster, mine, s_j: np.ndarray, t: float) -> None:
         """First sight of a vehicle on a junction's movement, and the step its
@@ -441,30 +422,8 @@ class _NetworkLoop(StepLoop):
         sumo_now = ses.collisions()
         if not len(ii) and not sumo_now:
             return
-        kind = self._kind(roster, st.lanes, current, s, st.t)
+        kind = self.collision_kind(roster, st.lanes, current, s, st.t)
         if len(ii):
             self.collisions.add_overlaps(ii, jj, ids, st.pos, st.t, kind)
         if sumo_now:
             self.collisions.add_sumo(sumo_now, ids, st.pos, st.t, kind)
-
-    def _kind(self, roster, lanes, current, s, t):
-        """Where a colliding pair (roster indices) met: at insertion, rear-end
-        (one behind the other on one lane outside the boxes, or on one approach,
-        or past the junction on one exit), else in a junction."""
-        depart = self.fleet.depart_time
-
-        def kind(i: int, j: int) -> str:
-            a, b = roster.vehicles[i], roster.vehicles[j]
-            if depart.get(a.id) == t or depart.get(b.id) == t:
-                return "insertion"
-            if lanes[i] == lanes[j] and not lanes[i].startswith(":"):
-                return "rear_end"
-            ma, mb = current[i], current[j]
-            if ma is not None and mb is not None and ma.junction == mb.junction:
-                if s[i] < ma.entry_s and s[j] < mb.entry_s and ma.from_lane == mb.from_lane:
-                    return "rear_end"
-                if s[i] >= ma.exit_s and s[j] >= mb.exit_s and ma.to_edge == mb.to_edge:
-                    return "rear_end"
-            return "junction"
-
-        return kind

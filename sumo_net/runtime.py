@@ -29,7 +29,7 @@ import numpy as np
 from braid_controller.observation import Observation, Scene
 
 from .collisions import Collision, CollisionLog
-from .fleet import Fleet, LiveVehicle, Roster
+from .fleet import Driven, Fleet, LiveVehicle, Roster
 from .junction import Junction, arc_lengths
 from .recorder import Recorder
 from .result import RunResult
@@ -108,8 +108,10 @@ def _inputs(junction: Junction, cfg: RunConfig, fleet: Fleet) -> dict:
 class StepLoop:
     """The step loop of a run, shared by one junction's (:class:`_Loop`) and a
     network's (:mod:`sumo_net.network_run`): SUMO's step, the fleet's update,
-    the work of the step (:meth:`step_once`), timings, progress and the end.
-    What it accumulates: collisions, faults, the recorder."""
+    the work of the step (:meth:`step_once`, which builds the step's scenes and
+    uses the one decide step :meth:`decide_all` and the one collision
+    classifier :meth:`collision_kind`), timings, progress and the end. What it
+    accumulates: collisions, faults, the recorder."""
 
     def __init__(self, dt: float, recorder: Recorder) -> None:
         self.dt = dt
@@ -118,6 +120,8 @@ class StepLoop:
         self.faults: list[dict] = []
         #: (run time s, vehicle) of every teleport SUMO started (RunResult.teleports)
         self.teleports: list[tuple[float, str]] = []
+        # the step's headings (rad) and speeds (m/s) in roster order (step_once sets them)
+        self.heading = self.speed = np.zeros(0)
 
     def step_once(self, ses: SumoSession, roster: Roster, codes: np.ndarray, t: float) -> float:
         """The step's work with vehicles in; returns the time spent in decide."""
@@ -159,6 +163,70 @@ class StepLoop:
             trajectory_file=cfg.spool if self.recorder.spool is not None else None,
             **extra,
         )
+
+    def decide_all(
+        self,
+        ses: SumoSession,
+        roster: Roster,
+        scene: Scene,
+        deciding: Sequence[tuple[int, Driven, int]],
+        true_movement: np.ndarray,
+    ) -> float:
+        """Ask every deciding vehicle for its speed in one ``scene`` and set it
+        in SUMO (a command outside [0, limit] is a fault; the last one is held).
+        ``deciding``: (index in the scene, the vehicle, its movement's index
+        there); ``true_movement``: every scene vehicle's movement index, shown to
+        controllers that see the true paths. Returns the time spent in
+        ``decide`` (s). The one decide step of both loops."""
+        t = scene.time
+        spent = 0.0
+        clock = time.perf_counter
+        heading, speed = self.heading, self.speed
+        for local, d, movement_index in deciding:
+            x = d.vehicle
+            obs = Observation(
+                scene=scene,
+                ego=local,
+                own_movement=movement_index,
+                true_movement=true_movement if d.sees_true_paths else None,
+                ahead=roster.ahead(ses, d.k, heading, speed) if d.senses_leader else None,
+            )
+            c0 = clock()
+            u = d.controller.decide(obs)
+            spent += clock() - c0
+            if type(u) is not float or not (0.0 <= u <= d.limit):
+                u = checked_command(self.faults, x, u, d.limit, t)
+            if u != x.command:  # SUMO keeps a set speed until it is changed
+                x.command = u
+                ses.set_speed(x.id, u)
+        return spent
+
+    def collision_kind(
+        self, roster: Roster, lanes: Sequence[str], current: Sequence, s: np.ndarray, t: float
+    ) -> Callable[[int, int], str]:
+        """Classifier of a colliding pair (roster indices) by where it happened:
+        at insertion (one of them entered the network this step), rear-end (one
+        behind the other on one lane outside the boxes, or both before one
+        junction on one approach lane, or both past it on one exit), else in a
+        junction. ``current``: each vehicle's movement now (None: none); ``s``:
+        its arc length on it (m)."""
+        depart = self.fleet.depart_time
+
+        def kind(i: int, j: int) -> str:
+            a, b = roster.vehicles[i], roster.vehicles[j]
+            if depart.get(a.id) == t or depart.get(b.id) == t:
+                return "insertion"
+            if lanes[i] == lanes[j] and lanes[i] and not lanes[i].startswith(":"):
+                return "rear_end"
+            ma, mb = current[i], current[j]
+            if ma is not None and mb is not None and ma.junction == mb.junction:
+                if s[i] < ma.entry_s and s[j] < mb.entry_s and ma.from_lane == mb.from_lane:
+                    return "rear_end"
+                if s[i] >= ma.exit_s and s[j] >= mb.exit_s and ma.to_edge == mb.to_edge:
+                    return "rear_end"
+            return "junction"
+
+        return kind
 
     def run(self, ses: SumoSession, fleet: Fleet, cfg: RunConfig) -> tuple[float, bool]:
         """Step until every vehicle has arrived, ``cfg.end_time`` or
@@ -214,15 +282,18 @@ class _Loop(StepLoop):
         time spent inside controllers' ``decide``."""
         ids = roster.ids
         pos, heading, speed, lanes, lane_pos = ses.read_states(ids)
+        self.heading, self.speed = heading, speed
         s = np.array(arc_lengths(roster.movements, lanes, lane_pos, pos))
         executing = s >= roster.entry  # NaN (no movement) never is
         zone = executing.view(np.int8)  # NEGOTIATION 0, EXECUTION 1
         ii, jj = roster.overlaps(pos, heading)
-        if len(ii):
-            self.collisions.add_overlaps(ii, jj, ids, pos, t, self._kind(roster, s, t))
         sumo_now = ses.collisions()
-        if sumo_now:
-            self.collisions.add_sumo(sumo_now, ids, pos, t, self._kind(roster, s, t))
+        if len(ii) or sumo_now:
+            kind = self.collision_kind(roster, lanes, roster.movements, s, t)
+            if len(ii):
+                self.collisions.add_overlaps(ii, jj, ids, pos, t, kind)
+            if sumo_now:
+                self.collisions.add_sumo(sumo_now, ids, pos, t, kind)
         spent = 0.0
         if roster.driven:
             scene = Scene(
@@ -238,7 +309,8 @@ class _Loop(StepLoop):
                 movements=self.movements,
                 step_length=self.dt,
             )
-            spent = self._decide(ses, roster, scene)
+            deciding = [(d.k, d, d.movement_index) for d in roster.driven]
+            spent = self.decide_all(ses, roster, scene, deciding, roster.true_movement)
         for k, x in roster.native:
             x.command = float(speed[k])
         self.recorder.record(
@@ -252,55 +324,6 @@ class _Loop(StepLoop):
             zone=zone,
         )
         return spent
-
-    def _kind(self, roster: Roster, s: np.ndarray, t: float) -> Callable[[int, int], str]:
-        """Classifier of a colliding pair (roster indices) by where it happened:
-        at insertion (one of them entered the network this step), rear-end (one
-        behind the other on an approach lane, or both past the junction on one
-        exit), else in the junction."""
-        depart = self.fleet.depart_time
-
-        def kind(i: int, j: int) -> str:
-            a, b = roster.vehicles[i], roster.vehicles[j]
-            if depart.get(a.id) == t or depart.get(b.id) == t:
-                return "insertion"
-            ma, mb = a.movement, b.movement
-            if ma is not None and mb is not None:
-                if s[i] < ma.entry_s and s[j] < mb.entry_s and ma.from_lane == mb.from_lane:
-                    return "rear_end"
-                if s[i] >= ma.exit_s and s[j] >= mb.exit_s and ma.to_edge == mb.to_edge:
-                    return "rear_end"
-            return "junction"
-
-        return kind
-
-    def _decide(self, ses: SumoSession, roster: Roster, scene: Scene) -> float:
-        """Ask every controller for its speed in the step's ``scene``; returns the
-        time spent in ``decide``."""
-        true_mv = roster.true_movement
-        t = scene.time
-        spent = 0.0
-        clock = time.perf_counter
-        for k, x, controller, limit, sees_true_paths, movement_index, leader in roster.driven:
-            obs = Observation(
-                scene=scene,
-                ego=k,
-                own_movement=movement_index,
-                true_movement=true_mv if sees_true_paths else None,
-                ahead=roster.ahead(ses, k, scene.heading, scene.speed) if leader else None,
-            )
-            c0 = clock()
-            u = controller.decide(obs)
-            spent += clock() - c0
-            if type(u) is not float or not (0.0 <= u <= limit):
-                u = self._checked(x, u, limit, t)
-            if u != x.command:  # SUMO keeps a set speed until it is changed
-                x.command = u
-                ses.set_speed(x.id, u)
-        return spent
-
-    def _checked(self, x: LiveVehicle, u: object, limit: float, t: float) -> float:
-        return checked_command(self.faults, x, u, limit, t)
 
 
 def checked_command(faults: list[dict], x: LiveVehicle, u: object, limit: float, t: float) -> float:
