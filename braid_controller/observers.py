@@ -11,11 +11,9 @@ from __future__ import annotations
 
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
-from typing import TYPE_CHECKING, Any, NamedTuple
+from typing import Any, NamedTuple
 
-if TYPE_CHECKING:
-    from .observation import Observation
-    from .policy import BraidController
+from .observation import Observation
 
 
 class FilterStep(NamedTuple):
@@ -28,15 +26,17 @@ class FilterStep(NamedTuple):
 
 
 class DecisionObserver:
-    """Called by every controller while registered; the methods do nothing here."""
+    """Called by every controller while registered; the methods do nothing here.
+    ``controller`` is the calling :class:`~braid_controller.policy.BraidController`
+    (typed ``Any`` here: the policy imports this module)."""
 
-    def decided(self, controller: BraidController, obs: Observation, speed: float) -> None:
+    def decided(self, controller: Any, obs: Observation, speed: float) -> None:
         """A braid decision was made (``controller.last`` holds its details);
         ``speed``: the option chosen (m/s), before the command filters."""
 
     def commanded(
         self,
-        controller: BraidController,
+        controller: Any,
         obs: Observation,
         steps: Sequence[FilterStep],
         speed: float,

@@ -160,12 +160,15 @@ def _module_name(path: Path) -> str:
 
 
 def _project_imports(path: Path) -> set[str]:
-    """The project modules a file imports at module level (TYPE_CHECKING blocks
-    and imports inside functions are not cycles at import time)."""
+    """The project modules a file imports at module level, type-only imports
+    (``if TYPE_CHECKING:`` blocks) included: a circle through them is still two
+    modules that need each other. Imports inside functions are left out."""
     me = _module_name(path)
     package = me if path.name == "__init__.py" else me.rpartition(".")[0]
     out = set()
-    for node in ast.parse(path.read_text()).body:
+    body = ast.parse(path.read_text()).body
+    nodes = [*body, *(n for b in body if isinstance(b, ast.If) for n in b.body)]
+    for node in nodes:
         if isinstance(node, ast.ImportFrom):
             if node.level:
                 base = package.split(".")[: len(package.split(".")) - node.level + 1]
@@ -224,3 +227,4 @@ def test_functions_are_short_and_take_few_positional_parameters():
                     where = f"{p.relative_to(ROOT)}:{n.lineno} {n.name}"
                     bad.append(f"{where}: {lines} lines, {len(pos)} positional")
     assert not bad, "\n".join(bad)
+

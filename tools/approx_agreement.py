@@ -66,12 +66,14 @@ def fits(agents: list, budget: int) -> bool:
 
 def decide(
     ctl: BraidController, obs, budget: int, approximation: str = "factored"
-) -> tuple[float, tuple, int, float]:
+) -> tuple[float, tuple, int, float, int]:
+    """(speed m/s, entropies, vehicles, wall s, rollouts) of one decision of the
+    recorded state under another budget."""
     ctl = ctl.what_if(replace(ctl.recipe, budget=Budget(budget, approximation)))
     t0 = time.perf_counter()
     u = ctl.choose(obs)
     dt = time.perf_counter() - t0
-    return u, ctl.last.entropy, len(ctl.agents(obs)[0]), dt
+    return u, ctl.last.entropy, len(ctl.agents(obs)[0]), dt, ctl.last.rollouts
 
 
 def main() -> None:
@@ -103,6 +105,11 @@ def main() -> None:
         f"{len(states)} negotiating decision states; per k: "
         + ", ".join(f"{k}: {len(v)}" for k, v in sorted(by_k.items()))
     )
+    _table(by_k, args)
+
+
+def _table(by_k: dict[int, list], args: argparse.Namespace) -> None:
+    """The agreement table, one row per k, budget and approximation."""
     print(
         "| k | states over budget | median exact rollouts | budget | approximation | same speed | "
         "mean abs entropy error | median ms exact | median ms approximate |"
@@ -114,7 +121,7 @@ def main() -> None:
         # states that some budget approximates (the others decide exactly anyway)
         over = [(c, o) for c, o in by_k[k] if not fits(modelled(c, o), min(args.budgets))]
         pick = over[:: max(1, len(over) // args.states)][: args.states]
-        exact = [(*decide(c, o, 10**9), c.last.rollouts) for c, o in pick]
+        exact = [decide(c, o, 10**9) for c, o in pick]
         for b in args.budgets:
             # only the states whose exact enumeration is over this budget
             idx = [i for i, (c, o) in enumerate(pick) if not fits(modelled(c, o), b)]

@@ -14,7 +14,6 @@ from ..network_demand import flow_routes
 from ..unsignalize import unsignalize_net
 from .scenario import Scenario
 from .scenario_types import ScenarioError
-from .sweep_spec import swept_values
 from .validation import Validator
 
 # Process-local cache keyed by (scenario file, network spec, junction type): a
@@ -154,7 +153,7 @@ def check_network(sc: Scenario) -> Junction | Network:
     have = {(m.from_edge, m.to_edge) for m in j.movements}
     for k, x in enumerate(sc.vehicles):
         key = f"vehicles[{k}]"
-        for dest in (x.destination, *swept_values(sc, f"vehicles.{x.id}.to")):
+        for dest in (x.destination, *sc.swept(f"vehicles.{x.id}.to")):
             if (x.origin, dest) not in have:
                 raise v.fail(
                     key,
@@ -166,14 +165,14 @@ def check_network(sc: Scenario) -> Junction | Network:
                 m = j.movement(x.origin, dest, lane=x.lane)
             except NetworkError as exc:
                 raise v.fail(f"{key}.lane", str(exc)) from exc
-            starts = (x.start, *swept_values(sc, f"vehicles.{x.id}.start"))
+            starts = (x.start, *sc.swept(f"vehicles.{x.id}.start"))
             if max(starts) > m.lanes[0].sumo_length:
                 raise v.fail(
                     f"{key}.start",
                     f"{max(starts)} m is beyond the approach lane "
                     f"(allowed: 0 to {m.lanes[0].sumo_length:g} m)",
                 )
-            speeds = (x.speed, *swept_values(sc, f"vehicles.{x.id}.speed"))
+            speeds = (x.speed, *sc.swept(f"vehicles.{x.id}.speed"))
             _check_speed(v, f"{key}.speed", speeds, m)
     for k, f in enumerate(sc.flows):
         key = f"flows[{k}]"

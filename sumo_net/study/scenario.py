@@ -59,6 +59,10 @@ class Scenario:
     #: runs of every sweep point, each with its own seed ([run] repeats)
     repeats: int = 1
 
+    def swept(self, key: str) -> tuple[Any, ...]:
+        """The values the sweep gives field ``key`` (empty if it is not swept)."""
+        return next((vals for k, vals in self.sweep if k == key), ())
+
     # the base setup's fields, read as the scenario's own
     @property
     def network(self) -> NetworkSpec:

@@ -5,16 +5,13 @@ it replaces)."""
 from __future__ import annotations
 
 import copy
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
 from .scenario_types import ScenarioError, Setup
 from .sections import PARAMETERS, setup_of
 from .validation import Validator
-
-if TYPE_CHECKING:
-    from .scenario import Scenario
 
 #: Sweepable fields: a pattern per kind, checked against the base setup.
 _SWEEP_HELP = (
@@ -124,7 +121,3 @@ def check_sweep_values(v: Validator, data: dict, sweep: tuple) -> None:
             except ScenarioError as exc:
                 raise v.fail(f"{full}[{i}]", f"value {val!r}: {exc.key}: {exc.reason}") from exc
 
-
-def swept_values(sc: Scenario, key: str) -> tuple[Any, ...]:
-    """The values a sweep gives field ``key`` (empty if it is not swept)."""
-    return next((vals for k, vals in sc.sweep if k == key), ())
