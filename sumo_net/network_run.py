@@ -232,6 +232,11 @@ class _NetworkLoop(StepLoop):
         self.heading, self.speed = st.heading, st.speed
         current, members = self._members(roster, st.lanes, st.pos)
         s = np.array(arc_lengths(current, st.lanes, st.lane_pos, st.pos))
+        self.watch(t, roster, st, current, s)
+        self._in_box: dict[str, list[int]] = {}
+        for k, lane in enumerate(st.lanes):
+            if lane.startswith(":"):  # ":<junction>_<link>_<lane>"
+                self._in_box.setdefault(lane[1:].rsplit("_", 2)[0], []).append(k)
         executing = np.zeros(roster.n, dtype=bool)
         driving = list(current)  # the movement a braid car is driven on (None: SUMO's)
         for k, m in enumerate(current):
@@ -357,6 +362,7 @@ class _NetworkLoop(StepLoop):
         ]
         if not deciding:
             return 0.0
+        self._unseen(roster, jid, mine, t)
         executing = s_j >= np.array([m.entry_s if m is not None else math.inf for m in movs])
         true_mv = np.array([m.index if m is not None else -1 for m in movs])
         scene = Scene(
@@ -374,6 +380,18 @@ class _NetworkLoop(StepLoop):
         )
         jobs = [(local, self._driven[k], m.index) for local, k, m in deciding]
         return self.decide_all(ses, roster, scene, jobs, true_mv)
+
+    def _unseen(self, roster: Roster, jid: str, mine: list, t: float) -> None:
+        """Cars in junction ``jid``'s box that its scene misses or cannot place."""
+        inside = self._in_box.get(jid)
+        if not inside:
+            return
+        movement_of = {k: m for k, m, _ in mine}
+        for k in inside:
+            if k not in movement_of:
+                self.monitors.unseen(t, roster.ids[k], jid, "unobserved")
+            elif movement_of[k] is None:
+                self.monitors.unseen(t, roster.ids[k], jid, "unlocated")
 
     def _log_crossings(self, roster: Roster, mine, s_j: np.ndarray, t: float) -> None:
         """First sight of a vehicle on a junction's movement, and the step its

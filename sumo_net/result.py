@@ -51,6 +51,8 @@ class RunResult:
     #: SUMO's time-to-teleport (300 s) jumps ahead on its route, a jam the run
     #: did not resolve (a gridlock in the box, a queue that never moved)
     teleports: list = field(default_factory=list)
+    #: what the monitors found (:class:`sumo_net.monitors.MonitorLog`)
+    monitors: object | None = field(default=None, compare=False, repr=False)
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, RunResult):

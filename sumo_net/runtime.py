@@ -31,6 +31,7 @@ from braid_controller.observation import Observation, Scene
 from .collisions import Collision, CollisionLog
 from .fleet import Driven, Fleet, LiveVehicle, Roster
 from .junction import Junction, arc_lengths
+from .monitors import Monitors, MonitorSettings
 from .recorder import Recorder
 from .result import RunResult
 from .session import SessionOptions, SumoSession
@@ -57,6 +58,8 @@ class RunConfig:
     #: stream the trajectory table to this file in chunks instead of keeping it
     #: in memory (RunResult.trajectory_file; long runs)
     spool: Path | None = None
+    #: thresholds of the monitors every run keeps (RunResult.monitors)
+    monitors: MonitorSettings = field(default_factory=MonitorSettings)
 
 
 def run(
@@ -122,6 +125,7 @@ class StepLoop:
         self.teleports: list[tuple[float, str]] = []
         # the step's headings (rad) and speeds (m/s) in roster order (step_once sets them)
         self.heading = self.speed = np.zeros(0)
+        self.braid = np.zeros(0, dtype=bool)  # which roster vehicles braid controllers drive
 
     def step_once(self, ses: SumoSession, roster: Roster, codes: np.ndarray, t: float) -> float:
         """The step's work with vehicles in; returns the time spent in decide."""
@@ -141,6 +145,7 @@ class StepLoop:
         it was asked to do; ``extra``: further RunResult fields)."""
         wall0 = time.perf_counter()
         with SumoSession(net_path, cfg.options) as ses:
+            self.monitors = Monitors(self.dt, cfg.monitors, ses.lane_max_speed)
             fleet.insert(ses)
             t, timeout = self.run(ses, fleet, cfg)
             unfinished, waiting = ses.unfinished()
@@ -161,8 +166,20 @@ class StepLoop:
             waiting=waiting,
             teleports=self.teleports,
             trajectory_file=cfg.spool if self.recorder.spool is not None else None,
+            monitors=self.monitors.finish(t),
             **extra,
         )
+
+    def watch(
+        self, t: float, roster: Roster, st: tuple, current: Sequence, s: np.ndarray
+    ) -> None:
+        """The monitors' share of the step: ``st`` the states read (positions,
+        headings, speeds, lanes, ...), ``current`` each vehicle's movement now
+        and ``s`` its arc length on it (m)."""
+        mon = self.monitors
+        mon.step(t, roster.ids, st[2], st[3], self.braid)
+        if mon.due_for_locks(t):
+            mon.locks(t, roster.ids, st[0], current, s)
 
     def decide_all(
         self,
@@ -249,6 +266,8 @@ class StepLoop:
             new = fleet.update(ses, t)
             if new is not roster:
                 roster, codes = new, self.recorder.codes(new.ids)
+                self.braid = np.zeros(roster.n, dtype=bool)
+                self.braid[[d.k for d in roster.driven]] = True
                 self.roster_changed(roster)
             if roster.n:
                 decide_time = self.step_once(ses, roster, codes, t)
@@ -273,6 +292,14 @@ class _Loop(StepLoop):
     def __init__(self, junction: Junction, dt: float, recorder: Recorder) -> None:
         super().__init__(dt, recorder)
         self.movements = junction.movement_tuple
+        self.box = f":{junction.id}_"  # the junction's internal lanes
+
+    def _unlocated(self, t: float, lanes: Sequence[str], s: np.ndarray, ids) -> None:
+        """Cars in the box with no place on the junction's paths (every car is
+        in the one scene, so none is unobserved)."""
+        for k, lane in enumerate(lanes):
+            if lane.startswith(self.box) and s[k] != s[k]:
+                self.monitors.unseen(t, ids[k], self.box[1:-1], "unlocated")
 
     def step_once(self, ses: SumoSession, roster: Roster, codes: np.ndarray, t: float) -> float:
         return self._step(ses, roster, codes, t)
@@ -281,9 +308,11 @@ class _Loop(StepLoop):
         """States, collisions, decisions and recording of one step; returns the
         time spent inside controllers' ``decide``."""
         ids = roster.ids
-        pos, heading, speed, lanes, lane_pos = ses.read_states(ids)
+        states = ses.read_states(ids)
+        pos, heading, speed, lanes, lane_pos = states
         self.heading, self.speed = heading, speed
         s = np.array(arc_lengths(roster.movements, lanes, lane_pos, pos))
+        self.watch(t, roster, states, roster.movements, s)
         executing = s >= roster.entry  # NaN (no movement) never is
         zone = executing.view(np.int8)  # NEGOTIATION 0, EXECUTION 1
         ii, jj = roster.overlaps(pos, heading)
@@ -309,6 +338,7 @@ class _Loop(StepLoop):
                 movements=self.movements,
                 step_length=self.dt,
             )
+            self._unlocated(t, lanes, s, ids)
             deciding = [(d.k, d, d.movement_index) for d in roster.driven]
             spent = self.decide_all(ses, roster, scene, deciding, roster.true_movement)
         for k, x in roster.native:

@@ -83,9 +83,10 @@ def main() -> None:
     ap.add_argument(
         "scenario", nargs="?", default=str(ROOT / "scenarios/demand/turning_300.toml")
     )
-    ours = [c.name for c in conditions.REGISTRY.values() if c.kind == "braid" and not c.paper]
     sumo = [c.name for c in conditions.REGISTRY.values() if c.kind == "sumo"]
-    ap.add_argument("--condition", default=ours[-1], help="default: our newest braid condition")
+    ap.add_argument(
+        "--condition", default=conditions.DEFAULT, help="default: the recommended driver"
+    )
     ap.add_argument("--baseline", default=sumo[0], help="default: SUMO's first junction model")
     ap.add_argument("--duration", type=float, default=None, help="s (default: the file's)")
     ap.add_argument("--warmup", type=float, default=None, help="s (default: the file's)")

@@ -20,6 +20,7 @@ import pandas as pd
 
 from ..collisions import KINDS
 from ..junction import Junction
+from ..monitors import monitor_measures
 from ..result import RunResult
 from ..session import SSM_THRESHOLDS
 from .delays import approach_measures, delay_measures, trip_delays
@@ -237,6 +238,7 @@ def measures(rec: RunRecord) -> dict:
     out["braid_vehicles"] = sum(k.startswith("braid") for k in kinds)
     out["sumo_vehicles"] = len(kinds) - out["braid_vehicles"]
     out.update(decision_measures(rec))
+    out.update(monitor_measures(result.monitors))
     exits = [x for x in junction_exit_times(result, rec.junction).values()]
     out["max_time_to_junction_exit"] = (
         float(max(exits)) if exits and not any(math.isnan(x) for x in exits) else math.nan

@@ -21,6 +21,7 @@ import numpy as np
 import pandas as pd
 
 from ..collisions import KINDS, Collision
+from ..monitors import monitor_measures
 from ..network import Network
 from ..network_run import NetworkLog
 from ..session import SSM_THRESHOLDS
@@ -66,6 +67,7 @@ def network_measures(rec: RunRecord) -> dict:
     out["braid_vehicles"] = sum(k.startswith("braid") for k in kinds)
     out["sumo_vehicles"] = len(kinds) - out["braid_vehicles"]
     out.update(decision_measures(rec))
+    out.update(monitor_measures(result.monitors, per_edge=False))
     per = junction_measures(
         network, log, result.collisions, result.sumo_collisions, window, ssm=rec.ssm
     )
