@@ -175,6 +175,7 @@ def cmd_run(args) -> int:
             res.trajectory_file.unlink(missing_ok=True)
     if exp.setup.has_demand:
         _print_measures(outcome.measures, row)
+    _print_monitors(outcome.measures)
     print(f"  wrote                  : {', '.join(str(p) for p in wrote)}")
     return 0
 
@@ -197,6 +198,27 @@ def _print_one_shot(exp, res, row) -> None:
         print(
             f"  braid decisions        : {row['decisions']} ({row['chose_low']} chose v_low, "
             f"{row['unclassified_rollouts']} of {row['rollouts']} rollouts unclassifiable)"
+        )
+
+
+def _print_monitors(m: dict) -> None:
+    """The monitors' verdicts: locks, starvation, speeding, unseen cars."""
+    if "locks" not in m:
+        return
+    print(
+        f"  locks                  : {m['locks']} ({m['lock_time_s']:.0f} s locked)"
+        f"; longest stand {m['stand_max_s']:.0f} s, "
+        f"{m['starved_vehicles']} starved (stood > threshold)"
+    )
+    print(
+        f"  above the speed limit  : braid {100 * m['speeding_share_braid']:.1f} % of steps "
+        f"({m['speeding_vehicles_braid']} vehicles, worst +{m['speeding_worst_braid_mps']:.1f} "
+        f"m/s), SUMO {100 * m['speeding_share_sumo']:.1f} %"
+    )
+    if m["unobserved"] or m["unlocated"]:
+        print(
+            f"  unseen in a box        : {m['unobserved']} not in the junction's scene, "
+            f"{m['unlocated']} in it without a place on its paths"
         )
 
 
