@@ -171,9 +171,7 @@ class Monitors:
             return False
         self._next_check = t + LOCK_CHECK
         old = t - self.s.lock_after
-        return sum(1 for s0, _ in self._since.values() if s0 <= old + 1e-9) >= 2 or bool(
-            self._open
-        )
+        return sum(1 for s0, _ in self._since.values() if s0 <= old + 1e-9) >= 2 or bool(self._open)
 
     def locks(
         self,
@@ -190,12 +188,15 @@ class Monitors:
         long = [
             k
             for k, vid in enumerate(ids)
-            if vid in self._since and self._since[vid][0] <= old + 1e-9
+            if vid in self._since
+            and self._since[vid][0] <= old + 1e-9
             and movements[k] is not None
             and math.isfinite(s[k])
         ]
-        waits = {k: [j for j in long if j != k and _on_path_ahead(movements[k], s[k], pos[j])]
-                 for k in long}
+        waits = {
+            k: [j for j in long if j != k and _on_path_ahead(movements[k], s[k], pos[j])]
+            for k in long
+        }
         found = {frozenset(ids[k] for k in c): c for c in _cycles(waits)}
         for key in [key for key in self._open if key not in found]:
             self._open.pop(key)["end"] = t
@@ -293,8 +294,9 @@ def monitor_measures(mon: MonitorLog | None, per_edge: bool = True) -> dict:
         "starved_vehicles": sum(x > st.starved_after for x in longest),
         "locks": len(mon.locks),
         "lock_time_s": sum(lk["end"] - lk["start"] for lk in mon.locks),
-        "lock_report_delay_max_s": max((lk["detected"] - lk["start"] for lk in mon.locks),
-                                       default=0.0),
+        "lock_report_delay_max_s": max(
+            (lk["detected"] - lk["start"] for lk in mon.locks), default=0.0
+        ),
         "unobserved": sum(1 for u in mon.unseen if u[3] == "unobserved"),
         "unlocated": sum(1 for u in mon.unseen if u[3] == "unlocated"),
     }
