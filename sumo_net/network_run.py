@@ -232,7 +232,7 @@ class _NetworkLoop(StepLoop):
         self.heading, self.speed = st.heading, st.speed
         current, members = self._members(roster, st.lanes, st.pos)
         s = np.array(arc_lengths(current, st.lanes, st.lane_pos, st.pos))
-        self.watch(t, roster, st, current, s)
+        self.watch(t, roster, pos=st.pos, speed=st.speed, lanes=st.lanes, current=current, s=s)
         self._in_box: dict[str, list[int]] = {}
         for k, lane in enumerate(st.lanes):
             if lane.startswith(":"):  # ":<junction>_<link>_<lane>"

@@ -171,15 +171,23 @@ class StepLoop:
         )
 
     def watch(
-        self, t: float, roster: Roster, st: tuple, current: Sequence, s: np.ndarray
+        self,
+        t: float,
+        roster: Roster,
+        *,
+        pos: np.ndarray,
+        speed: np.ndarray,
+        lanes: Sequence[str],
+        current: Sequence,
+        s: np.ndarray,
     ) -> None:
-        """The monitors' share of the step: ``st`` the states read (positions,
-        headings, speeds, lanes, ...), ``current`` each vehicle's movement now
-        and ``s`` its arc length on it (m)."""
+        """The monitors' share of the step, from the states it has read (roster
+        order): fronts (m), speeds (m/s), lanes, each vehicle's movement now
+        (None: none) and its arc length on it (m)."""
         mon = self.monitors
-        mon.step(t, roster.ids, st[2], st[3], self.braid)
+        mon.step(t, roster.ids, speed, lanes, self.braid)
         if mon.due_for_locks(t):
-            mon.locks(t, roster.ids, st[0], current, s)
+            mon.locks(t, roster.ids, pos, current, s)
 
     def decide_all(
         self,
@@ -308,11 +316,11 @@ class _Loop(StepLoop):
         """States, collisions, decisions and recording of one step; returns the
         time spent inside controllers' ``decide``."""
         ids = roster.ids
-        states = ses.read_states(ids)
-        pos, heading, speed, lanes, lane_pos = states
+        pos, heading, speed, lanes, lane_pos = ses.read_states(ids)
         self.heading, self.speed = heading, speed
         s = np.array(arc_lengths(roster.movements, lanes, lane_pos, pos))
-        self.watch(t, roster, states, roster.movements, s)
+        mv = roster.movements
+        self.watch(t, roster, pos=pos, speed=speed, lanes=lanes, current=mv, s=s)
         executing = s >= roster.entry  # NaN (no movement) never is
         zone = executing.view(np.int8)  # NEGOTIATION 0, EXECUTION 1
         ii, jj = roster.overlaps(pos, heading)

@@ -36,6 +36,14 @@ _ORDER_C8 = dict(
 
 #: C9's schedule, kept by C10 and C11: C8's without deciding near the line.
 _HOLD_NEAR0 = Schedule(**{**_HOLD, "decide_in_box": False, "box_desired": True, "hold_near": 0.0})
+#: C10's order of passage (C11 adds until_revealed, C12 hard_decel).
+_ORDER_C10 = dict(
+    box_clear=False,
+    enter_clear=True,
+    box_standing=True,
+    until_revealed=False,
+    hard_decel=float("inf"),
+)
 #: C10's following cap and speed changes, kept by C11 and C12.
 _BOUNDED = (FollowCap(follow_bounded=True), Dynamics(accel_limit=2.6, brake_limit=9.0))
 
@@ -91,13 +99,7 @@ HISTORY: dict[str, Recipe] = {
         budget=_SAMPLED,
         terms=PAPER_OBJECTIVE,
         filters=(
-            PassOrder(
-                box_clear=False,
-                enter_clear=True,
-                box_standing=True,
-                until_revealed=False,
-                hard_decel=float("inf"),
-            ),
+            PassOrder(**_ORDER_C10),
             *_BOUNDED,
         ),
     ),
@@ -110,13 +112,7 @@ HISTORY: dict[str, Recipe] = {
         budget=_SAMPLED,
         terms=PAPER_OBJECTIVE,
         filters=(
-            PassOrder(
-                box_clear=False,
-                enter_clear=True,
-                box_standing=True,
-                until_revealed=True,
-                hard_decel=float("inf"),
-            ),
+            PassOrder(**{**_ORDER_C10, "until_revealed": True}),
             *_BOUNDED,
         ),
     ),
@@ -132,13 +128,7 @@ HISTORY: dict[str, Recipe] = {
         budget=Budget(rollout_budget=432, approximation="factored"),
         terms=PAPER_OBJECTIVE,
         filters=(
-            PassOrder(
-                box_clear=False,
-                enter_clear=True,
-                box_standing=True,
-                until_revealed=True,
-                hard_decel=FOLLOW_DECEL,
-            ),
+            PassOrder(**{**_ORDER_C10, "until_revealed": True, "hard_decel": FOLLOW_DECEL}),
             *_BOUNDED,
         ),
     ),
