@@ -135,3 +135,15 @@ def test_a_jammed_approach_shows_in_the_control_delay_los_and_flag():
     # the cars still waiting are in the control delay: at least their wait each
     assert m["vehicles_due_unfinished"] >= m["waiting_to_enter_end"]
     assert not m["approach.N2C.saturated"] and m["approach.N2C.los_control"] == "A"
+
+
+def test_delay_per_movement_class_covers_the_vehicles_of_each_class():
+    from sumo_net.study.delays import turn_measures
+
+    w = Window(0.0, 100.0)
+    trips = _trips([10.0, 20.0, 30.0, 40.0], [50.0, 60.0, 70.0, 80.0], [2.0, 4.0, 30.0, 0.0])
+    trips["turn"] = ["straight", "straight", "left", ""]
+    m = turn_measures(trips, w)
+    assert m["turn.straight.vehicles_due"] == 2 and m["turn.straight.control_delay_mean_s"] == 3.0
+    assert m["turn.left.control_delay_mean_s"] == 30.0 and m["turn.left.los_control"] == "D"
+    assert "turn.right.vehicles_due" not in m  # no right turner due: no columns

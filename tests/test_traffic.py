@@ -337,8 +337,17 @@ def test_demand_sweep_report_and_parquet_tables(tmp_path):
         "sumo_vehicles",
         "decisions_per_s",
         "decision_time_ms.p99",
+        "queue_p95.S2C",
+        "turn.straight.control_delay_mean_s",
+        "locks",
+        "stand_max_s",
+        "starved",
+        "speeding_share_braid",
+        "speeding_share_sumo",
+        "unobserved",
     ):
         assert col in df.columns, col
+    assert (df["queue_p95.S2C"] <= df["queue_max.S2C"]).all()
     assert sorted(df["flows.*.rate"].unique()) == [150.0, 450.0]
     assert _run(["report", str(out)]) == 0
     table = pd.read_csv(out / "demand.csv")

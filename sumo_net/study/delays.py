@@ -52,10 +52,12 @@ STATUSES = ("arrived", "in_network", "waiting")
 def trip_delays(result: RunResult, junction: Junction, tripinfo: pd.DataFrame) -> pd.DataFrame:
     """One row per vehicle SUMO knows of at the end: ``vehicle``, ``approach``
     (its approach edge at the junction, "" when its route does not cross it),
+    ``turn`` (its movement's class there: left, straight, right; "" unknown),
     ``status`` (arrived, in_network, waiting), ``due`` and ``arrival`` (s; inf
     when not arrived), ``time_loss``, ``wait`` and ``delay`` (s, the control
     delay so far). Arrived vehicles first, in tripinfo order."""
     by_id = {m.id: m.from_edge for m in junction.movements}
+    turn_of = {m.id: m.turn for m in junction.movements}
     approaches = set(junction.approach_edges)
 
     def approach(vid: str, route: tuple = ()) -> str:
@@ -81,6 +83,7 @@ def trip_delays(result: RunResult, junction: Junction, tripinfo: pd.DataFrame) -
         {
             "vehicle": vehicle,
             "approach": [approach(v, routes.get(v, ())) for v in vehicle],
+            "turn": [turn_of.get(result.movement_of.get(v, ""), "") for v in vehicle],
             "status": ["arrived"] * len(ti) + list(cols[1]),
             "due": _joined(ti.depart.to_numpy(dtype=float) - depart_delay, cols[2]),
             "arrival": _joined(ti.arrival.to_numpy(dtype=float), cols[3]),
@@ -202,4 +205,27 @@ def approach_measures(trips: pd.DataFrame, junction: Junction, window: Window) -
             worst, worst_key = e, key
     out["worst_approach"] = worst
     out["los_control_worst"] = out.get(f"approach.{worst}.los_control", "") if worst else ""
+    return out
+
+
+#: Movement classes of :func:`turn_measures` (a movement's ``turn``).
+TURNS = ("left", "straight", "right")
+
+
+def turn_measures(trips: pd.DataFrame, window: Window) -> dict:
+    """Per movement class (``turn.<left|straight|right>.<measure>``): vehicles
+    due in the window, control delay mean and p95 (s) and LOS; a class with no
+    vehicle due is left out."""
+    out: dict = {}
+    every = _Trips.of(trips)
+    turn = trips.turn.to_numpy(dtype=object)
+    for name in TURNS:
+        m = _delay_measures(every.where(turn == name), window)
+        if not m["vehicles_due"]:
+            continue
+        p = f"turn.{name}."
+        out[p + "vehicles_due"] = m["vehicles_due"]
+        out[p + "control_delay_mean_s"] = m["control_delay_mean_s"]
+        out[p + "control_delay_p95_s"] = m["control_delay_p95_s"]
+        out[p + "los_control"] = m["los_control"]
     return out

@@ -23,7 +23,7 @@ from ..junction import Junction
 from ..monitors import monitor_measures
 from ..result import RunResult
 from ..session import SSM_THRESHOLDS
-from .delays import approach_measures, delay_measures, trip_delays
+from .delays import approach_measures, delay_measures, trip_delays, turn_measures
 from .window import Window, level_of_service
 
 #: A vehicle slower than this (m/s) before the junction is queued.
@@ -121,12 +121,15 @@ def _per_vehicle(t: pd.DataFrame, value_of: Mapping[str, float]) -> tuple[np.nda
     return codes, per[codes]
 
 
-def queue_max(result: RunResult, junction: Junction, window: Window) -> dict[str, float]:
+def queue_stats(
+    result: RunResult, junction: Junction, window: Window
+) -> dict[str, tuple[float, float]]:
     """Per approach edge: the most vehicles queued at once (slower than
-    :data:`QUEUE_SPEED` before the junction) during the window. Read chunk by
-    chunk (a step is never split between chunks)."""
+    :data:`QUEUE_SPEED` before the junction) during the window, and the 95th
+    percentile of the queue over the window's steps (a step without a queued
+    vehicle counts 0). Read chunk by chunk (a step is never split between
+    chunks)."""
     edges = list(junction.approach_edges)
-    out = {e: 0.0 for e in edges}
     by_id = {m.id: m for m in junction.movements}
     entry_of = {v: by_id[m].entry_s for v, m in result.movement_of.items() if m in by_id}
     edge_no = {e: i for i, e in enumerate(edges)}
@@ -134,6 +137,7 @@ def queue_max(result: RunResult, junction: Junction, window: Window) -> dict[str
         edge_no.setdefault(m.from_edge, len(edge_no))
     edge_of = {v: edge_no[by_id[m].from_edge] for v, m in result.movement_of.items() if m in by_id}
     names = list(edge_no)  # in code order
+    counts: list[list[np.ndarray]] = [[] for _ in names]  # per edge: its nonzero step counts
     for t in result.trajectory_chunks():
         if t.empty:
             continue
@@ -148,10 +152,17 @@ def queue_max(result: RunResult, junction: Junction, window: Window) -> dict[str
         width = int(step.max()) + 1
         counted, n = np.unique(edge.astype(np.int64) * width + step.reshape(-1), return_counts=True)
         group = counted // width  # the edge code of each (edge, step) count
-        most = np.zeros(len(names))
-        np.maximum.at(most, group, n)
         for e in np.unique(group):
-            out[names[e]] = max(out.get(names[e], 0.0), float(most[e]))
+            counts[e].append(n[group == e])
+    dt = float(result.inputs.get("step_length", 0.1))
+    steps = max(int(round(window.duration / dt)), 1) if window.duration else 1
+    out: dict[str, tuple[float, float]] = {e: (0.0, 0.0) for e in edges}
+    for e, chunks in enumerate(counts):
+        if not chunks:
+            continue
+        n = np.concatenate(chunks).astype(float)
+        full = np.concatenate((n, np.zeros(max(steps - len(n), 0))))
+        out[names[e]] = (float(n.max()), float(np.percentile(full, 95)))
     return out
 
 
@@ -230,9 +241,11 @@ def measures(rec: RunRecord) -> dict:
     trips = trip_delays(result, rec.junction, rec.tripinfo)
     out.update(delay_measures(trips, window))
     out["waiting_to_enter_end"] = len(result.waiting)
-    for e, q in queue_max(result, rec.junction, window).items():
-        out[f"queue_max.{e}"] = q
+    for e, (most, p95) in queue_stats(result, rec.junction, window).items():
+        out[f"queue_max.{e}"] = most
+        out[f"queue_p95.{e}"] = p95
     out.update(approach_measures(trips, rec.junction, window))
+    out.update(turn_measures(trips, window))
     out.update(safety_measures(rec, n))
     kinds = [rec.drivers.get(v, "sumo") for v in result.depart_time]
     out["braid_vehicles"] = sum(k.startswith("braid") for k in kinds)
