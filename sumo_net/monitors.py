@@ -276,6 +276,14 @@ def _cycles(waits: dict[int, list[int]]) -> list[list[int]]:
     return out
 
 
+def _edge_of(lane: str) -> str:
+    """A lane's edge; a junction's internal lanes (``:<junction>_<link>_<lane>``)
+    all count as its box, ``:<junction>``."""
+    if lane.startswith(":"):
+        return ":" + lane[1:].rsplit("_", 2)[0]
+    return lane.rsplit("_", 1)[0] if lane else ""
+
+
 def monitor_measures(mon: MonitorLog | None, per_edge: bool = True) -> dict:
     """The monitors' figures as a run's measures (flat names; none when the run
     kept no monitors); ``per_edge``: also each edge's longest stand
@@ -287,7 +295,7 @@ def monitor_measures(mon: MonitorLog | None, per_edge: bool = True) -> dict:
     longest = [x[0] for x in mon.stands.values()]
     by_edge: dict[str, float] = {}
     for length, _, lane in mon.stands.values():
-        edge = lane.rsplit("_", 1)[0] if lane else ""
+        edge = _edge_of(lane)
         by_edge[edge] = max(by_edge.get(edge, 0.0), length)
     out: dict = {
         "stand_max_s": max(longest) if longest else 0.0,

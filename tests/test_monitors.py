@@ -32,6 +32,10 @@ def test_standing_and_speeding_are_counted_per_vehicle_and_kind():
     m = monitor_measures(mon.finish(4.0))
     assert m["stand_max_s"] == pytest.approx(4.0) and m["starved"] and m["starved_vehicles"] == 1
     assert m["stand_max_s.e1"] == pytest.approx(4.0)
+    inside = _monitors()
+    for i in range(3):  # a car standing on an internal lane counts at the junction's box
+        inside.step(i * 0.1, ("c",), np.zeros(1), [":J_12_0"], np.array([True]))
+    assert monitor_measures(inside.finish(0.3))["stand_max_s.:J"] == pytest.approx(0.3)
     assert m["speeding_share_braid"] == 0.0 and m["speeding_vehicles_braid"] == 0
     assert m["speeding_share_sumo"] == 1.0 and m["speeding_worst_sumo_mps"] == pytest.approx(1.0)
     # 0.5 m/s over is within the tolerance
