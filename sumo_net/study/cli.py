@@ -222,6 +222,25 @@ def _print_monitors(m: dict) -> None:
         )
 
 
+def _print_queues(m: dict) -> None:
+    """The largest queue (and its 95th percentile) per approach, and the delay
+    per movement class."""
+    queues = ", ".join(
+        f"{k.split('.', 1)[1]} {v:.0f} (p95 {m.get('queue_p95.' + k.split('.', 1)[1], 0):.0f})"
+        for k, v in m.items()
+        if k.startswith("queue_max.")
+    )
+    if queues:
+        print(f"  max queue (vehicles)   : {queues}")
+    turns = ", ".join(
+        f"{t} {m[f'turn.{t}.control_delay_mean_s']:.1f} s ({m[f'turn.{t}.los_control']})"
+        for t in ("left", "straight", "right")
+        if f"turn.{t}.control_delay_mean_s" in m
+    )
+    if turns:
+        print(f"  delay per movement     : {turns}")
+
+
 def _print_measures(m: dict, row: dict | None = None) -> None:
     def f(key: str, fmt: str = ".1f") -> str:
         v = m.get(key)
@@ -245,20 +264,7 @@ def _print_measures(m: dict, row: dict | None = None) -> None:
             f"  teleports              : {m['teleports']} (SUMO moved cars stuck for its "
             "time-to-teleport ahead on their routes: jams the run did not resolve)"
         )
-    queues = ", ".join(
-        f"{k.split('.', 1)[1]} {v:.0f} (p95 {m.get('queue_p95.' + k.split('.', 1)[1], 0):.0f})"
-        for k, v in m.items()
-        if k.startswith("queue_max.")
-    )
-    if queues:
-        print(f"  max queue (vehicles)   : {queues}")
-    turns = ", ".join(
-        f"{t} {m[f'turn.{t}.control_delay_mean_s']:.1f} s ({m[f'turn.{t}.los_control']})"
-        for t in ("left", "straight", "right")
-        if f"turn.{t}.control_delay_mean_s" in m
-    )
-    if turns:
-        print(f"  delay per movement     : {turns}")
+    _print_queues(m)
     print(
         "  collisions per 1000    : "
         + ", ".join(
