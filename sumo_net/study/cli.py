@@ -27,6 +27,8 @@ from .scenario import Scenario, ScenarioError, load_scenario
 #: ``paper`` works from an installed wheel; scenarios/ in a checkout links to them.
 PAPER_SCENARIOS = Path(str(resources.files(__package__) / "scenarios"))
 PAPER = ("s1", "s2", "s3", "s1_inattentive", "s2_inattentive", "s3_inattentive")
+#: A checkout's root (the shipped evaluation suites are in its scenarios/evaluate/).
+CHECKOUT = Path(__file__).resolve().parents[2]
 
 
 class UsageError(Exception):
@@ -417,6 +419,38 @@ def cmd_report(args) -> int:
     return 1 if rep["failures"] else 0
 
 
+def cmd_evaluate(args) -> int:
+    from .evaluate import SUITES, load_suite, run_evaluation, suite_path
+
+    (driver,) = _conditions(args.condition)
+    path = suite_path(args.suite, CHECKOUT)
+    if args.suite in SUITES and not path.is_file():
+        raise UsageError(
+            f"the shipped suites are in a checkout's scenarios/evaluate/ ({path} not found); "
+            "pass a suite file"
+        )
+    suite = load_suite(path)
+    soak = suite.vehicles > 0 or args.vehicles is not None
+    vehicles = (args.vehicles or suite.vehicles) if soak else None
+    seeds = args.seeds or (3 if suite.name == "full" else 1)
+    if seeds < 1 or (vehicles is not None and vehicles < 1):
+        raise UsageError("--seeds and --vehicles must be >= 1")
+    out = Path(args.out or f"out/evaluate-{suite.name}-{driver}")
+    opts = {
+        "jobs": args.jobs,
+        "resume": args.resume,
+        "executor": args.executor,
+        "scheduler": args.scheduler,
+        "progress": not args.quiet,
+    }
+    ev = run_evaluation(suite, driver, out, seeds=seeds, vehicles=vehicles, run_options=opts)
+    print(f"{driver} on suite {suite.name}: {ev.done} run, {ev.failed} failed -> {out}")
+    for line in ev.verdicts:
+        print(f"  {line}")
+    print(f"  wrote                  : {', '.join(str(f) for f in ev.files)}")
+    return 1 if ev.failed else 0
+
+
 def cmd_paper(args) -> int:
     from .report import claims_markdown, write_report
 
@@ -544,10 +578,28 @@ def parser() -> argparse.ArgumentParser:
     pp.set_defaults(func=cmd_paper)
 
     _animate_parser(sub)
+    _evaluate_parser(sub, sweep_opts)
 
     cp = sub.add_parser("conditions", help="list every condition with its description")
     cp.set_defaults(func=cmd_conditions)
     return p
+
+
+def _evaluate_parser(sub, sweep_opts) -> None:
+    ev = sub.add_parser(
+        "evaluate", help="judge a driver: a suite of scenarios beside SUMO's models, with verdicts"
+    )
+    ev.add_argument("condition", help="the driver to judge (a condition)")
+    ev.add_argument(
+        "--suite",
+        default="quick",
+        help="quick, full, soak (scenarios/evaluate/) or a suite file (default quick)",
+    )
+    ev.add_argument("--seeds", type=int, help="seeds per flow (1; full: 3; soak: per batch)")
+    ev.add_argument("--vehicles", type=int, help="soak: braid vehicles to reach (the suite's)")
+    ev.add_argument("--out", help="results folder (default out/evaluate-<suite>-<condition>)")
+    sweep_opts(ev)
+    ev.set_defaults(func=cmd_evaluate)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -557,7 +609,8 @@ def main(argv: list[str] | None = None) -> int:
         format="%(levelname)s %(name)s: %(message)s",
     )
     previous = signal.signal(signal.SIGTERM, _on_sigterm)
-    hint = " (rerun with --resume to finish)" if args.command in ("sweep", "paper") else ""
+    resumable = ("sweep", "paper", "evaluate")
+    hint = " (rerun with --resume to finish)" if args.command in resumable else ""
     try:
         return args.func(args)
     except (ScenarioError, NetworkError, UsageError, FileExistsError, FileNotFoundError) as exc:

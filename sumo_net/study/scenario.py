@@ -25,6 +25,7 @@ from __future__ import annotations
 import copy
 import itertools
 import tomllib
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -162,10 +163,13 @@ class Experiment:
         return self.setup.params
 
 
-def load_scenario(path: str | Path) -> Scenario:
+def load_scenario(path: str | Path, run: Mapping[str, Any] | None = None) -> Scenario:
     """Read and validate a scenario file: cheap and pure, it builds nothing (the
     files it names must exist). :func:`sumo_net.study.networks.check_network`
-    then builds or loads the network and checks the vehicles against it."""
+    then builds or loads the network and checks the vehicles against it.
+    ``run``: values that replace keys of the file's ``[run]`` table (e.g. a
+    shorter ``duration`` or more ``repeats``, as an evaluation suite asks),
+    validated as if the file had them."""
     path = Path(path)
     if not path.is_file():
         raise ScenarioError(f"{path}: scenario file not found")
@@ -173,6 +177,8 @@ def load_scenario(path: str | Path) -> Scenario:
         data = tomllib.loads(path.read_text())
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise ScenarioError(f"{path}: not valid TOML: {exc}") from exc
+    if run:
+        data["run"] = {**data.get("run", {}), **run}
     v = Validator(path)
     v.table(data, "", TOP)  # sections are checked in the order of the file format
     name = v.string(data, "name", "name", path.stem)
@@ -182,3 +188,18 @@ def load_scenario(path: str | Path) -> Scenario:
     check_sweep_values(v, data, sweep)
     repeats = v.integer(data.get("run", {}), "repeats", "run.repeats", 1, lo=1)
     return Scenario(name, path, description, base, sweep, data, repeats)
+
+
+def scenario_ref(path: str | Path, run: Mapping[str, Any] | None = None) -> str:
+    """A scenario file with ``[run]`` overrides as one string (what a sweep task
+    names; :func:`load_scenario_ref` reads it): ``path#key=value;...``."""
+    if not run:
+        return str(path)
+    return f"{path}#" + ";".join(f"{k}={v!r}" for k, v in sorted(run.items()))
+
+
+def load_scenario_ref(ref: str) -> Scenario:
+    """The scenario a :func:`scenario_ref` names."""
+    path, _, spec = ref.partition("#")
+    run = tomllib.loads("\n".join(spec.split(";"))) if spec else None
+    return load_scenario(path, run=run)

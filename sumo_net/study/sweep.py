@@ -17,7 +17,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from .experiment import Outcome, run_experiment
-from .scenario import Scenario, load_scenario
+from .scenario import Scenario, load_scenario_ref
 from .store import consolidate, row_path, store_outcome
 
 log = logging.getLogger(__name__)
@@ -59,7 +59,7 @@ def _work(task: Task) -> Outcome:
     path, condition, index = task
     sc = _SCENARIOS.get(path)
     if sc is None:
-        sc = _SCENARIOS[path] = load_scenario(path)
+        sc = _SCENARIOS[path] = load_scenario_ref(path)
     try:
         return run_experiment(sc.experiment(index), condition)
     except _WorkerTerminated:
