@@ -109,6 +109,11 @@ def test_run_prints_a_summary(tmp_path, capsys):
     assert len(ours) == 1 and {ours.a.iloc[0], ours.b.iloc[0]} == {"v1", "v2"}
     assert set(hits.source) <= {"ours", "sumo"} and ours.time.iloc[0] > 0
     assert set(ours.a_controller) == {"braid:C1"}
+    assert "locks                  : 0" in text  # the monitors' verdicts
+    # report on a run folder prints its summary again from what it wrote
+    assert cli.main(["report", str(out)]) == 0
+    again = capsys.readouterr().out
+    assert "scenario smoke" in again and "locks                  : 0" in again
 
 
 @pytest.mark.slow

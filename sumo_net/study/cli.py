@@ -7,6 +7,7 @@ Exit codes: 0 success; 1 an experiment failed (SUMO or controller error, recorde
 from __future__ import annotations
 
 import argparse
+import json
 import logging
 import math
 import os
@@ -408,6 +409,8 @@ def cmd_report(args) -> int:
     out = Path(args.dir)
     if not out.is_dir():
         raise UsageError(f"{out} is not a results folder")
+    if (out / "run.json").is_file() and (out / "measures.json").is_file():
+        return _report_run(out)  # a `run` folder: its summary again
     rep = write_report(out)
     print(rep["markdown"])
     if rep["claims"]:
@@ -449,6 +452,19 @@ def cmd_evaluate(args) -> int:
         print(f"  {line}")
     print(f"  wrote                  : {', '.join(str(f) for f in ev.files)}")
     return 1 if ev.failed else 0
+
+
+def _report_run(out: Path) -> int:
+    """The summary of a ``run`` folder from its run.json and measures.json."""
+    info = json.loads((out / "run.json").read_text())
+    m = json.loads((out / "measures.json").read_text())
+    m = {k: (math.nan if v is None else v) for k, v in m.items()}  # strict JSON's nulls
+    what = ", ".join(f"{k} {info[k]}" for k in ("scenario", "condition", "index") if k in info)
+    print(f"{out}: {what}")
+    if "vehicles_entered" in m:
+        _print_measures(m)
+    _print_monitors(m)
+    return 0
 
 
 def cmd_paper(args) -> int:
