@@ -345,7 +345,10 @@ def run_evaluation(
         )
     md = out / "evaluation.md"
     head = f"# Evaluation of {driver}: suite {suite.name}\n\n{suite.description}\n\n"
-    md.write_text(head + "\n".join(f"- {x}" for x in lines) + "\n\n" + table_markdown(table) + "\n")
+    legend = "\n".join(f"- `{c}`: {what}" for c, what in MEASURES)
+    verdict = "\n".join(f"- {x}" for x in lines)
+    body = f"{verdict}\n\n{table_markdown(table)}\n\nMean ± 95 % interval over runs.\n\n{legend}\n"
+    md.write_text(head + body)
     table.to_csv(out / "evaluation.csv", index=False)
     return Evaluation(table, lines, done, failed, [md, out / "evaluation.csv"])
 
