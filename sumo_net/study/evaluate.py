@@ -222,9 +222,10 @@ def verdicts(mine: pd.DataFrame, failed: int) -> list[str]:
             f"{'speeding':<12}: FOUND up to {100 * speeding.max():.1f} % of braid steps, worst "
             f"+{worst.max():.1f} m/s{_where(mine, 'speeding_share_braid')}"
         )
-    seen = _total(mine, "unobserved") + _total(mine, "unlocated")
+    missed, unplaced = _total(mine, "unobserved"), _total(mine, "unlocated")
     where = _where(mine, "unobserved") or _where(mine, "unlocated")
-    out.append(f"{'unobserved':<12}: " + ("clean" if seen == 0 else f"FOUND {seen:g}{where}"))
+    found = f"FOUND {missed:g} not in the scene, {unplaced:g} without a place on its paths{where}"
+    out.append(f"{'unobserved':<12}: " + ("clean" if missed + unplaced == 0 else found))
     return out
 
 
