@@ -315,7 +315,7 @@ def test_sigterm_closes_sumo_and_leaves_no_cut_output(tmp_path, private_tmpdir):
 def test_demand_sweep_report_and_parquet_tables(tmp_path):
     """A sweep over the demand level: the report has a table per condition and
     demand level and the figures against demand; run writes Parquet when asked."""
-    text = FLOWS.replace("[run]", '[sweep]\n"flows.*.rate" = [150.0, 450.0]\n\n[run]')
+    text = FLOWS.replace("[run]", '[sweep]\n"flows.*.rate" = [150.0, 450.0]\n\n[run]\nrepeats = 2')
     p = _scenario(tmp_path, text)
     out = tmp_path / "sweep"
     args = ["sweep", str(p), "--conditions", "C1,SUMO-priority", "--jobs", "2", "--quiet"]
@@ -352,9 +352,13 @@ def test_demand_sweep_report_and_parquet_tables(tmp_path):
     assert _run(["report", str(out)]) == 0
     table = pd.read_csv(out / "demand.csv")
     assert len(table) == 4 and set(table.demand_veh_h_per_approach) == {150.0, 450.0}
-    assert (out / "demand.png").stat().st_size > 1000 and "| SUMO-priority | 450 |" in (
-        out / "demand.md"
-    ).read_text()
+    demand_md = (out / "demand.md").read_text()
+    assert "| flows | SUMO-priority | 450 | 2 |" in demand_md and " ± " in demand_md
+    for fig in ("demand_flows.png", "approaches_flows.png", "movements_flows.png"):
+        assert (out / fig).stat().st_size > 1000, fig
+    # the paper's one-shot bars and claims belong to the paper's scenarios only
+    assert not (out / "claims.md").exists() and not list(out.glob("bars_*.png"))
+    assert table["throughput_veh_h.ci95"].notna().all()
     pq = tmp_path / "pq"
     p2 = _scenario(
         tmp_path, FLOWS.replace("[run]", "[outputs]\nparquet = true\n\n[run]"), "pq.toml"
@@ -363,6 +367,10 @@ def test_demand_sweep_report_and_parquet_tables(tmp_path):
     trips = pd.read_parquet(pq / "tripinfo.parquet")
     assert len(trips) > 3 and set(trips.controller) == {"sumo:priority"}
     assert (pq / "trajectories.parquet").is_file()
+    queues = pd.read_parquet(pq / "queues.parquet")
+    assert queues.columns[0] == "time" and {"E2C", "S2C"} <= set(queues.columns)
+    assert (queues.drop(columns="time") >= 0).all().all() and queues.time.is_monotonic_increasing
+    assert _run(["report", str(pq)]) == 0 and (pq / "queue.png").stat().st_size > 1000
 
 
 @pytest.mark.slow

@@ -415,10 +415,7 @@ def cmd_report(args) -> int:
     print(rep["markdown"])
     if rep["claims"]:
         print(claims_markdown(rep["claims"]))
-    print(
-        f"wrote {out / 'summary.csv'}, {out / 'summary.md'}, {out / 'claims.md'}, "
-        f"{len(rep['figures'])} figures"
-    )
+    print(f"wrote {', '.join(str(p) for p in rep['files'])}")
     return 1 if rep["failures"] else 0
 
 
@@ -464,7 +461,24 @@ def _report_run(out: Path) -> int:
     if "vehicles_entered" in m:
         _print_measures(m)
     _print_monitors(m)
+    queues = _read_table(out, "queues")
+    if queues is not None:
+        from .demand_report import queue_figure
+
+        path = queue_figure(queues, out / "queue.png", what)
+        print(f"  wrote                  : {path}")
     return 0
+
+
+def _read_table(out: Path, name: str):
+    """A table ``run`` wrote (CSV or Parquet), None when there is none."""
+    import pandas as pd
+
+    if (out / f"{name}.parquet").is_file():
+        return pd.read_parquet(out / f"{name}.parquet")
+    if (out / f"{name}.csv").is_file():
+        return pd.read_csv(out / f"{name}.csv")
+    return None
 
 
 def cmd_paper(args) -> int:

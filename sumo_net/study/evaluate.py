@@ -31,6 +31,7 @@ import pandas as pd
 
 from .scenario import load_scenario, scenario_ref
 from .scenario_types import ScenarioError
+from .stats import interval
 
 #: The shipped suites (scenarios/evaluate/<name>.toml).
 SUITES = ("quick", "full", "soak")
@@ -151,16 +152,6 @@ def suite_tasks(
     return tasks
 
 
-def _interval(x: pd.Series) -> tuple[float, float]:
-    """Mean and the half width of its 95 % interval (normal approximation;
-    NaN with fewer than two values)."""
-    v = pd.to_numeric(x, errors="coerce").dropna().astype(float)
-    if not len(v):
-        return math.nan, math.nan
-    half = 1.96 * v.std(ddof=1) / math.sqrt(len(v)) if len(v) > 1 else math.nan
-    return float(v.mean()), float(half)
-
-
 def summarize(results: pd.DataFrame, driver: str) -> tuple[pd.DataFrame, list[str]]:
     """The suite's table (one row per case and condition: runs, then per
     measure its mean and 95 % interval) and the judged ``driver``'s verdict
@@ -172,7 +163,7 @@ def summarize(results: pd.DataFrame, driver: str) -> tuple[pd.DataFrame, list[st
         row: dict = {"scenario": scenario, "condition": condition, "runs": len(g)}
         for col, _ in MEASURES:
             if col in g:
-                row[col], row[f"{col}.ci95"] = _interval(g[col])
+                row[col], row[f"{col}.ci95"] = interval(g[col])
         rows.append(row)
     table = pd.DataFrame(rows)
     if len(table):
@@ -274,6 +265,8 @@ def soak_batches(suite: Suite, driver: str, seeds_per_batch: int) -> Iterator[li
 
 def _num(x: float) -> str:
     """A table cell: whole numbers from 100 on, three significant digits below."""
+    if abs(x) < 1e-9:
+        return "0"  # a rounding residue (an interval over equal values), not a value
     return f"{x:.0f}" if abs(x) >= 100 else f"{x:.3g}"
 
 

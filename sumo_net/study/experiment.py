@@ -45,7 +45,7 @@ from ..session import SessionOptions, SumoInputError
 from ..specs import SumoNative, VehicleSpec, VehicleType
 from ..spool import spool_suffix
 from .conditions import Condition, VehicleContext, condition, version_of
-from .measures import RunRecord, measures, read_ssm, read_tripinfo
+from .measures import RunRecord, measures, queue_table, read_ssm, read_tripinfo
 from .network_measures import junction_table, network_measures
 from .networks import is_network, junction_of, network_of
 from .scenario import Experiment
@@ -420,6 +420,8 @@ def _run(
     if keep_result:
         out.result, out.junction, out.drivers = res, j, labels
         out.tables = _tables(res, tripinfo, conflicts, labels, stats)
+        if setup.has_demand:
+            out.tables["queues"] = queue_table(res, j)
         _keep_trajectory_file(res)  # keep the streamed table past the work dir
 
 

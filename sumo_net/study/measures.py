@@ -121,49 +121,79 @@ def _per_vehicle(t: pd.DataFrame, value_of: Mapping[str, float]) -> tuple[np.nda
     return codes, per[codes]
 
 
-def queue_stats(
-    result: RunResult, junction: Junction, window: Window
-) -> dict[str, tuple[float, float]]:
-    """Per approach edge: the most vehicles queued at once (slower than
-    :data:`QUEUE_SPEED` before the junction) during the window, and the 95th
-    percentile of the queue over the window's steps (a step without a queued
-    vehicle counts 0). Read chunk by chunk (a step is never split between
-    chunks)."""
-    edges = list(junction.approach_edges)
+def queue_counts(
+    result: RunResult, junction: Junction, window: Window | None = None
+) -> pd.DataFrame:
+    """Vehicles queued (slower than :data:`QUEUE_SPEED` before the junction)
+    per approach edge and simulation step, the steps with a queue only:
+    columns ``time`` (s), ``edge``, ``queued`` (vehicles). Within ``window``
+    when given, else the whole run. Read chunk by chunk (a step is never
+    split between chunks)."""
     by_id = {m.id: m for m in junction.movements}
     entry_of = {v: by_id[m].entry_s for v, m in result.movement_of.items() if m in by_id}
-    edge_no = {e: i for i, e in enumerate(edges)}
+    edge_no = {e: i for i, e in enumerate(junction.approach_edges)}
     for m in junction.movements:
         edge_no.setdefault(m.from_edge, len(edge_no))
     edge_of = {v: edge_no[by_id[m].from_edge] for v, m in result.movement_of.items() if m in by_id}
-    names = list(edge_no)  # in code order
-    counts: list[list[np.ndarray]] = [[] for _ in names]  # per edge: its nonzero step counts
+    names = np.array(list(edge_no), dtype=object)  # in code order
+    parts = []
     for t in result.trajectory_chunks():
         if t.empty:
             continue
         codes, entry = _per_vehicle(t, entry_of)
         time = t.time.to_numpy(dtype=float)
         q = (t.speed.to_numpy(dtype=float) < QUEUE_SPEED) & (t.s.to_numpy(dtype=float) < entry)
-        q &= (time > window.start) & (time <= window.end)
+        if window is not None:
+            q &= (time > window.start) & (time <= window.end)
         if not q.any():
             continue
         _, edge = _per_vehicle(t[q], edge_of)
-        _, step = np.unique(time[q], return_inverse=True)
-        width = int(step.max()) + 1
+        steps, step = np.unique(time[q], return_inverse=True)
+        width = len(steps)
         counted, n = np.unique(edge.astype(np.int64) * width + step.reshape(-1), return_counts=True)
-        group = counted // width  # the edge code of each (edge, step) count
-        for e in np.unique(group):
-            counts[e].append(n[group == e])
+        parts.append(
+            pd.DataFrame(
+                {"time": steps[counted % width], "edge": names[counted // width], "queued": n}
+            )
+        )
+    if not parts:
+        return pd.DataFrame({"time": [], "edge": [], "queued": []})
+    return pd.concat(parts, ignore_index=True)
+
+
+def queue_stats(
+    result: RunResult, junction: Junction, window: Window
+) -> dict[str, tuple[float, float]]:
+    """Per approach edge: the most vehicles queued at once during the window,
+    and the 95th percentile of the queue over the window's steps (a step
+    without a queued vehicle counts 0)."""
+    counts = queue_counts(result, junction, window)
     dt = float(result.inputs.get("step_length", 0.1))
     steps = max(int(round(window.duration / dt)), 1) if window.duration else 1
-    out: dict[str, tuple[float, float]] = {e: (0.0, 0.0) for e in edges}
-    for e, chunks in enumerate(counts):
-        if not chunks:
-            continue
-        n = np.concatenate(chunks).astype(float)
+    out: dict[str, tuple[float, float]] = {e: (0.0, 0.0) for e in junction.approach_edges}
+    for e, g in counts.groupby("edge", sort=False):
+        n = g.queued.to_numpy(dtype=float)
         full = np.concatenate((n, np.zeros(max(steps - len(n), 0))))
-        out[names[e]] = (float(n.max()), float(np.percentile(full, 95)))
+        out[e] = (float(n.max()), float(np.percentile(full, 95)))
     return out
+
+
+def queue_table(result: RunResult, junction: Junction, every: float = 1.0) -> pd.DataFrame:
+    """The queue on each approach over the whole run: per ``every`` seconds
+    (a bin ending at ``time``, s) the most vehicles queued at once on each
+    approach edge (0 where none). Columns ``time``, then one per edge."""
+    counts = queue_counts(result, junction)
+    edges = list(junction.approach_edges)
+    end = float(result.end_time)
+    bins = np.arange(every, max(end, every) + every / 2, every)
+    table = pd.DataFrame({"time": bins})
+    at = np.minimum(np.ceil(counts.time.to_numpy(dtype=float) / every - 1e-9), len(bins)) - 1
+    for e in edges:
+        mine = (counts.edge == e).to_numpy()
+        q = np.zeros(len(bins))
+        np.maximum.at(q, at[mine].astype(int).clip(0), counts.queued.to_numpy()[mine])
+        table[e] = q.astype(int)
+    return table
 
 
 def junction_exit_times(result: RunResult, junction: Junction) -> dict[str, float]:

@@ -9,6 +9,7 @@ import numpy as np
 import pandas as pd
 
 from . import conditions
+from .demand_report import demand_figures, demand_markdown, demand_summary
 from .network_report import network_markdown, network_rows, network_summary
 from .store import load_rows, write_atomic
 
@@ -238,166 +239,50 @@ def spacetime_figure(result, junction, ego_id: str, path: Path, tilt: float = 1e
     return path
 
 
-#: Measures of a demand study, averaged over an experiment's repeats.
-DEMAND_MEANS = (
-    "throughput_veh_h",
-    "delay_mean_s",
-    "delay_p95_s",
-    "in_network_end",
-    "waiting_to_enter_end",
-    "depart_delay_mean_s",
-    "control_delay_mean_s",
-    "control_delay_p95_s",
-    "backlog_growth_veh",
-    "collisions_per_1000.junction",
-    "collisions_per_1000.rear_end",
-    "collisions_per_1000.insertion",
-    "sumo_collisions_per_1000.junction",
-    "ssm_ttc_per_1000",
-    "ssm_pet_per_1000",
-)
-
-
-def demand_summary(df: pd.DataFrame) -> pd.DataFrame:
-    """Per condition and demand level (veh/h per approach; rows of runs with
-    demand flows): runs, the means of :data:`DEMAND_MEANS` over the runs, the
-    level of service of the mean delays (the control delay's F when most runs
-    were saturated, as the HCM does when demand exceeds capacity), the runs
-    that were saturated, the worst approach's LOS over the runs, the largest
-    queue on any approach (mean over runs) and the decision time p99 (ms, the
-    largest over runs)."""
-    from .window import level_of_service
-
-    if df.empty or "demand_veh_h" not in df or "throughput_veh_h" not in df:
-        return pd.DataFrame()
-    ok = df[(df["error"].fillna("") == "") & (df["demand_veh_h"].fillna(0) > 0)]
-    ok = ok[~network_rows(ok)].copy()  # networks have their own table
-    if ok.empty:
-        return pd.DataFrame()
-    ok["demand"] = ok["demand_veh_h_per_approach"].astype(float).round(0)
-    queues = [c for c in ok.columns if c.startswith("queue_max.")]
-    ok["queue_max"] = ok[queues].max(axis=1) if queues else np.nan
-    rows = []
-    for (cond, level), g in ok.groupby(["condition", "demand"], sort=False):
-        r = {"condition": cond, "demand_veh_h_per_approach": level, "runs": len(g)}
-        for c in DEMAND_MEANS:
-            r[c] = float(g[c].astype(float).mean()) if c in g else math.nan
-        r["los"] = level_of_service(r["delay_mean_s"])
-        r.update(_saturation(g))
-        r["los_control"] = (
-            "F" if 2 * r["saturated_runs"] > len(g) else level_of_service(r["control_delay_mean_s"])
-        )
-        r["queue_max"] = float(g["queue_max"].astype(float).mean())
-        p99 = g.get("decision_time_ms.p99")
-        r["decision_time_ms.p99"] = float(p99.astype(float).max()) if p99 is not None else math.nan
-        rows.append(r)
-    out = pd.DataFrame(rows)
-    order = {c: k for k, c in enumerate(conditions.names())}
-    out["order"] = out["condition"].map(order).fillna(len(order))
-    out = out.sort_values(["order", "demand_veh_h_per_approach"]).drop(columns="order")
-    return out.reset_index(drop=True)
-
-
-def _saturation(g: pd.DataFrame) -> dict:
-    """Of one condition and demand level's runs: how many were saturated, and
-    the worst approach LOS among them (with its approach)."""
-    sat = g["saturated"] if "saturated" in g else pd.Series(dtype=object)
-    saturated = int(sat.map(lambda v: v is True or str(v).lower() == "true").sum())
-    worst, where = "", ""
-    if "los_control_worst" in g:
-        for los, e in zip(g["los_control_worst"], g.get("worst_approach", g.index), strict=True):
-            if isinstance(los, str) and los and los > worst:
-                worst, where = los, str(e)
-    return {"saturated_runs": saturated, "los_control_worst": worst, "worst_approach": where}
-
-
-def demand_markdown(summary: pd.DataFrame) -> str:
-    def f(v: float, fmt: str = ".1f") -> str:
-        return "n/a" if v != v else format(v, fmt)
-
-    lines = [
-        "| condition | demand veh/h/approach | runs | throughput veh/h | "
-        "control delay mean (p95) s, every vehicle due | LOS | worst approach LOS | "
-        "saturated runs | SUMO timeLoss of the arrived: mean (p95) s | max queue | "
-        "left in (waiting to enter) | collisions /1000 junction, rear-end, insertion | "
-        "SSM TTC<1.5 / PET<2 per 1000 | decision p99 ms |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
-    ]
-    for r in summary.to_dict("records"):
-        worst = r.get("los_control_worst") or "n/a"
-        if r.get("worst_approach"):
-            worst += f" ({r['worst_approach']})"
-        lines.append(
-            f"| {r['condition']} | {r['demand_veh_h_per_approach']:.0f} | {r['runs']} | "
-            f"{f(r['throughput_veh_h'], '.0f')} | {f(r['control_delay_mean_s'])} "
-            f"({f(r.get('control_delay_p95_s', math.nan))}) | {r['los_control'] or 'n/a'} | "
-            f"{worst} | {r.get('saturated_runs', 0)} of {r['runs']} | "
-            f"{f(r['delay_mean_s'])} ({f(r['delay_p95_s'])}) | {f(r['queue_max'])} | "
-            f"{f(r['in_network_end'])} ({f(r['waiting_to_enter_end'])}) | "
-            f"{f(r['collisions_per_1000.junction'])}, "
-            f"{f(r['collisions_per_1000.rear_end'])}, {f(r['collisions_per_1000.insertion'])} | "
-            f"{f(r['ssm_ttc_per_1000'])} / {f(r['ssm_pet_per_1000'])} | "
-            f"{f(r['decision_time_ms.p99'], '.2f')} |"
-        )
-    return "\n".join(lines) + "\n"
-
-
-def demand_figures(summary: pd.DataFrame, out: Path) -> list[Path]:
-    """Delay, throughput and conflicts against demand, one line per condition
-    (SUMO's models beside the braid conditions)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    panels = (
-        ("control_delay_mean_s", "control delay, every vehicle due (s/veh)"),
-        ("throughput_veh_h", "throughput (veh/h)"),
-        ("collisions_per_1000.junction", "junction collisions per 1000 veh"),
-        ("ssm_ttc_per_1000", "SSM conflicts TTC < 1.5 s per 1000 veh"),
-    )
-    fig, axes = plt.subplots(1, len(panels), figsize=(4 * len(panels), 3.4))
-    for ax, (col, label) in zip(axes, panels, strict=True):
-        for cond, g in summary.groupby("condition", sort=False):
-            style = "--" if conditions.kind_of(cond) == "sumo" else "-"
-            ax.plot(g.demand_veh_h_per_approach, g[col], style, marker="o", label=cond)
-        ax.set_xlabel("demand (veh/h per approach)")
-        ax.set_ylabel(label)
-    axes[0].legend(fontsize=7)
-    fig.tight_layout()
-    p = Path(out) / "demand.png"
-    fig.savefig(p, dpi=110)
-    plt.close(fig)
-    return [p]
+def one_shot_rows(df: pd.DataFrame) -> pd.DataFrame:
+    """The rows of one-shot experiments (the paper's scenarios and protocols:
+    no demand flows, one junction), whose measures the paper's bars and claims
+    are about."""
+    flows = df["demand_veh_h"].fillna(0) > 0 if "demand_veh_h" in df else False
+    return df[~(flows | network_rows(df))]
 
 
 def write_report(out: Path) -> dict:
-    """Write summary.csv, summary.md, claims.md and the bar charts into ``out``;
-    for runs with demand flows also demand.csv, demand.md and demand.png; for
-    runs on networks of junctions networks.csv and networks.md."""
+    """Write the report of a results folder into it and return what was
+    found (``files``: the paths written). One-shot experiments (the paper's
+    scenarios): summary.csv, summary.md, claims.md (when the paper's straight
+    or inattentive scenarios are there) and bars_<scenario>.png. Runs with
+    demand flows: demand.csv, demand.md and the figures of
+    :func:`demand_report.demand_figures`. Networks of junctions: networks.csv
+    and networks.md."""
     out = Path(out)
     df = load_rows(out)
     if df.empty:
         raise FileNotFoundError(f"{out} holds no results (expected rows/<scenario>/...)")
-    summary = summarize(df)
-    write_atomic(out / "summary.csv", summary.to_csv(index=False))
-    md = markdown(summary)
-    cl = claims(summary)
-    write_atomic(out / "summary.md", md)
-    write_atomic(out / "claims.md", claims_markdown(cl))
-    figs = figures(summary, out)
+    files: list[Path] = []
+    md = ""
+    summary = summarize(one_shot_rows(df))
+    cl = claims(summary) if not summary.empty else []
+    figs: list[Path] = []
+    if not summary.empty:
+        md = markdown(summary)
+        files += _written(out / "summary.csv", summary.to_csv(index=False))
+        files += _written(out / "summary.md", md)
+        if cl:
+            files += _written(out / "claims.md", claims_markdown(cl))
+        figs = figures(summary, out)
     demand = demand_summary(df)
     if not demand.empty:
-        write_atomic(out / "demand.csv", demand.to_csv(index=False))
         dmd = demand_markdown(demand)
-        write_atomic(out / "demand.md", dmd)
-        md += "\nDemand study (means over runs):\n\n" + dmd
+        files += _written(out / "demand.csv", demand.to_csv(index=False))
+        files += _written(out / "demand.md", dmd)
+        md += "\nDemand study:\n\n" + dmd
         figs += demand_figures(demand, out)
     networks = network_summary(df)
     if not networks.empty:
-        write_atomic(out / "networks.csv", networks.to_csv(index=False))
         nmd = network_markdown(networks)
-        write_atomic(out / "networks.md", nmd)
+        files += _written(out / "networks.csv", networks.to_csv(index=False))
+        files += _written(out / "networks.md", nmd)
         md += "\nNetworks of junctions (means over runs):\n\n" + nmd
     return {
         "summary": summary,
@@ -405,6 +290,12 @@ def write_report(out: Path) -> dict:
         "networks": networks,
         "claims": cl,
         "figures": figs,
+        "files": files + figs,
         "demand": demand,
         "failures": int(df["error"].fillna("").astype(bool).sum()),
     }
+
+
+def _written(path: Path, text: str) -> list[Path]:
+    write_atomic(path, text)
+    return [path]
