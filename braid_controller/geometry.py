@@ -112,7 +112,9 @@ class PathGeometry(Protocol):
     an :class:`~braid_controller.observation.Observation` carries);
     ``from_lane`` the approach lane id; ``entry_s`` / ``exit_s`` (m) where the path
     enters and leaves the junction; ``lateral_axis`` (2,) the unit vector to the
-    driver's right on the approach; ``polyline`` the path itself.
+    driver's right on the approach; ``polyline`` the path itself; ``limits``
+    per lane of the path in driving order (arc length m where it starts, speed
+    limit m/s), empty when unknown.
     """
 
     index: int
@@ -121,6 +123,9 @@ class PathGeometry(Protocol):
     exit_s: float
     lateral_axis: np.ndarray
     polyline: Polyline
+
+    @property
+    def limits(self) -> tuple[tuple[float, float], ...]: ...
 
     @property
     def length(self) -> float: ...

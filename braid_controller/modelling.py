@@ -102,12 +102,19 @@ class Modelling:
         or "ego" (only the ego meeting another). The entropy's belief is the
         paper's either way. "all" in every recipe ("ego" made C6 slower,
         EXPERIMENTS.md, same place); kept for studies of a collision-risk term.
+    rollout_limits: every vehicle's rollouts drive each lane of their path at
+        its speed scaled to the lane's limit (``AgentOptions.limited``; the
+        recommended driver's, which keeps the limits: a turn limited below the
+        approach is predicted as slow as it will be driven). False in the
+        paper's conditions and the history (their junctions' lanes share one
+        limit, so it would change nothing there).
     """
 
     interaction: str = "always"
     follow_in_rollouts: bool = True
     rollout_accel: float = 0.0
     risk_pairs: str = "all"
+    rollout_limits: bool = True
 
     def __post_init__(self) -> None:
         if self.interaction not in INTERACTION_MODES:
@@ -143,10 +150,12 @@ class Modelling:
             )
         if self.rollout_accel > 0:
             agents = [replace(ag, accel=self.rollout_accel) for ag in agents]
+        if self.rollout_limits:
+            agents = [replace(ag, limited=True) for ag in agents]
         if self.follow_in_rollouts:
             agents = link_followers(agents, length)
         return agents, ego
 
 
 #: The paper's modelling: every vehicle, constant-speed rollouts (C1-C5).
-PAPER_MODELLING = Modelling(interaction="never", follow_in_rollouts=False)
+PAPER_MODELLING = Modelling(interaction="never", follow_in_rollouts=False, rollout_limits=False)

@@ -87,7 +87,7 @@ class BraidController:
         self.last: Decision | None = None
         self._v_seen: dict[str, float] = {}
         self._clock = self.recipe.schedule.clock(always_desired=self.w >= 1.0)
-        self._filters = [f.build(self.config) for f in self.recipe.filters]
+        self._filters = self._built_filters()
         #: the runtime reads the car ahead on the route (Observation.ahead) for it
         self.senses_leader = any(getattr(f, "senses_leader", False) for f in self._filters)
         self._ego_id = ""
@@ -152,7 +152,16 @@ class BraidController:
         self.last = None
         self._clock = self.recipe.schedule.clock(always_desired=self.w >= 1.0)
         self._clock.held = held
-        self._filters = [f.build(self.config) for f in self.recipe.filters]
+        self._filters = self._built_filters()
+
+    def _built_filters(self) -> list:
+        """The recipe's command filters for this car, each told its desired
+        speed when it asks (``drives_at``: the speed limits' speed factor)."""
+        built = [f.build(self.config) for f in self.recipe.filters]
+        for f in built:
+            if hasattr(f, "drives_at"):
+                f.drives_at(self.v_high)
+        return built
 
     def decide(self, obs: Observation) -> float:
         self._ego_id = obs.ego_id

@@ -10,7 +10,8 @@ A decision is a short pipeline (docs/design.md, "The decision as a pipeline"):
    the cost bound (:mod:`braid_controller.inference` forms it);
 4. the objective's terms (:mod:`braid_controller.objective`), added;
 5. command filters, applied in order (:mod:`braid_controller.pass_order`,
-   :mod:`braid_controller.following`, :mod:`braid_controller.dynamics`).
+   :mod:`braid_controller.following`, :mod:`braid_controller.speed_limits`,
+   :mod:`braid_controller.dynamics`).
 
 A :class:`Recipe` names the parts and their parameters, plus what defines the
 paper's conditions in :class:`~braid_controller.config.BraidConfig` (``w``,
@@ -35,6 +36,7 @@ from .modelling import PAPER_MODELLING, Modelling
 from .objective import PAPER_OBJECTIVE, Term
 from .pass_order import PassOrder
 from .schedule import PAPER_SCHEDULE, Schedule
+from .speed_limits import SpeedLimits
 
 log = logging.getLogger(__name__)
 
@@ -61,7 +63,7 @@ class Recipe:
     budget: Budget = Budget()
     terms: tuple[Term, ...] = PAPER_OBJECTIVE
     #: command filters, applied in this order (each has ``build(config)``)
-    filters: tuple[Any, ...] = (PassOrder(), FollowCap(), Dynamics())
+    filters: tuple[Any, ...] = (PassOrder(), FollowCap(), SpeedLimits(), Dynamics())
     #: what this recipe's behaviour is called in results (``run.json``, every
     #: row's ``condition_version``): a stable name's version changes whenever
     #: what it runs does
@@ -160,12 +162,13 @@ PAPER_CONDITIONS: dict[str, Recipe] = {
 
 #: The braid driver recommended for real traffic. Its name stays when it
 #: improves; its ``version`` changes with what it runs, and EXPERIMENTS.md says
-#: which version produced which numbers. Version 1 decides as the historical
-#: C12 (EXPERIMENTS.md, "C12").
+#: which version produced which numbers. Version 1 decided as the historical
+#: C12 (EXPERIMENTS.md, "C12"); version 2 keeps the road's speed limits
+#: (:mod:`braid_controller.speed_limits`: in the command and in the rollouts).
 BRAID = Recipe(
     "the braid driver recommended for real traffic: braid inference deciding when "
     "its situation changes, an order of passage every car derives from what it "
-    "observes, a safe following speed and bounded speed changes",
+    "observes, a safe following speed, the road's speed limits and bounded speed changes",
     # the paper's objective, with the slow option at 0.85 v_high: the order of
     # passage makes a yielding car as slow as it must be, so the option says whom
     # to let go first, not how slowly to drive (T2 and S3 among 0.5, 0.75, 0.85)
@@ -179,7 +182,8 @@ BRAID = Recipe(
     filters=(
         PassOrder(box_clear=False, enter_clear=True, until_revealed=True, hard_decel=FOLLOW_DECEL),
         FollowCap(follow_bounded=True),
+        SpeedLimits(),
         Dynamics(accel_limit=2.6, brake_limit=9.0),
     ),
-    version="braid-1",
+    version="braid-2",
 )

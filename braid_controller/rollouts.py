@@ -28,6 +28,7 @@ import numpy as np
 
 from .braids.product import layout
 from .geometry import PathGeometry
+from .speed_limits import limited_arcs
 
 
 @dataclass(frozen=True)
@@ -42,7 +43,11 @@ class AgentOptions:
     ``v0``: its speed now (m/s); ``accel``: m/s^2; above 0, a rollout changes
     from ``v0`` to the option's speed at ``accel`` (speeding up) or
     :data:`SLOW_DOWN` (slowing down) instead of driving at the option's speed
-    from the start (0: the paper's constant-speed rollouts)."""
+    from the start (0: the paper's constant-speed rollouts).
+
+    ``limited``: its speed on each lane of a path is scaled to the lane's
+    limit (:func:`braid_controller.speed_limits.limited_arcs`: slower on a turn
+    limited below the approach; False: the paper's speed along the whole path)."""
 
     paths: tuple[tuple[PathGeometry, float], ...]
     speeds: tuple[tuple[float, float], ...]
@@ -51,6 +56,7 @@ class AgentOptions:
     gap: float = 0.0
     v0: float = 0.0
     accel: float = 0.0
+    limited: bool = False
 
 
 #: Standstill margin (m) a follower keeps behind its leader's rear.
@@ -306,14 +312,7 @@ def option_tables(
     sizes = [len(ag.paths) * len(ag.speeds) for ag in agents]
     # one row per (vehicle, path, speed) option, path-major within a vehicle
     path_obj = [p for ag in agents for p, _ in ag.paths for _ in ag.speeds]
-    s0 = np.array([ag.s0 for ag in agents for _ in ag.paths for _ in ag.speeds])
-    v = np.array([v for ag in agents for _ in ag.paths for v, _ in ag.speeds])
-    if any(ag.accel > 0 for ag in agents):
-        v0 = np.array([ag.v0 for ag in agents for _ in ag.paths for _ in ag.speeds])
-        acc = np.array([ag.accel for ag in agents for _ in ag.paths for _ in ag.speeds])
-        arc = arc_lengths(s0, v, times, v0, acc)  # (options, T) m
-    else:
-        arc = arc_lengths(s0, v, times)
+    arc = _option_arcs(agents, path_obj, times)  # (options, T) m
     if any(ag.leader is not None for ag in agents):
         arc = follow_leaders(agents, sizes, arc)
     w_rows = [
@@ -335,6 +334,30 @@ def option_tables(
     Y = -s * front[..., 0] + c * front[..., 1]
     C = centre[..., 0] + 1j * centre[..., 1]
     return OptionTables(X, Y, C, tuple(sizes), w_rows, times, ego, len(agents[ego].speeds))
+
+
+def _option_arcs(
+    agents: Sequence[AgentOptions], path_obj: Sequence[PathGeometry], times: np.ndarray
+) -> np.ndarray:
+    """Arc lengths (options, T) m of every option row (path-major, speed-minor
+    within a vehicle; ``path_obj`` each row's path) before car following:
+    :func:`arc_lengths`, then each lane's limit for the agents that keep them."""
+
+    def per_row(value) -> np.ndarray:
+        return np.array([value(ag, v) for ag in agents for _ in ag.paths for v, _ in ag.speeds])
+
+    s0 = per_row(lambda ag, v: ag.s0)
+    v = per_row(lambda ag, v: v)
+    if any(ag.accel > 0 for ag in agents):
+        v0, acc = per_row(lambda ag, v: ag.v0), per_row(lambda ag, v: ag.accel)
+        arc = arc_lengths(s0, v, times, v0, acc)
+    else:
+        arc = arc_lengths(s0, v, times)
+    if any(ag.limited for ag in agents):
+        rows = np.flatnonzero(per_row(lambda ag, v: ag.limited))
+        arc = arc.copy()
+        arc[rows] = limited_arcs([path_obj[r] for r in rows], s0[rows], arc[rows])
+    return arc
 
 
 def build_rollouts(

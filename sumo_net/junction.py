@@ -50,6 +50,8 @@ class LaneSpan:
     start_s: float
     geom_length: float
     sumo_length: float
+    #: the lane's speed limit (m/s)
+    speed: float = math.inf
 
 
 @dataclass(frozen=True, eq=False)
@@ -85,6 +87,12 @@ class Movement:
     def length(self) -> float:
         """Path length (m)."""
         return self.polyline.length
+
+    @property
+    def limits(self) -> tuple[tuple[float, float], ...]:
+        """Per SUMO lane of the path, in driving order: (arc length m where it
+        starts, its speed limit m/s); internal lanes of the turn included."""
+        return tuple((sp.start_s, sp.speed) for sp in self.lanes)
 
     @property
     def end_direction(self) -> np.ndarray:
@@ -366,7 +374,8 @@ def _build_movement(index: int, net, conn) -> Movement:
                 s += math.dist(prev, p)
             pts.append(p)
             prev = p
-        spans.append(LaneSpan(lane.getID(), start, s - start, float(lane.getLength())))
+        length, limit = float(lane.getLength()), float(lane.getSpeed())
+        spans.append(LaneSpan(lane.getID(), start, s - start, length, limit))
     poly = Polyline(np.array(pts))
     entry_s = spans[0].geom_length
     exit_s = spans[-1].start_s

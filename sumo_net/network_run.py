@@ -329,14 +329,19 @@ class _NetworkLoop(StepLoop):
                 continue
             if current[k] is None and not x.native_now:
                 x.native_now = True
-                ses.drive_natively(x.id, getattr(d.controller, "v_high", d.limit), hand_back=True)
+                # SUMO's driver as it drives its own cars: its vType's maximum and
+                # speed factor on every lane (a cap at the last approach's desired
+                # speed held it below that on faster roads)
+                ses.drive_natively(x.id, x.vtype.max_speed, hand_back=True)
             elif current[k] is not None and x.native_now:
                 x.native_now = False
                 reset = getattr(d.controller, "new_junction", None)
                 if callable(reset):  # what it knew before SUMO drove it is stale
                     reset(self.fleet.free_speed(x.id, current[k]))
                 x.command = min(float(speed[k]), d.limit)
-                ses.drive_exactly(x.id, x.command, STRATEGIC_LANE_CHANGES)
+                ses.drive_exactly(
+                    x.id, x.command, STRATEGIC_LANE_CHANGES, max_speed=x.vtype.max_speed
+                )
             if x.native_now:
                 x.command = float(speed[k])
 

@@ -415,12 +415,18 @@ class SumoSession:
         """The vehicle's speed factor (its desired speed over a lane's limit)."""
         return float(self._api.vehicle.getSpeedFactor(vid))
 
-    def drive_exactly(self, vid: str, speed: float, lane_change_mode: int = 0) -> None:
+    def drive_exactly(
+        self, vid: str, speed: float, lane_change_mode: int = 0, *, max_speed: float | None = None
+    ) -> None:
         """Take the vehicle over: its speed is what :meth:`set_speed` says (speed
         mode 32: no car-following, limits or right of way); it keeps its lane
         (``lane_change_mode`` 0) or makes the changes its route needs
-        (:data:`STRATEGIC_LANE_CHANGES`)."""
+        (:data:`STRATEGIC_LANE_CHANGES`). ``max_speed`` (m/s): restore the
+        vehicle's own maximum (its type's), which SUMO clamps every command to
+        and measures its time loss against."""
         v = self._api.vehicle
+        if max_speed is not None:
+            v.setMaxSpeed(vid, max_speed)
         v.setSpeedMode(vid, EXACT_SPEED_MODE)
         v.setLaneChangeMode(vid, lane_change_mode)
         v.setSpeed(vid, speed)

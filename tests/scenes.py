@@ -34,6 +34,7 @@ class Line:
         self.exit_s = entry + 10.0
         self.from_lane = lane
         self.lateral_axis = np.array([d[1], -d[0]])
+        self.limits = ()  # no speed limits known
 
     @property
     def length(self):

@@ -23,7 +23,7 @@ from .stop_line import StopLine
 #: The paper's bound (five cars exact, sampled above), as C6-C11 had it.
 _SAMPLED = Budget(rollout_budget=2592, approximation="sample")
 #: C6's modelling, kept by every later stage.
-_MODELLING = Modelling(interaction="always", follow_in_rollouts=True)
+_MODELLING = Modelling(interaction="always", follow_in_rollouts=True, rollout_limits=False)
 #: C7's hold schedule (C8 adds box_desired, C9 hold_near 0, C12 hold_max 2).
 _HOLD = dict(decide_in_box=True, hold_max=1.0, hold_near=20.0, hold_queued=True, box_desired=False)
 _ORDER_C8 = dict(
