@@ -122,3 +122,18 @@ def test_a_clean_run_reports_nothing(paper_junction):
     m = monitor_measures(run(paper_junction, cars).monitors)
     assert m["locks"] == 0 and not m["starved"] and m["unobserved"] == m["unlocated"] == 0
     assert m["speeding_share_braid"] == 0.0 and m["speeding_vehicles_braid"] == 0
+
+
+def test_cars_unseen_in_a_box_are_counted_once_per_junction_and_kind(caplog):
+    """The unseen-car monitor's bookkeeping (the loop calls it for a car in a
+    box whose scene misses it or cannot place it: in the town, cars making a
+    U-turn, which no movement models; EXPERIMENTS.md, "braid-2")."""
+    mon = _monitors()
+    with caplog.at_level("WARNING", logger="sumo_net.monitors"):
+        for t in (1.0, 1.1, 1.2):  # the same car, three steps: one event
+            mon.unseen(t, "u", "J", "unlocated")
+        mon.unseen(1.3, "u", "K", "unlocated")  # another junction: another event
+        mon.unseen(2.0, "w", "J", "unobserved")
+    m = monitor_measures(mon.finish(3.0), per_edge=False)
+    assert m["unlocated"] == 2 and m["unobserved"] == 1
+    assert sum("unlocated there" in r.getMessage() for r in caplog.records) == 2
