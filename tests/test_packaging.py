@@ -71,8 +71,12 @@ def test_paper_runs_from_an_installed_wheel(tmp_path):
         check=True,
         capture_output=True,
         text=True,
-    ).stdout
-    assert str(env_dir) in where and str(ROOT) not in where  # the wheel, not the checkout
+    ).stdout.strip()
+    # the wheel, not the checkout (paths compared as paths: a checkout at /x/ci
+    # is no prefix of a temporary folder at /x/citmp)
+    installed = Path(where).resolve()
+    assert installed.is_relative_to(env_dir.resolve()), where
+    assert not installed.is_relative_to(ROOT.resolve()), where
     out = work / "paper"
     proc = subprocess.run(
         [
