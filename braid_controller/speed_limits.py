@@ -38,12 +38,14 @@ class Profile:
     path (the first at 0), ``limits`` (k,) m/s, ``ratios`` (k,) each lane's
     limit over the approach's, at most 1, and ``sigma`` (k,) the path's
     stretched arc length at each start (``integral ds / ratio``: a rollout
-    that drives a free distance D from s0 is where sigma(s) = sigma(s0) + D)."""
+    that drives a free distance D from s0 is where sigma(s) = sigma(s0) + D);
+    ``bounded``: some lane has a known limit (the filter has work to do)."""
 
     starts: np.ndarray
     limits: np.ndarray
     ratios: np.ndarray
     sigma: np.ndarray
+    bounded: bool
 
     @property
     def uniform(self) -> bool:
@@ -80,7 +82,7 @@ def profile(path: PathGeometry) -> Profile:
         known = np.isfinite(limits) & (limits > 0)
         ratios[known] = np.minimum(limits[known] / first, 1.0)
     sigma = np.concatenate(([0.0], np.cumsum(np.diff(starts) / ratios[:-1])))
-    out = Profile(starts, limits, ratios, sigma)
+    out = Profile(starts, limits, ratios, sigma, bool(np.isfinite(limits).any()))
     if len(_PROFILES) > 4096:  # a town has thousands of paths; keep the memory bounded
         _PROFILES.clear()
     _PROFILES[id(path)] = (path, out)
@@ -153,7 +155,7 @@ class _SpeedLimitsFilter:
         if not math.isfinite(s):
             return u
         prof = profile(obs.movements[obs.own_movement])
-        if not np.isfinite(prof.limits).any():
+        if not prof.bounded:
             return u
         v = float(obs.speed[obs.ego])
         return min(u, limit_speed(prof, s, v, self.v_high, obs.step_length))

@@ -21,7 +21,7 @@ import pandas as pd
 
 from . import conditions
 from .network_report import network_rows
-from .stats import interval
+from .stats import interval, value_cell
 from .window import level_of_service
 
 #: Measures of a demand study, averaged over an experiment's repeats.
@@ -136,9 +136,7 @@ def demand_markdown(summary: pd.DataFrame) -> str:
     """The demand table: one row per family, condition and demand level, the
     means ± their 95 % interval over the runs."""
 
-    def f(v: float, fmt: str = ".1f") -> str:
-        return "n/a" if v != v else format(v, fmt)
-
+    f = value_cell
     lines = [
         "| layout | condition | demand veh/h/approach | runs | throughput veh/h | "
         "control delay mean s, every vehicle due | control delay p95 s | LOS | "
@@ -176,6 +174,16 @@ def _pyplot():
     import matplotlib.pyplot as plt
 
     return plt
+
+
+def _save(fig, path: Path, title: str = "") -> Path:
+    """Lay out, write and close one figure."""
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    _pyplot().close(fig)
+    return path
 
 
 def _curve(
@@ -232,11 +240,7 @@ def _overview_figure(summary: pd.DataFrame, path: Path) -> Path:
         ax.set_xlabel("demand (veh/h per approach)")
         ax.set_ylabel(label)
     axes[0].legend(fontsize=7)
-    fig.suptitle(f"{summary.family.iloc[0]}: means and 95 % intervals over seeds")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path, f"{summary.family.iloc[0]}: means and 95 % intervals over seeds")
 
 
 def _approaches(summary: pd.DataFrame) -> list[str]:
@@ -273,11 +277,7 @@ def _approach_figure(summary: pd.DataFrame, path: Path) -> Path:
                 ax.legend(fontsize=7)
             if i == len(rows) - 1:
                 ax.set_xlabel("demand (veh/h per approach)")
-    fig.suptitle(f"{summary.family.iloc[0]}: per approach (95 % intervals over seeds)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path, f"{summary.family.iloc[0]}: per approach (95 % intervals over seeds)")
 
 
 def _movement_figure(summary: pd.DataFrame, path: Path) -> Path:
@@ -293,11 +293,7 @@ def _movement_figure(summary: pd.DataFrame, path: Path) -> Path:
         ax.set_xlabel("demand (veh/h per approach)")
         ax.set_ylabel("control delay (s/veh)")
     axes[0][0].legend(fontsize=7)
-    fig.suptitle(f"{summary.family.iloc[0]}: per movement (95 % intervals over seeds)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path, f"{summary.family.iloc[0]}: per movement (95 % intervals over seeds)")
 
 
 def queue_figure(queues: pd.DataFrame, path: Path, title: str = "") -> Path:
@@ -311,7 +307,4 @@ def queue_figure(queues: pd.DataFrame, path: Path, title: str = "") -> Path:
     ax.set_ylabel("queued vehicles (most in each bin)")
     ax.set_title(title, fontsize=9)
     ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)

@@ -8,6 +8,7 @@ import math
 import pandas as pd
 
 from . import conditions
+from .stats import value_cell
 
 #: Network measures averaged over the runs (row columns).
 NETWORK_MEANS = (
@@ -59,9 +60,7 @@ def network_summary(df: pd.DataFrame) -> pd.DataFrame:
 
 
 def network_markdown(summary: pd.DataFrame) -> str:
-    def f(v: float, fmt: str = ".1f") -> str:
-        return "n/a" if v != v else format(v, fmt)
-
+    f = value_cell
     lines = [
         "| scenario | condition | runs | junctions | throughput veh/h | trips completed "
         "(not) | teleports | travel time s | delay s | worst junction delay s | collisions /1000 "

@@ -7,6 +7,11 @@ import math
 import pandas as pd
 
 
+def value_cell(v: float, fmt: str = ".1f") -> str:
+    """A table cell: ``v`` formatted, ``n/a`` when unknown (NaN)."""
+    return "n/a" if v != v else format(v, fmt)
+
+
 def interval(x: pd.Series) -> tuple[float, float]:
     """Mean and the half width of its 95 % interval over the values of ``x``
     (normal approximation, 1.96 standard errors; the half width is NaN with
