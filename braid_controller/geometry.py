@@ -114,7 +114,9 @@ class PathGeometry(Protocol):
     enters and leaves the junction; ``lateral_axis`` (2,) the unit vector to the
     driver's right on the approach; ``polyline`` the path itself; ``limits``
     per lane of the path in driving order (arc length m where it starts, speed
-    limit m/s), empty when unknown.
+    limit m/s), empty when unknown. A path may also say ``turnaround`` (True:
+    a U-turn, which :func:`movements_from` leaves out of the guesses; a path
+    without the attribute is none).
     """
 
     index: int
@@ -137,8 +139,15 @@ class PathGeometry(Protocol):
 
 
 def movements_from(movements: Sequence[PathGeometry], approach_lane: str) -> list[int]:
-    """Indices (``index``) of the movements that start on ``approach_lane``."""
-    return [m.index for m in movements if m.from_lane == approach_lane]
+    """Indices (``index``) of the movements that start on ``approach_lane``, the
+    hypotheses of a car seen there: U-turns (``turnaround``) left out, since a car
+    rarely makes one and each would add a path to every car's guesses; a car on
+    one is modelled on it once it shows it by entering the junction."""
+    return [
+        m.index
+        for m in movements
+        if m.from_lane == approach_lane and not getattr(m, "turnaround", False)
+    ]
 
 
 T = TypeVar("T")

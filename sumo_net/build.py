@@ -177,7 +177,14 @@ def run_netconvert(args: Sequence[str], cwd: Path) -> None:
     proc = subprocess.run([str(exe), *args], cwd=cwd, capture_output=True, text=True)
     if proc.returncode != 0:
         tail = (proc.stderr or proc.stdout).strip().splitlines()[-8:]
-        raise NetworkError("netconvert failed:\n  " + "\n  ".join(tail))
+        # a crash prints nothing: say how it ended (eclipse-sumo 1.28 segfaults on its own
+        # tools/game/bs3d network given a node patch)
+        how = f"exit code {proc.returncode}"
+        if proc.returncode < 0:
+            how = f"killed by signal {-proc.returncode}"
+        raise NetworkError(
+            f"netconvert failed ({how}; arguments: {' '.join(args)}):\n  " + "\n  ".join(tail)
+        )
 
 
 def _approach_lengths(net_path: Path, arms: list[Arm]) -> list[float]:

@@ -34,6 +34,8 @@ from .errors import NetworkError
 
 #: |heading change| below this (deg) is "straight"; above, left (CCW) or right.
 STRAIGHT_LIMIT_DEG = 45.0
+#: ``Movement.turn`` of a turnaround (SUMO's connection direction "t")
+UTURN = "uturn"
 #: Paths closer than this (m, a car width) conflict.
 CAR_WIDTH = 1.7
 #: SUMO's vehicle class of a passenger car (what movements are for by default).
@@ -78,6 +80,13 @@ class Movement:
     speed_limit: float = math.inf
     #: id of the junction it crosses
     junction: str = ""
+
+    @property
+    def turnaround(self) -> bool:
+        """A U-turn (SUMO's direction "t"): a path of the junction, so that a car
+        whose route turns back is placed and seen on it, but no observer's guess
+        of another car's movement (see :func:`braid_controller.geometry.movements_from`)."""
+        return self.sumo_dir == "t"
 
     @property
     def id(self) -> str:
@@ -233,7 +242,8 @@ class Junction:
         raise NetworkError(f"junction {self.id!r} has no movement {movement_id!r}")
 
     def movements_from(self, from_lane: str) -> list[Movement]:
-        """Movements that start on the approach lane ``from_lane``."""
+        """Movements that start on the approach lane ``from_lane``, U-turns left
+        out (as an observer guesses them)."""
         return [self.movements[k] for k in movements_from(self.movements, from_lane)]
 
     @property
@@ -390,7 +400,7 @@ def _build_movement(index: int, net, conn) -> Movement:
         to_edge=to_lane.getEdge().getID(),
         to_lane=to_lane.getID(),
         via_lanes=tuple(lane.getID() for lane in internal),
-        turn=_turn_class(_wrap(h_out - h_in)),
+        turn=UTURN if conn.getDirection() == "t" else _turn_class(_wrap(h_out - h_in)),
         sumo_dir=conn.getDirection(),
         path=LineString(poly.points),
         polyline=poly,
@@ -427,22 +437,20 @@ def _junction_id(net, source: Path, junction_id: str | None, vclass: str) -> str
 
 def movements_of(net, node, vclass: str) -> list[Movement]:
     """Every movement a vehicle of ``vclass`` may drive through ``node``: from a
-    lane that allows it to a lane that allows it, on normal roads, no
-    turnarounds; in order of incoming edge id, lane and connection."""
-    movements: list[Movement] = []
+    lane that allows it to a lane that allows it, on normal roads; in order of
+    incoming edge id, lane and connection, turnarounds after all the others (so
+    that a network without them, as every built junction, keeps its indices)."""
+    ahead: list = []
+    back: list = []
     for edge in sorted(road_incoming(node, vclass), key=lambda e: e.getID()):
         for lane in edge.getLanes():
             if not lane.allows(vclass):
                 continue
             for conn in lane.getOutgoing():
-                if (
-                    conn.getDirection() == "t"
-                    or conn.getTo().getFunction() != ""
-                    or not conn.getToLane().allows(vclass)
-                ):
+                if conn.getTo().getFunction() != "" or not conn.getToLane().allows(vclass):
                     continue
-                movements.append(_build_movement(len(movements), net, conn))
-    return movements
+                (back if conn.getDirection() == "t" else ahead).append(conn)
+    return [_build_movement(i, net, conn) for i, conn in enumerate(ahead + back)]
 
 
 def load_junction(
@@ -462,8 +470,9 @@ def load_junction(
     type such as ``"right_before_left"``) first rebuilds a copy of the network with
     that junction's traffic light removed and its type set (see
     :func:`sumo_net.unsignalize.unsignalize_net`); the user's file is not touched and
-    ``Junction.net_path`` is the copy. Turnaround connections are left out (the
-    paper's agents make no U-turns).
+    ``Junction.net_path`` is the copy. Turnaround connections are movements too
+    (``Movement.turnaround``, last in the tuple) that no observer guesses for
+    another car: the paper's agents make no U-turns, a route may.
     """
     from .unsignalize import unsignalize_net
 

@@ -45,6 +45,74 @@ def test_a_route_through_the_grid_has_one_leg_per_junction(grid):
     assert legs[0].from_edge == "left0A0" and legs[-1].to_edge == "C2top2"
 
 
+def _turnaround_corridor(tmp_path: Path) -> Path:
+    """Two junctions (A0, B0) whose every road may turn back (netgenerate's
+    default: turnarounds on)."""
+    import subprocess
+
+    from sumo_net.sumo_home import sumo_binary
+
+    net = tmp_path / "uturn.net.xml"
+    subprocess.run(
+        [str(sumo_binary("netgenerate")), "--grid", "--grid.x-number", "2",
+         "--grid.y-number", "1", "--grid.length", "120", "--grid.attach-length", "80",
+         "-o", str(net)],
+        check=True, capture_output=True,
+    )  # fmt: skip
+    return net
+
+
+def test_a_route_that_turns_back_has_its_u_turn_as_a_leg(tmp_path):
+    """A U-turn is a movement of its junction (so a car making one is placed and
+    seen on it), after every other one, and no observer's guess for a car on
+    its approach."""
+    n = load_network(_turnaround_corridor(tmp_path))
+    a0 = n.junction("A0")
+    flags = [m.turnaround for m in a0.movements]
+    assert any(flags) and flags == sorted(flags)  # U-turns last: indices kept
+    assert all(m.turn == "uturn" for m in a0.movements if m.turnaround)
+    legs = n.legs(("left0A0", "A0B0", "B0A0", "A0left0"))
+    assert [(m.junction, m.turn) for m in legs] == [("A0", "straight"), ("B0", "uturn"), ("A0", "straight")]
+    uturn = legs[1]
+    assert uturn.index not in [m.index for m in n.junction("B0").movements_from(uturn.from_lane)]
+    assert uturn.limits[1][1] < uturn.limits[0][1]  # its internal lane's limit is lower
+
+
+@pytest.mark.slow
+def test_braid_cars_that_turn_back_are_placed_and_seen_on_their_u_turn(tmp_path):
+    """Braid cars turning back at B0 across a braid cross stream: each is on its
+    U-turn path there (the town's unlocated cars all made U-turns, and a car
+    nobody had on a path was hit), its crossing is logged, nobody collides."""
+    net = _turnaround_corridor(tmp_path)
+    (tmp_path / "u.rou.xml").write_text(
+        '<routes><vType id="car" length="4.5" width="1.8"/>'
+        '<route id="back" edges="left0A0 A0B0 B0A0 A0left0"/>'
+        '<flow id="u" type="car" route="back" begin="0" end="80" period="9" departSpeed="max"/>'
+        '<flow id="x" type="car" from="bottom1B0" to="B0top1" begin="0" end="80" period="6" '
+        'departSpeed="max"/></routes>'
+    )
+    text = f"""
+name = "uturn"
+[network]
+kind = "file"
+path = "{net}"
+routes = ["u.rou.xml"]
+[controller]
+condition = "braid"
+[run]
+duration = 120.0
+"""
+    out = tmp_path / "out"
+    assert cli.main(["run", str(_write(tmp_path, text)), "--out", str(out)]) == 0
+    m = json.loads((out / "measures.json").read_text())
+    assert m["unlocated"] == 0 and m["unobserved"] == 0
+    assert m["collisions_per_1000.junction"] == 0 and m["sumo_collisions_per_1000.junction"] == 0
+    crossings = pd.read_csv(out / "crossings.csv")
+    back = crossings[crossings.vehicle.str.startswith("u") & (crossings.junction == "B0")]
+    assert len(back) >= 5 and set(back.turn) == {"uturn"}
+    assert m["speeding_share_braid"] <= 0.001  # the U-turn's own low limit kept
+
+
 def test_a_link_is_both_its_junctions_lanes(grid):
     assert grid.junctions_on_lane("A0B0_0") == ("A0", "B0")
     assert grid.junctions_on_lane("left0A0_0") == ("A0",)

@@ -21,6 +21,7 @@ import numpy as np
 from ..errors import NetworkError
 from ..spool import Spool
 from . import conditions
+from .delays import TURNS
 from .networks import check_network
 from .scenario import Scenario, ScenarioError, load_scenario
 
@@ -237,7 +238,7 @@ def _print_queues(m: dict) -> None:
         print(f"  max queue (vehicles)   : {queues}")
     turns = ", ".join(
         f"{t} {m[f'turn.{t}.control_delay_mean_s']:.1f} s ({m[f'turn.{t}.los_control']})"
-        for t in ("left", "straight", "right")
+        for t in TURNS
         if f"turn.{t}.control_delay_mean_s" in m
     )
     if turns:

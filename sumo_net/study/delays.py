@@ -209,11 +209,11 @@ def approach_measures(trips: pd.DataFrame, junction: Junction, window: Window) -
 
 
 #: Movement classes of :func:`turn_measures` (a movement's ``turn``).
-TURNS = ("left", "straight", "right")
+TURNS = ("left", "straight", "right", "uturn")
 
 
 def turn_measures(trips: pd.DataFrame, window: Window) -> dict:
-    """Per movement class (``turn.<left|straight|right>.<measure>``): vehicles
+    """Per movement class (``turn.<left|straight|right|uturn>.<measure>``): vehicles
     due in the window, control delay mean and p95 (s) and LOS; a class with no
     vehicle due is left out."""
     out: dict = {}

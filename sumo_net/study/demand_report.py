@@ -20,6 +20,7 @@ import numpy as np
 import pandas as pd
 
 from . import conditions
+from .delays import TURNS
 from .network_report import network_rows
 from .stats import interval, value_cell
 from .window import level_of_service
@@ -283,7 +284,7 @@ def _approach_figure(summary: pd.DataFrame, path: Path) -> Path:
 def _movement_figure(summary: pd.DataFrame, path: Path) -> Path:
     plt = _pyplot()
     moves = [
-        m for m in ("left", "straight", "right") if f"turn.{m}.control_delay_mean_s" in summary
+        m for m in TURNS if f"turn.{m}.control_delay_mean_s" in summary
     ]
     fig, axes = plt.subplots(1, len(moves), figsize=(4 * len(moves), 3.4), squeeze=False)
     for ax, m in zip(axes[0], moves, strict=True):
