@@ -36,6 +36,8 @@ from .errors import NetworkError
 STRAIGHT_LIMIT_DEG = 45.0
 #: ``Movement.turn`` of a turnaround (SUMO's connection direction "t")
 UTURN = "uturn"
+#: joins the node ids of a coordination unit into its id
+UNIT_SEP = "+"
 #: Paths closer than this (m, a car width) conflict.
 CAR_WIDTH = 1.7
 #: SUMO's vehicle class of a passenger car (what movements are for by default).
@@ -86,11 +88,17 @@ class Movement:
         """A U-turn (SUMO's direction "t"): a path of the junction, so that a car
         whose route turns back is placed and seen on it, but no observer's guess
         of another car's movement (see :func:`braid_controller.geometry.movements_from`)."""
-        return self.sumo_dir == "t"
+        return "t" in self.sumo_dir
 
     @property
     def id(self) -> str:
         return f"{self.from_lane}>{self.to_lane}"
+
+    @property
+    def edges(self) -> tuple[str, ...]:
+        """The roads it drives, in order: its approach, the links inside a
+        coordination unit, its exit (a route makes it where it holds them)."""
+        return tuple(sp.lane_id.rsplit("_", 1)[0] for sp in self.lanes if sp.lane_id[0] != ":")
 
     @property
     def length(self) -> float:
@@ -181,6 +189,19 @@ class Junction:
     movements: list[Movement]
     vclass: str = DEFAULT_VCLASS
     _conflicts: pd.DataFrame | None = field(default=None, repr=False)
+    #: SUMO's nodes of a coordination unit (``id`` joins them with ``+``; see
+    #: :func:`unit_movements`); empty for one node, whose id is ``id``
+    nodes: tuple[str, ...] = ()
+
+    @property
+    def node_ids(self) -> tuple[str, ...]:
+        """The SUMO nodes it covers."""
+        return self.nodes or (self.id,)
+
+    def centre(self, net) -> np.ndarray:
+        """Its centre (2,) m in network coordinates: its node's, or a unit's
+        nodes' mean (``net``: the sumolib network)."""
+        return np.mean([net.getNode(n).getCoord()[:2] for n in self.node_ids], axis=0)
 
     @property
     def signalized(self) -> bool:
@@ -359,11 +380,17 @@ def _via_chain(net, conn) -> list:
     return lanes
 
 
-def _build_movement(index: int, net, conn) -> Movement:
-    from_lane = conn.getFromLane()
-    to_lane = conn.getToLane()
-    internal = _via_chain(net, conn)
-    pieces = [from_lane, *internal, to_lane]
+def _build_movement(index: int, net, chain: Sequence, junction: str = "") -> Movement:
+    """The movement of ``chain``: one connection, or (a coordination unit of
+    junctions a few metres apart) consecutive connections joined by the short
+    links between them, as one path from the first approach to the last exit."""
+    from_lane = chain[0].getFromLane()
+    to_lane = chain[-1].getToLane()
+    pieces = [from_lane]
+    for conn in chain:
+        pieces += [*_via_chain(net, conn), conn.getToLane()]
+    internal = pieces[1:-1]
+    dirs = "".join(conn.getDirection() for conn in chain)
     pts: list[tuple[float, float]] = []
     spans: list[LaneSpan] = []
     s = 0.0
@@ -400,8 +427,8 @@ def _build_movement(index: int, net, conn) -> Movement:
         to_edge=to_lane.getEdge().getID(),
         to_lane=to_lane.getID(),
         via_lanes=tuple(lane.getID() for lane in internal),
-        turn=UTURN if conn.getDirection() == "t" else _turn_class(_wrap(h_out - h_in)),
-        sumo_dir=conn.getDirection(),
+        turn=UTURN if "t" in dirs else _turn_class(_wrap(h_out - h_in)),
+        sumo_dir=dirs,
         path=LineString(poly.points),
         polyline=poly,
         lanes=tuple(spans),
@@ -411,7 +438,7 @@ def _build_movement(index: int, net, conn) -> Movement:
         lateral_axis=lateral_axis(h_in),
         max_gap=max_gap,
         speed_limit=float(from_lane.getSpeed()),
-        junction=from_lane.getEdge().getToNode().getID(),
+        junction=junction or from_lane.getEdge().getToNode().getID(),
     )
 
 
@@ -447,10 +474,45 @@ def movements_of(net, node, vclass: str) -> list[Movement]:
             if not lane.allows(vclass):
                 continue
             for conn in lane.getOutgoing():
-                if conn.getTo().getFunction() != "" or not conn.getToLane().allows(vclass):
-                    continue
-                (back if conn.getDirection() == "t" else ahead).append(conn)
-    return [_build_movement(i, net, conn) for i, conn in enumerate(ahead + back)]
+                if _drivable(conn, vclass):
+                    (back if conn.getDirection() == "t" else ahead).append(conn)
+    return [_build_movement(i, net, (conn,)) for i, conn in enumerate(ahead + back)]
+
+
+def unit_movements(net, nodes: Sequence, vclass: str, unit_id: str) -> list[Movement]:
+    """The movements of a coordination unit (junctions whose boxes lie a few
+    metres apart, ``nodes``): every way from a road entering the unit to a road
+    leaving it, through the links inside it, each one path (a car stops before
+    the unit, never on a link too short to hold it). Order as
+    :func:`movements_of`: by approach, U-turns last."""
+    inside = {n.getID() for n in nodes}
+    chains: list[tuple] = []
+
+    def extend(chain: tuple) -> None:
+        lane = chain[-1].getToLane()
+        if lane.getEdge().getToNode().getID() not in inside or len(chain) > 2 * len(inside):
+            chains.append(chain)
+            return
+        for conn in lane.getOutgoing():
+            if _drivable(conn, vclass):
+                extend((*chain, conn))
+
+    for node in sorted(nodes, key=lambda n: n.getID()):
+        for edge in sorted(road_incoming(node, vclass), key=lambda e: e.getID()):
+            if edge.getFromNode().getID() in inside:
+                continue  # a link inside the unit
+            for lane in edge.getLanes():
+                for conn in lane.getOutgoing() if lane.allows(vclass) else ():
+                    if _drivable(conn, vclass):
+                        extend((conn,))
+    ahead = [c for c in chains if all(x.getDirection() != "t" for x in c)]
+    back = [c for c in chains if any(x.getDirection() == "t" for x in c)]
+    return [_build_movement(i, net, c, unit_id) for i, c in enumerate(ahead + back)]
+
+
+def _drivable(conn, vclass: str) -> bool:
+    """A connection to a normal road a vehicle of ``vclass`` may drive."""
+    return conn.getTo().getFunction() == "" and conn.getToLane().allows(vclass)
 
 
 def load_junction(

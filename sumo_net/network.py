@@ -20,22 +20,30 @@ from pathlib import Path
 
 import numpy as np
 import sumolib
-from shapely.geometry import Polygon
+from shapely import STRtree
+from shapely.geometry import MultiPoint, Polygon
+from shapely.ops import unary_union
 
 from .errors import NetworkError
 from .junction import (
     DEFAULT_VCLASS,
+    UNIT_SEP,
     Junction,
     Movement,
     is_signalized,
     movements_of,
     read_net,
     road_incoming,
+    unit_movements,
 )
 
 #: The farthest (m) from a junction's centre that its scene reaches: a car there
 #: is seen by the junction's braid cars (a movement's path may end nearer).
 SCENE_REACH = 120.0
+#: Junctions whose boxes lie closer than this (m, about a car's length) are one
+#: coordination unit (:func:`sumo_net.junction.unit_movements`): a link between
+#: them cannot hold a car that stops.
+JOIN_GAP = 5.0
 
 
 @dataclass(eq=False)
@@ -58,9 +66,12 @@ class Network:
         self._turns: dict[tuple[str, str], list[Movement]] = {}
         self._by_lane: dict[tuple[str, str], Movement] = {}
         near: dict[str, set[str]] = {}
+        self._longest = max((len(m.edges) for j in self.junctions for m in j.movements), default=2)
+        #: SUMO node id -> the controlled junction (or unit) it belongs to
+        self.unit_of = {n: j.id for j in self.junctions for n in j.node_ids}
         for j in self.junctions:
             for m in j.movements:
-                self._turns.setdefault((m.from_edge, m.to_edge), []).append(m)
+                self._turns.setdefault(m.edges, []).append(m)
                 self._by_lane.setdefault((m.from_lane, m.to_edge), m)
                 for span in m.lanes:
                     near.setdefault(span.lane_id, set()).add(j.id)
@@ -72,7 +83,7 @@ class Network:
         # bring cars far away into every decision)
         centres, reach = [], []
         for j in self.junctions:
-            c = np.array(self.net.getNode(j.id).getCoord()[:2], dtype=float)
+            c = j.centre(self.net)
             far = max(float(np.hypot(*(m.polyline.points - c).T).max()) for m in j.movements)
             centres.append(c)
             reach.append(min(far, SCENE_REACH))
@@ -115,8 +126,8 @@ class Network:
         if found is not None:
             return found
         if lane.startswith(":"):  # ":<junction>_<link>_<lane>"
-            jid = lane[1:].rsplit("_", 2)[0]
-            if jid in self.by_id:
+            jid = self.unit_of.get(lane[1:].rsplit("_", 2)[0])
+            if jid is not None:
                 return (jid,)
         return ()
 
@@ -143,10 +154,17 @@ class Network:
         controlled junctions, in order (the rightmost lane's where several
         lanes make a turn)."""
         out = []
-        for a, b in zip(route, route[1:], strict=False):
-            found = self._turns.get((a, b))
-            if found:
-                out.append(found[0])
+        i = 0
+        while i < len(route) - 1:
+            # a unit's movement also runs on the links inside it: the longest first
+            for n in range(min(len(route) - i, self._longest), 1, -1):
+                found = self._turns.get(tuple(route[i : i + n]))
+                if found:
+                    out.append(found[0])
+                    i += n - 1
+                    break
+            else:
+                i += 1
         return tuple(out)
 
     def movement_on_lane(self, lane: str, to_edge: str) -> Movement | None:
@@ -270,7 +288,46 @@ def load_network(
         out.append(Junction(jid, path, source, node.getType(), shape, movements, vclass=vclass))
     if not out:
         raise NetworkError(f"{source}: no unsignalized junction with crossing movements")
-    return Network(path, source, tuple(out), net, vclass, tuple(lights))
+    return Network(path, source, tuple(_join_close(out, net)), net, vclass, tuple(lights))
+
+
+def _join_close(junctions: list[Junction], net) -> list[Junction]:
+    """The junctions with every group whose boxes lie closer than JOIN_GAP (a
+    chain of them) made one coordination unit, in id order. A unit's id joins
+    its nodes' ids with ``+``."""
+    boxes = [_box(j) for j in junctions]
+    group = {j.id: {j.id} for j in junctions}
+    tree = STRtree(boxes)  # a city has thousands of junctions
+    for a, ja in enumerate(junctions):
+        for b in tree.query(boxes[a], predicate="dwithin", distance=JOIN_GAP).tolist():
+            if b > a and boxes[a].distance(boxes[b]) < JOIN_GAP:
+                merged = group[ja.id] | group[junctions[b].id]
+                for jid in merged:
+                    group[jid] = merged
+    out = []
+    for j in junctions:
+        ids = sorted(group[j.id])
+        if len(ids) == 1:
+            out.append(j)
+        elif ids[0] == j.id:
+            uid = UNIT_SEP.join(ids)
+            nodes = [net.getNode(n) for n in ids]
+            shape = unary_union([boxes[k] for k, x in enumerate(junctions) if x.id in ids])
+            moves = unit_movements(net, nodes, j.vclass, uid)
+            out.append(
+                Junction(uid, j.net_path, j.source_path, "unit", shape, moves, j.vclass,
+                         nodes=tuple(ids))
+            )  # fmt: skip
+    return sorted(out, key=lambda x: x.id)
+
+
+def _box(j: Junction):
+    """A junction's box (shapely geometry, m): its node's shape, else the hull of
+    its movements' paths inside it."""
+    if not j.shape.is_empty:
+        return j.shape.buffer(0)
+    inside = [m.point_at(np.linspace(m.entry_s, m.exit_s, 5)) for m in j.movements]
+    return MultiPoint(np.concatenate(inside)).convex_hull
 
 
 def _listing(ids: Sequence[str], most: int = 20) -> str:

@@ -236,7 +236,8 @@ class _NetworkLoop(StepLoop):
         self._in_box: dict[str, list[int]] = {}
         for k, lane in enumerate(st.lanes):
             if lane.startswith(":"):  # ":<junction>_<link>_<lane>"
-                self._in_box.setdefault(lane[1:].rsplit("_", 2)[0], []).append(k)
+                node = lane[1:].rsplit("_", 2)[0]
+                self._in_box.setdefault(self.network.unit_of.get(node, node), []).append(k)
         executing = np.zeros(roster.n, dtype=bool)
         driving = list(current)  # the movement a braid car is driven on (None: SUMO's)
         for k, m in enumerate(current):

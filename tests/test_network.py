@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from shapely.geometry import Point
 
 from sumo_net.build import build_grid
 from sumo_net.errors import NetworkError
@@ -72,7 +73,8 @@ def test_a_route_that_turns_back_has_its_u_turn_as_a_leg(tmp_path):
     assert any(flags) and flags == sorted(flags)  # U-turns last: indices kept
     assert all(m.turn == "uturn" for m in a0.movements if m.turnaround)
     legs = n.legs(("left0A0", "A0B0", "B0A0", "A0left0"))
-    assert [(m.junction, m.turn) for m in legs] == [("A0", "straight"), ("B0", "uturn"), ("A0", "straight")]
+    turns = [(m.junction, m.turn) for m in legs]
+    assert turns == [("A0", "straight"), ("B0", "uturn"), ("A0", "straight")]
     uturn = legs[1]
     assert uturn.index not in [m.index for m in n.junction("B0").movements_from(uturn.from_lane)]
     assert uturn.limits[1][1] < uturn.limits[0][1]  # its internal lane's limit is lower
@@ -111,6 +113,93 @@ duration = 120.0
     back = crossings[crossings.vehicle.str.startswith("u") & (crossings.junction == "B0")]
     assert len(back) >= 5 and set(back.turn) == {"uturn"}
     assert m["speeding_share_braid"] <= 0.001  # the U-turn's own low limit kept
+
+
+def _close_pair(tmp_path: Path) -> Path:
+    """Two priority junctions A and B on a main road, their boxes 1.6 m apart
+    (a town's short link), each with its own one-lane cross street."""
+    import subprocess
+
+    from sumo_net.sumo_home import sumo_binary
+
+    nodes = {"A": (0, 0), "B": (16, 0), "w": (-100, 0), "e": (116, 0),
+             "an": (0, 100), "as": (0, -100), "bn": (16, 100), "bs": (16, -100)}  # fmt: skip
+    roads = [("w", "A"), ("A", "B"), ("B", "e"), ("an", "A"), ("A", "as"), ("bn", "B"),
+             ("B", "bs")]  # fmt: skip
+    nod = "".join(
+        f'<node id="{n}" x="{x}" y="{y}"' + (' type="priority"/>' if n in "AB" else "/>")
+        for n, (x, y) in nodes.items()
+    )
+    edg = "".join(
+        f'<edge id="{a}{b}" from="{a}" to="{b}" numLanes="1" speed="13.89"/>'
+        f'<edge id="{b}{a}" from="{b}" to="{a}" numLanes="1" speed="13.89"/>'
+        for a, b in roads
+    )
+    (tmp_path / "p.nod.xml").write_text(f"<nodes>{nod}</nodes>")
+    (tmp_path / "p.edg.xml").write_text(f"<edges>{edg}</edges>")
+    net = tmp_path / "pair.net.xml"
+    subprocess.run(
+        [str(sumo_binary("netconvert")), "-n", "p.nod.xml", "-e", "p.edg.xml",
+         "--no-turnarounds", "true", "-o", net.name],
+        cwd=tmp_path, check=True, capture_output=True,
+    )  # fmt: skip
+    return net
+
+
+def test_junctions_a_car_length_apart_are_one_unit_with_paths_through_both(tmp_path):
+    """Boxes closer than a car length are one coordination unit: its movements
+    run from a road entering it to a road leaving it through the link between
+    (a car cannot stop on a 1.6 m link), so a car in either box is on a path of
+    the unit where it stands, and a route's leg there is one movement."""
+    n = load_network(_close_pair(tmp_path))
+    assert n.junction_ids == ("A+B",)
+    unit = n.junction("A+B")
+    assert unit.node_ids == ("A", "B")
+    assert n.unit_of == {"A": "A+B", "B": "A+B"}
+    through = n.legs(("wA", "AB", "Be"))
+    assert len(through) == 1 and through[0].edges == ("wA", "AB", "Be")
+    m = through[0]
+    assert m.via_lanes[1] == "AB_0" and m.turn == "straight" and m.entry_s < m.exit_s
+    # where it stands in B's box, it is on the unit's path
+    lane = next(v for v in m.via_lanes if v.startswith(":B_"))
+    xy = m.point_at(m.arc_length(lane, 1.0))
+    assert unit.shape.buffer(0.1).contains(Point(*xy))
+    assert n.junctions_on_lane(lane) == ("A+B",) and n.junctions_on_lane(":A_0_0") == ("A+B",)
+    # every way in to every way out of the unit, each movement on its own lanes
+    ins = {"wA", "eB", "anA", "asA", "bnB", "bsB"}
+    assert {x.from_edge for x in unit.movements} == ins
+    assert all(x.edges[0] in ins and x.to_edge not in ("AB", "BA") for x in unit.movements)
+    assert len(n.legs(("bnB", "BA", "Aw"))) == 1  # a left across both boxes
+    assert np.allclose(unit.centre(n.net), np.mean([n.net.getNode(x).getCoord() for x in "AB"], 0))
+    far = load_network(build_grid(rows=1, columns=2))  # 150 m apart: two junctions
+    assert far.junction_ids == ("A0", "B0")
+
+
+@pytest.mark.slow
+def test_braid_cars_cross_two_junctions_a_car_length_apart(tmp_path):
+    """Through, crossing and turning braid streams at the close pair: no
+    collision, no speeding, every car in a box placed on a path there. (Two
+    junctions of their own, a car through A entered B without negotiating
+    there, where a cross car came at full speed: a collision in this run, and
+    5 m/s over the limit when SUMO took it on the 1.6 m link.)"""
+    net = _close_pair(tmp_path)
+    flows = [("wA", "Be", 500), ("eB", "Aw", 400), ("anA", "Aas", 400), ("bnB", "Bbs", 400),
+             ("wA", "Bbn", 200), ("asA", "Be", 200)]  # fmt: skip
+    text = f'name = "pair"\n[network]\nkind = "file"\npath = "{net}"\n'
+    for a, b, rate in flows:
+        text += f'[[flows]]\nfrom = "{a}"\nto = "{b}"\nrate = {rate}.0\n'
+    text += '[controller]\ncondition = "braid"\n[run]\nduration = 150.0\n'
+    out = tmp_path / "out"
+    assert cli.main(["run", str(_write(tmp_path, text)), "--out", str(out)]) == 0
+    m = json.loads((out / "measures.json").read_text())
+    assert m["braid_vehicles"] > 50
+    assert m["unlocated"] == 0 and m["unobserved"] == 0
+    hits = {k: v for k, v in m.items() if "collisions_per_1000." in k and v}
+    assert not hits, hits
+    assert m["speeding_share_braid"] <= 0.001
+    crossings = pd.read_csv(out / "crossings.csv")
+    assert set(crossings.junction) == {"A+B"}  # one crossing through both boxes
+    assert crossings.groupby("vehicle").size().max() == 1
 
 
 def test_a_link_is_both_its_junctions_lanes(grid):

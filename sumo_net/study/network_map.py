@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from ..junction import read_net
+from ..junction import UNIT_SEP, read_net
 
 #: Controller label prefixes and their colours in pictures.
 COLOURS = {"braid": "tab:blue", "sumo": "tab:orange"}
@@ -63,8 +63,12 @@ def network_map(
         ("mean delay per crossing (s)", lambda m: m.get("delay_mean_s"), "viridis"),
         ("conflicts: collisions + SSM PET < 2 s", _conflicts, "magma_r"),
     )
-    ids = [j for j in per_junction if net.hasNode(j)]
-    xy = np.array([net.getNode(j).getCoord()[:2] for j in ids]) if ids else np.zeros((0, 2))
+    # a coordination unit's id joins its nodes' ids: drawn at their mean
+    nodes = {j: [j] if net.hasNode(j) else j.split(UNIT_SEP) for j in per_junction}
+    ids = [j for j in per_junction if all(net.hasNode(n) for n in nodes[j])]
+    xy = np.array(
+        [np.mean([net.getNode(n).getCoord()[:2] for n in nodes[j]], axis=0) for j in ids]
+    ).reshape(-1, 2)
     for ax, (title, value, cmap) in zip(axes, panels, strict=True):
         _draw_roads(ax, net, vclass)
         vals = np.array([_number(value(per_junction[j])) for j in ids])

@@ -94,7 +94,7 @@ def nearest_junction(network: Network, x: float, y: float) -> str:
     """The controlled junction whose centre is nearest to (x, y) (m)."""
     best, d_best = "", math.inf
     for j in network.junctions:
-        cx, cy = network.net.getNode(j.id).getCoord()[:2]
+        cx, cy = j.centre(network.net)
         d = (cx - x) ** 2 + (cy - y) ** 2
         if d < d_best:
             best, d_best = j.id, d
