@@ -483,8 +483,9 @@ def unit_movements(net, nodes: Sequence, vclass: str, unit_id: str) -> list[Move
     """The movements of a coordination unit (junctions whose boxes lie a few
     metres apart, ``nodes``): every way from a road entering the unit to a road
     leaving it, through the links inside it, each one path (a car stops before
-    the unit, never on a link too short to hold it). Order as
-    :func:`movements_of`: by approach, U-turns last."""
+    the unit, never on a link too short to hold it), and from each link for a
+    car that starts its trip there. Order as :func:`movements_of`: by
+    approach, U-turns last."""
     inside = {n.getID() for n in nodes}
     chains: list[tuple] = []
 
@@ -499,8 +500,9 @@ def unit_movements(net, nodes: Sequence, vclass: str, unit_id: str) -> list[Move
 
     for node in sorted(nodes, key=lambda n: n.getID()):
         for edge in sorted(road_incoming(node, vclass), key=lambda e: e.getID()):
-            if edge.getFromNode().getID() in inside:
-                continue  # a link inside the unit
+            # a link inside the unit is an approach too, for a car that departs on
+            # it (random trips start on any road); every other car comes onto it
+            # on a movement from outside
             for lane in edge.getLanes():
                 for conn in lane.getOutgoing() if lane.allows(vclass) else ():
                     if _drivable(conn, vclass):

@@ -140,6 +140,11 @@ class Network:
     def junction_ids(self) -> tuple[str, ...]:
         return tuple(j.id for j in self.junctions)
 
+    @property
+    def node_ids(self) -> tuple[str, ...]:
+        """SUMO's nodes of the controlled junctions (a unit's each), in order."""
+        return tuple(n for j in self.junctions for n in j.node_ids)
+
     def junction(self, junction_id: str) -> Junction:
         try:
             return self.by_id[junction_id]

@@ -167,8 +167,10 @@ def test_junctions_a_car_length_apart_are_one_unit_with_paths_through_both(tmp_p
     assert n.junctions_on_lane(lane) == ("A+B",) and n.junctions_on_lane(":A_0_0") == ("A+B",)
     # every way in to every way out of the unit, each movement on its own lanes
     ins = {"wA", "eB", "anA", "asA", "bnB", "bsB"}
-    assert {x.from_edge for x in unit.movements} == ins
-    assert all(x.edges[0] in ins and x.to_edge not in ("AB", "BA") for x in unit.movements)
+    # (and from each link, for a car whose trip starts there)
+    assert {x.from_edge for x in unit.movements} == ins | {"AB", "BA"}
+    assert all(x.to_edge not in ("AB", "BA") for x in unit.movements)
+    assert [x.edges for x in n.legs(("AB", "Be"))] == [("AB", "Be")]
     assert len(n.legs(("bnB", "BA", "Aw"))) == 1  # a left across both boxes
     assert np.allclose(unit.centre(n.net), np.mean([n.net.getNode(x).getCoord() for x in "AB"], 0))
     far = load_network(build_grid(rows=1, columns=2))  # 150 m apart: two junctions
@@ -200,6 +202,11 @@ def test_braid_cars_cross_two_junctions_a_car_length_apart(tmp_path):
     crossings = pd.read_csv(out / "crossings.csv")
     assert set(crossings.junction) == {"A+B"}  # one crossing through both boxes
     assert crossings.groupby("vehicle").size().max() == 1
+    # SUMO's drivers run on the same unit (both nodes retyped), measured alike
+    prio = tmp_path / "prio"
+    args = ["run", str(tmp_path / "n.toml"), "--condition", "SUMO-priority", "--out", str(prio)]
+    assert cli.main(args) == 0
+    assert set(json.loads((prio / "measures.json").read_text())["junctions"]) == {"A+B"}
 
 
 def test_a_link_is_both_its_junctions_lanes(grid):

@@ -103,8 +103,9 @@ def _build_network(sc: Scenario, junction_type: str | None) -> Network:
     if junction_type is None:
         return network
     # SUMO's own model at every junction the braid condition controls
-    retyped = unsignalize_net(network.net_path, network.junction_ids, junction_type=junction_type)
-    return load_network(retyped, network.junction_ids, vclass=vclass)
+    nodes = network.node_ids  # a coordination unit's nodes, each retyped
+    retyped = unsignalize_net(network.net_path, nodes, junction_type=junction_type)
+    return load_network(retyped, nodes, vclass=vclass)
 
 
 def check_demand_network(sc: Scenario) -> Network:
