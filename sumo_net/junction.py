@@ -467,16 +467,15 @@ def movements_of(net, node, vclass: str) -> list[Movement]:
     lane that allows it to a lane that allows it, on normal roads; in order of
     incoming edge id, lane and connection, turnarounds after all the others (so
     that a network without them, as every built junction, keeps its indices)."""
-    ahead: list = []
-    back: list = []
-    for edge in sorted(road_incoming(node, vclass), key=lambda e: e.getID()):
-        for lane in edge.getLanes():
-            if not lane.allows(vclass):
-                continue
-            for conn in lane.getOutgoing():
-                if _drivable(conn, vclass):
-                    (back if conn.getDirection() == "t" else ahead).append(conn)
-    return [_build_movement(i, net, (conn,)) for i, conn in enumerate(ahead + back)]
+    chains = [
+        (conn,)
+        for edge in sorted(road_incoming(node, vclass), key=lambda e: e.getID())
+        for lane in edge.getLanes()
+        if lane.allows(vclass)
+        for conn in lane.getOutgoing()
+        if _drivable(conn, vclass)
+    ]
+    return _movements(net, chains)
 
 
 def unit_movements(net, nodes: Sequence, vclass: str, unit_id: str) -> list[Movement]:
@@ -507,9 +506,16 @@ def unit_movements(net, nodes: Sequence, vclass: str, unit_id: str) -> list[Move
                 for conn in lane.getOutgoing() if lane.allows(vclass) else ():
                     if _drivable(conn, vclass):
                         extend((conn,))
-    ahead = [c for c in chains if all(x.getDirection() != "t" for x in c)]
-    back = [c for c in chains if any(x.getDirection() == "t" for x in c)]
-    return [_build_movement(i, net, c, unit_id) for i, c in enumerate(ahead + back)]
+    return _movements(net, chains, unit_id)
+
+
+def _movements(net, chains: list[tuple], junction: str = "") -> list[Movement]:
+    """The movements of ``chains`` (of connections) in their order, those with a
+    turnaround after all the others (so that the others keep their indices)."""
+    back = [any(x.getDirection() == "t" for x in c) for c in chains]
+    ordered = [c for c, b in zip(chains, back, strict=True) if not b]
+    ordered += [c for c, b in zip(chains, back, strict=True) if b]
+    return [_build_movement(i, net, c, junction) for i, c in enumerate(ordered)]
 
 
 def _drivable(conn, vclass: str) -> bool:

@@ -104,12 +104,10 @@ condition = "braid"
 [run]
 duration = 120.0
 """
-    out = tmp_path / "out"
-    assert cli.main(["run", str(_write(tmp_path, text)), "--out", str(out)]) == 0
-    m = json.loads((out / "measures.json").read_text())
+    m = _run(tmp_path, text)
     assert m["unlocated"] == 0 and m["unobserved"] == 0
     assert m["collisions_per_1000.junction"] == 0 and m["sumo_collisions_per_1000.junction"] == 0
-    crossings = pd.read_csv(out / "crossings.csv")
+    crossings = pd.read_csv(tmp_path / "out" / "crossings.csv")
     back = crossings[crossings.vehicle.str.startswith("u") & (crossings.junction == "B0")]
     assert len(back) >= 5 and set(back.turn) == {"uturn"}
     assert m["speeding_share_braid"] <= 0.001  # the U-turn's own low limit kept
@@ -191,22 +189,18 @@ def test_braid_cars_cross_two_junctions_a_car_length_apart(tmp_path):
     for a, b, rate in flows:
         text += f'[[flows]]\nfrom = "{a}"\nto = "{b}"\nrate = {rate}.0\n'
     text += '[controller]\ncondition = "braid"\n[run]\nduration = 150.0\n'
-    out = tmp_path / "out"
-    assert cli.main(["run", str(_write(tmp_path, text)), "--out", str(out)]) == 0
-    m = json.loads((out / "measures.json").read_text())
+    m = _run(tmp_path, text)
     assert m["braid_vehicles"] > 50
     assert m["unlocated"] == 0 and m["unobserved"] == 0
     hits = {k: v for k, v in m.items() if "collisions_per_1000." in k and v}
     assert not hits, hits
     assert m["speeding_share_braid"] <= 0.001
-    crossings = pd.read_csv(out / "crossings.csv")
+    crossings = pd.read_csv(tmp_path / "out" / "crossings.csv")
     assert set(crossings.junction) == {"A+B"}  # one crossing through both boxes
     assert crossings.groupby("vehicle").size().max() == 1
     # SUMO's drivers run on the same unit (both nodes retyped), measured alike
-    prio = tmp_path / "prio"
-    args = ["run", str(tmp_path / "n.toml"), "--condition", "SUMO-priority", "--out", str(prio)]
-    assert cli.main(args) == 0
-    assert set(json.loads((prio / "measures.json").read_text())["junctions"]) == {"A+B"}
+    prio = _run(tmp_path, text, "SUMO-priority", "prio")
+    assert set(prio["junctions"]) == {"A+B"}
 
 
 def test_a_link_is_both_its_junctions_lanes(grid):
@@ -244,6 +238,14 @@ def _write(tmp_path: Path, text: str, name: str = "n.toml") -> Path:
     p = tmp_path / name
     p.write_text(text)
     return p
+
+
+def _run(tmp_path: Path, text: str, condition: str | None = None, name: str = "out") -> dict:
+    """Run scenario ``text`` (written to n.toml) into ``tmp_path / name``; its measures."""
+    out = tmp_path / name
+    args = ["run", str(_write(tmp_path, text)), "--out", str(out)]
+    assert cli.main(args + (["--condition", condition] if condition else [])) == 0
+    return json.loads((out / "measures.json").read_text())
 
 
 def test_network_keys_are_checked(tmp_path):
@@ -459,9 +461,8 @@ condition = "C7"
 [run]
 duration = 90.0
 """
+    m = _run(tmp_path, text)
     out = tmp_path / "out"
-    assert cli.main(["run", str(_write(tmp_path, text)), "--out", str(out)]) == 0
-    m = json.loads((out / "measures.json").read_text())
     assert set(m["junctions"]) == {"A0", "C0"} and m["braid_vehicles"] > 20
     assert m["collisions_per_1000.junction"] == 0 and m["sumo_collisions_per_1000.junction"] == 0
     t = pd.read_csv(out / "trajectories.csv")
