@@ -42,6 +42,16 @@ UNIT_SEP = "+"
 CAR_WIDTH = 1.7
 #: SUMO's vehicle class of a passenger car (what movements are for by default).
 DEFAULT_VCLASS = "passenger"
+#: In a network, a movement whose approach lane is shorter than this (m) starts
+#: further back, across the nodes before it where nothing crosses (one road in: a
+#: split or a shape point), up to the previous junction (:func:`lead_in`): a car
+#: coming off a short link is on the junction's path model, and in its scene,
+#: before it is too close to stop (60 m: stopping from 13.9 m/s at 2 m/s^2, with
+#: a margin).
+LEAD_IN_REACH = 60.0
+#: Node types a lead-in passes through: what netconvert gives a split or a shape
+#: point (a signal, a stop sign or a rail crossing ends it: SUMO's rules apply there)
+PASS_THROUGH = ("priority", "unregulated")
 
 
 @dataclass(frozen=True)
@@ -82,6 +92,9 @@ class Movement:
     speed_limit: float = math.inf
     #: id of the junction it crosses
     junction: str = ""
+    #: how many of ``lanes`` lie before the approach lane (its lead-in, see
+    #: :func:`lead_in`; 0: the path starts on the approach lane)
+    lead_spans: int = 0
 
     @property
     def turnaround(self) -> bool:
@@ -98,7 +111,13 @@ class Movement:
     def edges(self) -> tuple[str, ...]:
         """The roads it drives, in order: its approach, the links inside a
         coordination unit, its exit (a route makes it where it holds them)."""
-        return tuple(sp.lane_id.rsplit("_", 1)[0] for sp in self.lanes if sp.lane_id[0] != ":")
+        spans = self.lanes[self.lead_spans :]
+        return tuple(sp.lane_id.rsplit("_", 1)[0] for sp in spans if sp.lane_id[0] != ":")
+
+    @property
+    def approach_span(self) -> LaneSpan:
+        """The approach lane's part of the path (after any lead-in)."""
+        return self.lanes[self.lead_spans]
 
     @property
     def length(self) -> float:
@@ -380,17 +399,43 @@ def _via_chain(net, conn) -> list:
     return lanes
 
 
-def _build_movement(index: int, net, chain: Sequence, junction: str = "") -> Movement:
-    """The movement of ``chain``: one connection, or (a coordination unit of
-    junctions a few metres apart) consecutive connections joined by the short
-    links between them, as one path from the first approach to the last exit."""
-    from_lane = chain[0].getFromLane()
-    to_lane = chain[-1].getToLane()
-    pieces = [from_lane]
-    for conn in chain:
-        pieces += [*_via_chain(net, conn), conn.getToLane()]
-    internal = pieces[1:-1]
-    dirs = "".join(conn.getDirection() for conn in chain)
+def lead_in(net, lane, vclass: str, reach: float = LEAD_IN_REACH) -> list:
+    """The lanes before approach lane ``lane`` (sumolib lanes, normal and internal,
+    in driving order) that its movements' paths start on, so that the stretch
+    before the box is at least ``reach`` m where the road allows: back across
+    nodes with one incoming road of type :data:`PASS_THROUGH` (nothing crosses
+    there), never across a junction, a signal or a loop; empty when the approach
+    is long enough."""
+    out: list = []
+    seen = {lane.getID()}
+    length = float(lane.getLength())
+    cur = lane
+    while length < reach:
+        node = cur.getEdge().getFromNode()
+        roads = road_incoming(node, vclass)
+        if len(roads) != 1 or node.getType() not in PASS_THROUGH:
+            break
+        conns = [
+            c
+            for ln in roads[0].getLanes()
+            if ln.allows(vclass)
+            for c in ln.getOutgoing()
+            if c.getToLane().getID() == cur.getID()
+        ]
+        if not conns or conns[0].getFromLane().getID() in seen:
+            break
+        prev = conns[0].getFromLane()  # the rightmost lane that leads on
+        via = _via_chain(net, conns[0])
+        out = [prev, *via, *out]
+        seen.add(prev.getID())
+        length += float(prev.getLength()) + sum(float(v.getLength()) for v in via)
+        cur = prev
+    return out
+
+
+def _path_of(pieces: Sequence) -> tuple[list[tuple[float, float]], list[LaneSpan], float]:
+    """The points (m) of the path along ``pieces`` (sumolib lanes in driving
+    order), one span per lane, and the widest gap (m) a connecting segment closes."""
     pts: list[tuple[float, float]] = []
     spans: list[LaneSpan] = []
     s = 0.0
@@ -413,8 +458,26 @@ def _build_movement(index: int, net, chain: Sequence, junction: str = "") -> Mov
             prev = p
         length, limit = float(lane.getLength()), float(lane.getSpeed())
         spans.append(LaneSpan(lane.getID(), start, s - start, length, limit))
+    return pts, spans, max_gap
+
+
+def _build_movement(
+    index: int, net, chain: Sequence, junction: str = "", lead: Sequence = ()
+) -> Movement:
+    """The movement of ``chain``: one connection, or (a coordination unit of
+    junctions a few metres apart) consecutive connections joined by the short
+    links between them, as one path from the first approach to the last exit;
+    its path starts on the ``lead`` lanes (:func:`lead_in`) when given."""
+    from_lane = chain[0].getFromLane()
+    to_lane = chain[-1].getToLane()
+    pieces = [*lead, from_lane]
+    for conn in chain:
+        pieces += [*_via_chain(net, conn), conn.getToLane()]
+    internal = pieces[len(lead) + 1 : -1]
+    dirs = "".join(conn.getDirection() for conn in chain)
+    pts, spans, max_gap = _path_of(pieces)
     poly = Polyline(np.array(pts))
-    entry_s = spans[0].geom_length
+    entry_s = spans[len(lead)].start_s + spans[len(lead)].geom_length
     exit_s = spans[-1].start_s
     approach = np.array(from_lane.getShape()[-2:], dtype=float)[:, :2]
     exit_pts = np.array(to_lane.getShape()[:2], dtype=float)[:, :2]
@@ -439,6 +502,7 @@ def _build_movement(index: int, net, chain: Sequence, junction: str = "") -> Mov
         max_gap=max_gap,
         speed_limit=float(from_lane.getSpeed()),
         junction=junction or from_lane.getEdge().getToNode().getID(),
+        lead_spans=len(lead),
     )
 
 
@@ -462,11 +526,12 @@ def _junction_id(net, source: Path, junction_id: str | None, vclass: str) -> str
     return junction_id
 
 
-def movements_of(net, node, vclass: str) -> list[Movement]:
+def movements_of(net, node, vclass: str, lead: bool = False) -> list[Movement]:
     """Every movement a vehicle of ``vclass`` may drive through ``node``: from a
     lane that allows it to a lane that allows it, on normal roads; in order of
     incoming edge id, lane and connection, turnarounds after all the others (so
-    that a network without them, as every built junction, keeps its indices)."""
+    that a network without them, as every built junction, keeps its indices).
+    ``lead``: paths start on their approach's :func:`lead_in` (networks)."""
     chains = [
         (conn,)
         for edge in sorted(road_incoming(node, vclass), key=lambda e: e.getID())
@@ -475,10 +540,12 @@ def movements_of(net, node, vclass: str) -> list[Movement]:
         for conn in lane.getOutgoing()
         if _drivable(conn, vclass)
     ]
-    return _movements(net, chains)
+    return _movements(net, chains, "", vclass if lead else "")
 
 
-def unit_movements(net, nodes: Sequence, vclass: str, unit_id: str) -> list[Movement]:
+def unit_movements(
+    net, nodes: Sequence, vclass: str, unit_id: str, lead: bool = False
+) -> list[Movement]:
     """The movements of a coordination unit (junctions whose boxes lie a few
     metres apart, ``nodes``): every way from a road entering the unit to a road
     leaving it, through the links inside it, each one path (a car stops before
@@ -506,16 +573,20 @@ def unit_movements(net, nodes: Sequence, vclass: str, unit_id: str) -> list[Move
                 for conn in lane.getOutgoing() if lane.allows(vclass) else ():
                     if _drivable(conn, vclass):
                         extend((conn,))
-    return _movements(net, chains, unit_id)
+    return _movements(net, chains, unit_id, vclass if lead else "")
 
 
-def _movements(net, chains: list[tuple], junction: str = "") -> list[Movement]:
+def _movements(net, chains: list[tuple], junction: str = "", lead: str = "") -> list[Movement]:
     """The movements of ``chains`` (of connections) in their order, those with a
-    turnaround after all the others (so that the others keep their indices)."""
+    turnaround after all the others (so that the others keep their indices);
+    ``lead`` (a vehicle class): each path starts on its approach's :func:`lead_in`."""
     back = [any(x.getDirection() == "t" for x in c) for c in chains]
     ordered = [c for c, b in zip(chains, back, strict=True) if not b]
     ordered += [c for c, b in zip(chains, back, strict=True) if b]
-    return [_build_movement(i, net, c, junction) for i, c in enumerate(ordered)]
+    return [
+        _build_movement(i, net, c, junction, lead_in(net, c[0].getFromLane(), lead) if lead else ())
+        for i, c in enumerate(ordered)
+    ]
 
 
 def _drivable(conn, vclass: str) -> bool:

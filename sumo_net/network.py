@@ -285,7 +285,7 @@ def load_network(
         if jid in lights:
             continue
         node = net.getNode(jid)
-        movements = movements_of(net, node, vclass)
+        movements = movements_of(net, node, vclass, lead=True)
         if len({m.from_edge for m in movements}) < 2:
             continue  # nothing crosses here
         pts = node.getShape()
@@ -318,7 +318,7 @@ def _join_close(junctions: list[Junction], net) -> list[Junction]:
             uid = UNIT_SEP.join(ids)
             nodes = [net.getNode(n) for n in ids]
             shape = unary_union([boxes[k] for k, x in enumerate(junctions) if x.id in ids])
-            moves = unit_movements(net, nodes, j.vclass, uid)
+            moves = unit_movements(net, nodes, j.vclass, uid, lead=True)
             out.append(
                 Junction(uid, j.net_path, j.source_path, "unit", shape, moves, j.vclass,
                          nodes=tuple(ids))

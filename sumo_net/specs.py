@@ -106,7 +106,7 @@ def validate_specs(junction: Junction, specs: Sequence[VehicleSpec]) -> list[Mov
             raise ValueError(f"vehicle id {v.id!r} is used twice")
         seen.add(v.id)
         m = resolve_movement(junction, v.movement, v.id)
-        approach = m.lanes[0]
+        approach = m.approach_span
         if not (0.0 <= v.depart_pos <= approach.sumo_length):
             raise ValueError(
                 f"vehicle {v.id}: depart_pos {v.depart_pos} m is not on its approach lane "

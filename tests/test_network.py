@@ -203,6 +203,76 @@ def test_braid_cars_cross_two_junctions_a_car_length_apart(tmp_path):
     assert set(prio["junctions"]) == {"A+B"}
 
 
+def _merge_behind_split(tmp_path: Path) -> Path:
+    """One-way roads: a road from w splits at S (to x) 6 m before the merge M,
+    where a cross road from n joins; M's approach from S is a few metres long."""
+    import subprocess
+
+    from sumo_net.sumo_home import sumo_binary
+
+    nodes = {"w": (-150, 0), "S": (-10, 0), "M": (0, 0), "x": (-10, -100), "n": (0, 150),
+             "e": (150, 0)}  # fmt: skip
+    nod = "".join(
+        f'<node id="{n}" x="{x}" y="{y}"' + (' type="priority"/>' if n in "SM" else "/>")
+        for n, (x, y) in nodes.items()
+    )
+    edg = "".join(
+        f'<edge id="{a}{b}" from="{a}" to="{b}" numLanes="1" speed="13.89"'
+        + (' priority="2"/>' if a == "n" or b == "e" else ' priority="1"/>')
+        for a, b in [("w", "S"), ("S", "M"), ("S", "x"), ("n", "M"), ("M", "e")]
+    )
+    (tmp_path / "m.nod.xml").write_text(f"<nodes>{nod}</nodes>")
+    (tmp_path / "m.edg.xml").write_text(f"<edges>{edg}</edges>")
+    net = tmp_path / "merge.net.xml"
+    subprocess.run(
+        [str(sumo_binary("netconvert")), "-n", "m.nod.xml", "-e", "m.edg.xml", "-o", net.name],
+        cwd=tmp_path, check=True, capture_output=True,
+    )  # fmt: skip
+    return net
+
+
+def test_a_short_approach_reaches_back_across_a_split(tmp_path):
+    """A movement whose approach is a few metres long starts on the road before
+    the split (nothing crosses at a split): a car there is on the merge's path
+    model and in its scene; its route's leg is the same movement."""
+    n = load_network(_merge_behind_split(tmp_path))
+    assert n.junction_ids == ("M",)
+    m = n.legs(("wS", "SM", "Me"))[0]
+    assert m.edges == ("SM", "Me") and m.from_lane == "SM_0"
+    assert m.lanes[0].lane_id == "wS_0" and m.lead_spans == 2  # the road, the split's lane
+    assert m.approach_span.lane_id == "SM_0" and m.entry_s > 100.0
+    assert m.arc_length("wS_0", 0.0) == 0.0
+    assert n.junctions_on_lane("wS_0") == ("M",)
+    assert n.legs(("SM", "Me")) == (m,)  # a trip that starts after the split
+    assert n.legs(("wS", "Sx")) == ()
+    cross = n.legs(("nM", "Me"))[0]
+    assert cross.lead_spans == 0 and cross.lanes[0].lane_id == "nM_0"
+
+
+@pytest.mark.slow
+def test_braid_cars_merge_behind_a_split(tmp_path):
+    """Braid streams merging where one comes off a split a few metres before
+    the merge: no collision, every car located. (Without a lead-in the car came
+    onto M's path model at full speed a few metres before the box, and the
+    cross stream had not seen it.)"""
+    net = _merge_behind_split(tmp_path)
+    text = f'name = "merge"\n[network]\nkind = "file"\npath = "{net}"\n'
+    text += "[demand]\ntrips_per_hour = 1400.0\n"  # random trips: w, n to e, x
+    text += '[controller]\ncondition = "braid"\n[run]\nduration = 200.0\n'
+    m = _run(tmp_path, text)
+    assert m["braid_vehicles"] > 50
+    assert m["unlocated"] == 0 and m["unobserved"] == 0
+    hits = {k: v for k, v in m.items() if "collisions_per_1000." in k and v}
+    assert not hits, hits
+    assert m["speeding_share_braid"] <= 0.001
+    # a car from w through M is on M's path model long before the split
+    t = pd.read_csv(tmp_path / "out" / "trajectories.csv")
+    cx, cy = load_network(net).centres[0]
+    through = t.groupby("vehicle").x.max() > cx + 50.0
+    west = t[t.vehicle.map(through) & (t.x < cx - 30.0) & ((t.y - cy).abs() < 5.0)]
+    assert len(west) > 500 and west.s.notna().all()
+
+
 def test_a_link_is_both_its_junctions_lanes(grid):
     assert grid.junctions_on_lane("A0B0_0") == ("A0", "B0")
     assert grid.junctions_on_lane("left0A0_0") == ("A0",)

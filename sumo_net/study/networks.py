@@ -167,11 +167,11 @@ def check_network(sc: Scenario) -> Junction | Network:
             except NetworkError as exc:
                 raise v.fail(f"{key}.lane", str(exc)) from exc
             starts = (x.start, *sc.swept(f"vehicles.{x.id}.start"))
-            if max(starts) > m.lanes[0].sumo_length:
+            if max(starts) > m.approach_span.sumo_length:
                 raise v.fail(
                     f"{key}.start",
                     f"{max(starts)} m is beyond the approach lane "
-                    f"(allowed: 0 to {m.lanes[0].sumo_length:g} m)",
+                    f"(allowed: 0 to {m.approach_span.sumo_length:g} m)",
                 )
             speeds = (x.speed, *sc.swept(f"vehicles.{x.id}.speed"))
             _check_speed(v, f"{key}.speed", speeds, m)
