@@ -49,6 +49,11 @@ class Scene:
     known_movement: np.ndarray  # (n,) int, -1 where unknown
     movements: tuple[PathGeometry, ...]  # the junction's paths, movements[k].index == k
     step_length: float = 0.1  # s
+    #: (n,) s each vehicle has stood (below ``thresholds.STANDING_SPEED``) at
+    #: the head of its approach lane's queue (no car ahead of it before the
+    #: box), added up; 0 behind another car: what anyone watching the approach
+    #: sees (no message); None: not tracked (zeros)
+    waited: np.ndarray | None = None
     #: what every controller's decision of this step shares, made on first use
     #: (braid_controller.step_work.step_work); None until then
     work: object | None = None

@@ -12,9 +12,12 @@ risk to fall served conflicting movements one car at a time):
   lane, then the second ones, ...: one car of each approach in turn, as at an
   all-way stop), then by the time they need to reach the box entry at their
   speed now (a car slower than :data:`ORDER_CRAWL` counts at it: a car standing at its
-  line goes before one still a few seconds away), ties (:data:`ORDER_TIE` s) by
-  vehicle id. Positions, speeds, approach lanes and ids are in every
-  observation, so every car derives the same order and no message is needed.
+  line goes before one still a few seconds away) less ``wait_weight`` times the
+  time it has stood before the box (``Scene.waited``: anyone watching sees how
+  long a car has stood; a car that has waited goes before one that has not,
+  however regular the cross stream), ties (:data:`ORDER_TIE` s) by vehicle id.
+  Positions, speeds, approach lanes, ids and how long each car has stood are in
+  every observation, so every car derives the same order and no message is needed.
 * **Commitment.** A car whose front is in its band for a pair, or that moves and
   could stop before its band only braking harder than ``commit_decel``, goes
   first for that pair whatever the order (nobody pulls out in front of a car
@@ -71,6 +74,9 @@ from .thresholds import STANDING_SPEED, STOP_MARGIN
 ORDER_CRAWL = 1.0
 #: Keys closer than this (s) are a tie, broken by vehicle id.
 ORDER_TIE = 0.05
+#: Front to front (m): a head of queue this close behind the last car of its
+#: lane in the box moves up as part of its batch (``PassOrder.platoon``).
+PLATOON_REACH = 15.0
 #: An earlier car that clears the crossing within this time (s) at its speed now
 #: is passed behind by slowing; one that needs longer only keeps the ego able to
 #: stop before its band.
@@ -125,10 +131,32 @@ class PassOrder:
     box_standing: bool = True
     until_revealed: bool = True
     hard_decel: float = FOLLOW_DECEL
+    #: s of the order's time key per s a car has stood at the head of its
+    #: lane's queue beyond ``wait_after`` (0: off). Without it a car standing
+    #: at its line kept yielding to a regular cross stream at 13 m/s: each car
+    #: of it that slowed for the standing one came within a second of the entry
+    #: and so went first (an approach starved, uniform arrivals at 700 veh/h
+    #: per approach)
+    wait_weight: float = 1.0
+    #: s a head of queue stands before its waiting counts: the longest a
+    #: stream keeps going while a cross car waits (with ``platoon``, the length
+    #: of a batch; counted from the first second, streams alternated car by
+    #: car, each from a standstill: 1,584 of 2,800 veh/h served)
+    wait_after: float = 20.0
+    #: s; the head of a lane's queue moving up within PLATOON_REACH m behind the
+    #: last car of its lane in the box comes at most this long after that car in
+    #: the order: a queue discharges as a batch (inf: off)
+    platoon: float = 2.0
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.order_gap) and self.order_gap >= 0.0):
             raise ValueError("PassOrder: order_gap must be a finite number of s >= 0")
+        if not (math.isfinite(self.wait_weight) and self.wait_weight >= 0.0):
+            raise ValueError("PassOrder: wait_weight must be a finite number >= 0")
+        if not (math.isfinite(self.wait_after) and self.wait_after >= 0.0):
+            raise ValueError("PassOrder: wait_after must be a finite number of s >= 0")
+        if not self.platoon >= 0.0:
+            raise ValueError("PassOrder: platoon must be a number of s >= 0 (inf: off)")
         if not self.commit_decel > 0.0:
             raise ValueError("PassOrder: commit_decel must be > 0 m/s^2 (inf: off)")
         if not self.hard_decel >= self.commit_decel:
@@ -144,10 +172,11 @@ class PassOrder:
 class OrderKeys:
     """Every car's place in the order of one scene (computed once per step and
     shared by every ego): ``rank[j]`` (0: in the box; 1 + place in its lane's
-    queue before it), ``time[j]`` (s, see the module), ``cands[j]`` (the
+    queue before it), ``time[j]`` (s, see the module; with ``params``, its
+    waiting and its batch count, see :class:`PassOrder`), ``cands[j]`` (the
     movements car j can be on; empty: no path through this junction)."""
 
-    def __init__(self, scene: Scene) -> None:
+    def __init__(self, scene: Scene, params: PassOrder | None = None) -> None:
         n = len(scene.ids)
         known = scene.known_movement
         # lists of floats, not arrays: every ego's filter reads them car by car
@@ -159,6 +188,8 @@ class OrderKeys:
         self.time: list[float] = [math.inf] * n
         self.cands: list[list[int]] = []
         lanes: dict[str, list[tuple[float, int]]] = {}
+        # per approach lane, the last of its cars to enter the box: (m before its entry, j)
+        box_last: dict[str, tuple[float, int]] = {}
         for j in range(n):
             m = int(known[j])
             if m >= 0:
@@ -175,10 +206,39 @@ class OrderKeys:
             self.time[j] = d / max(self.speed[j], ORDER_CRAWL)
             if not self.in_box[j]:
                 lanes.setdefault(scene.approach[j], []).append((-s, j))
-        for queue in lanes.values():
-            for place, (_, j) in enumerate(sorted(queue)):
+            elif scene.approach[j] and d > box_last.get(scene.approach[j], (-math.inf, 0))[0]:
+                box_last[scene.approach[j]] = (d, j)
+        heads = []
+        for lane, queue in lanes.items():
+            queue.sort()
+            for place, (_, j) in enumerate(queue):
                 self.rank[j] = 1 + place
+            heads.append((lane, queue[0][1], -queue[0][0]))
+        if params is not None:
+            self._batch_and_wait(scene, params, heads, box_last)
         self.ids = scene.ids
+
+    def _batch_and_wait(
+        self, scene: Scene, params: PassOrder, heads: list, box_last: dict
+    ) -> None:
+        """Each head of queue (``heads``: lane, car, its s): moving up right
+        behind the last car of its lane in the box, it comes at most
+        ``platoon`` s after it (its batch); standing longer than ``wait_after``,
+        it comes ``wait_weight`` s earlier per s beyond."""
+        waited = scene.waited
+        for lane, h, s_h in heads:
+            if not math.isfinite(self.time[h]):
+                continue
+            last = box_last.get(lane)
+            if last is not None and self.speed[h] >= STANDING_SPEED:
+                d_last, k = last
+                d_h = scene.movements[self.cands[h][0]].entry_s - s_h
+                if d_h - d_last < PLATOON_REACH:
+                    self.time[h] = min(self.time[h], self.time[k] + params.platoon)
+            if waited is not None and params.wait_weight:
+                over = float(waited[h]) - params.wait_after
+                if over > 0.0:
+                    self.time[h] -= params.wait_weight * over
 
     def earlier(self, j: int, k: int) -> bool:
         """Whether car j comes before car k in the order."""
@@ -191,9 +251,10 @@ class OrderKeys:
         return tj < tk
 
 
-def order_keys(scene: Scene) -> OrderKeys:
-    """The :class:`OrderKeys` of ``scene``, computed once per step."""
-    return step_work(scene).memo("pass order", lambda: OrderKeys(scene))
+def order_keys(scene: Scene, params: PassOrder | None = None) -> OrderKeys:
+    """The :class:`OrderKeys` of ``scene`` (under ``params``' waiting and
+    batches), computed once per step."""
+    return step_work(scene).memo(("pass order", params), lambda: OrderKeys(scene, params))
 
 
 class _PassOrderFilter:
@@ -205,6 +266,7 @@ class _PassOrderFilter:
         self.box_standing = params.box_standing
         self.until_revealed = params.until_revealed
         self.hard = params.hard_decel
+        self.params = params
         # a yielding car brakes no harder than commitment allows, or it would look
         # committed (to others and to itself) while it still means to stop: a
         # SUMO driver then took the crossing it was yielding (mixed traffic, 600 veh/h)
@@ -214,7 +276,7 @@ class _PassOrderFilter:
     def __call__(self, obs: Observation, u: float, last: Decision | None) -> float:
         k = obs.ego
         mine = obs.movements[obs.own_movement]
-        keys = order_keys(obs.scene)
+        keys = order_keys(obs.scene, self.params)
         s_me = keys.s[k]
         if not math.isfinite(s_me) or s_me >= mine.exit_s:
             return u

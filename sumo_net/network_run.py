@@ -371,9 +371,10 @@ class _NetworkLoop(StepLoop):
         self._unseen(roster, jid, mine, t)
         executing = s_j >= np.array([m.entry_s if m is not None else math.inf for m in movs])
         true_mv = np.array([m.index if m is not None else -1 for m in movs])
+        ids = tuple(roster.ids[k] for k in idx)
         scene = Scene(
             time=t,
-            ids=tuple(roster.ids[k] for k in idx),
+            ids=ids,
             position=st.pos[idx],
             heading=st.heading[idx],
             speed=st.speed[idx],
@@ -383,6 +384,8 @@ class _NetworkLoop(StepLoop):
             known_movement=np.where(executing, true_mv, -1),
             movements=self.network.by_id[jid].movement_tuple,
             step_length=self.dt,
+            # a car's waiting counts at the junction it is on its way to
+            waited=np.where([here for _, _, here in mine], self.waits(ids), 0.0),
         )
         jobs = [(local, self._driven[k], m.index) for local, k, m in deciding]
         return self.decide_all(ses, roster, scene, jobs, true_mv)

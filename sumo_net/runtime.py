@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from braid_controller.observation import Observation, Scene
+from braid_controller.thresholds import STANDING_SPEED
 
 from .collisions import Collision, CollisionLog
 from .fleet import Driven, Fleet, LiveVehicle, Roster
@@ -126,6 +127,9 @@ class StepLoop:
         # the step's headings (rad) and speeds (m/s) in roster order (step_once sets them)
         self.heading = self.speed = np.zeros(0)
         self.braid = np.zeros(0, dtype=bool)  # which roster vehicles braid controllers drive
+        #: vehicle id -> s it has stood (below STANDING_SPEED) at the head of its
+        #: approach lane's queue, added up (Scene.waited)
+        self.waited: dict[str, float] = {}
 
     def step_once(self, ses: SumoSession, roster: Roster, codes: np.ndarray, t: float) -> float:
         """The step's work with vehicles in; returns the time spent in decide."""
@@ -188,6 +192,28 @@ class StepLoop:
         mon.step(t, roster.ids, speed, lanes, self.braid)
         if mon.due_for_locks(t):
             mon.locks(t, roster.ids, pos, current, s)
+        self._count_waits(roster.ids, speed, current, s)
+
+    def _count_waits(self, ids: Sequence[str], speed: np.ndarray, current: Sequence, s) -> None:
+        """Add the step to the waiting time of every car standing at the head of
+        its approach lane's queue (no car ahead of it before the box); forget it
+        once the car is in the box, behind another or on no path."""
+        heads: dict[str, int] = {}
+        for k, m in enumerate(current):
+            if m is not None and s[k] < m.entry_s:
+                h = heads.get(m.from_lane)
+                if h is None or s[k] > s[h]:
+                    heads[m.from_lane] = k
+        waited = self.waited
+        for k, m in enumerate(current):
+            if m is None or heads.get(m.from_lane) != k:
+                waited.pop(ids[k], None)
+            elif speed[k] < STANDING_SPEED:
+                waited[ids[k]] = waited.get(ids[k], 0.0) + self.dt
+
+    def waits(self, ids: Sequence[str]) -> np.ndarray:
+        """The waiting times (s) of vehicles ``ids`` (see :attr:`waited`)."""
+        return np.array([self.waited.get(v, 0.0) for v in ids])
 
     def decide_all(
         self,
@@ -345,6 +371,7 @@ class _Loop(StepLoop):
                 known_movement=roster.revealed(executing),  # paths are known in the box
                 movements=self.movements,
                 step_length=self.dt,
+                waited=self.waits(ids),
             )
             self._unlocated(t, lanes, s, ids)
             deciding = [(d.k, d, d.movement_index) for d in roster.driven]

@@ -276,3 +276,48 @@ def test_with_hard_decel_of_two_committed_cars_the_one_that_cannot_stop_goes_fir
         assert c12(o, 8.0, None) == c11(o, 8.0, None)
     with pytest.raises(ValueError, match="hard_decel"):
         _order(hard_decel=2.0)
+
+
+def test_a_head_of_queue_that_has_waited_goes_before_a_regular_stream():
+    """The starvation case: the ego (N) slows for the car standing at its line
+    (E) and so comes within a second of the entry, earlier than E by the time
+    key; once E has stood longer than ``wait_after`` at the head of its queue,
+    E stays earlier and N stops for it (it still can, comfortably)."""
+    o = scene([52.0, 56.0], [5.5, 0.0], known=[0, -1])
+    assert OrderKeys(o.scene, PassOrder()).earlier(0, 1)  # not yet waited: N first
+    assert f()(o, 8.0, None) == 8.0
+    o.scene.waited = [0.0, PassOrder().wait_after - 1.0]
+    assert OrderKeys(o.scene, PassOrder()).earlier(0, 1)  # waiting under wait_after: no credit
+    o.scene.waited = [0.0, PassOrder().wait_after + 5.0]
+    o.scene.work = None  # the step's shared keys are made again
+    keys = OrderKeys(o.scene, PassOrder())
+    assert keys.earlier(1, 0)
+    assert keys.time[1] == pytest.approx(1.0 - 5.0)  # 1 m at ORDER_CRAWL, less 5 s
+    u = f()(o, 8.0, None)
+    assert u == pytest.approx(math.sqrt(2 * 3.0 * (57.0 - STOP_MARGIN - 52.0)))
+    assert OrderKeys(o.scene).earlier(0, 1)  # without the settings: no waiting
+    assert OrderKeys(o.scene, _order(wait_weight=0.0)).earlier(0, 1)
+    with pytest.raises(ValueError, match="wait_after"):
+        _order(wait_after=-1.0)
+
+
+def test_a_queue_moving_up_behind_its_lane_in_the_box_goes_as_a_batch():
+    """The head of lane W moving up 10 m behind the W car in the box comes at
+    most ``platoon`` s after it, before a car of S arriving at the same time."""
+    o = obs_for(
+        0,
+        [47.0, 60.0, 50.0],
+        [5.0, 6.0, 3.0],
+        [NEGOTIATION, EXECUTION, NEGOTIATION],
+        [NORTH, EAST, NORTH2],
+        ["S", "W", "W"],
+        [-1, 1, -1],
+    )
+    keys = OrderKeys(o.scene, PassOrder())
+    assert keys.rank == [1, 0, 1]
+    assert keys.time[2] == pytest.approx((57.0 - 60.0) / 6.0 + PassOrder().platoon)
+    assert keys.earlier(2, 0)  # the batch goes on
+    plain = OrderKeys(o.scene, _order(platoon=math.inf))
+    assert plain.earlier(0, 2)  # by the time to the entry alone: 2.0 s before 2.3 s
+    o.scene.speed[2] = 0.0  # a standing head is no batch: it waits its turn
+    assert OrderKeys(o.scene, PassOrder()).earlier(0, 2)
