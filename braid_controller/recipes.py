@@ -164,7 +164,10 @@ PAPER_CONDITIONS: dict[str, Recipe] = {
 #: improves; its ``version`` changes with what it runs, and EXPERIMENTS.md says
 #: which version produced which numbers. Version 1 decided as the historical
 #: C12 (EXPERIMENTS.md, "C12"); version 2 keeps the road's speed limits
-#: (:mod:`braid_controller.speed_limits`: in the command and in the rollouts).
+#: (:mod:`braid_controller.speed_limits`: in the command and in the rollouts);
+#: version 3 serves every approach: a head of queue that has waited goes first,
+#: a queue moving up behind its lane's car in the box goes as a batch
+#: (``PassOrder.wait_after``, ``platoon``).
 BRAID = Recipe(
     "the braid driver recommended for real traffic: braid inference deciding when "
     "its situation changes, an order of passage every car derives from what it "
@@ -185,5 +188,5 @@ BRAID = Recipe(
         SpeedLimits(),
         Dynamics(accel_limit=2.6, brake_limit=9.0),
     ),
-    version="braid-2",
+    version="braid-3",
 )
