@@ -12,7 +12,7 @@ import pandas as pd
 import pytest
 from shapely.geometry import Point
 
-from sumo_net.build import build_grid
+from sumo_net.build import build_grid, run_netconvert
 from sumo_net.errors import NetworkError
 from sumo_net.network import load_network
 from sumo_net.network_demand import NetworkFlow, draw_network_flow, flow_routes
@@ -113,13 +113,20 @@ duration = 120.0
     assert m["speeding_share_braid"] <= 0.001  # the U-turn's own low limit kept
 
 
+def _plain_net(tmp_path: Path, name: str, nod: str, edg: str, *options: str) -> Path:
+    """``name``.net.xml built by netconvert from plain node and edge XML."""
+    (tmp_path / f"{name}.nod.xml").write_text(f"<nodes>{nod}</nodes>")
+    (tmp_path / f"{name}.edg.xml").write_text(f"<edges>{edg}</edges>")
+    net = tmp_path / f"{name}.net.xml"
+    run_netconvert(
+        ["-n", f"{name}.nod.xml", "-e", f"{name}.edg.xml", *options, "-o", net.name], cwd=tmp_path
+    )
+    return net
+
+
 def _close_pair(tmp_path: Path) -> Path:
     """Two priority junctions A and B on a main road, their boxes 1.6 m apart
     (a town's short link), each with its own one-lane cross street."""
-    import subprocess
-
-    from sumo_net.sumo_home import sumo_binary
-
     nodes = {"A": (0, 0), "B": (16, 0), "w": (-100, 0), "e": (116, 0),
              "an": (0, 100), "as": (0, -100), "bn": (16, 100), "bs": (16, -100)}  # fmt: skip
     roads = [("w", "A"), ("A", "B"), ("B", "e"), ("an", "A"), ("A", "as"), ("bn", "B"),
@@ -133,15 +140,7 @@ def _close_pair(tmp_path: Path) -> Path:
         f'<edge id="{b}{a}" from="{b}" to="{a}" numLanes="1" speed="13.89"/>'
         for a, b in roads
     )
-    (tmp_path / "p.nod.xml").write_text(f"<nodes>{nod}</nodes>")
-    (tmp_path / "p.edg.xml").write_text(f"<edges>{edg}</edges>")
-    net = tmp_path / "pair.net.xml"
-    subprocess.run(
-        [str(sumo_binary("netconvert")), "-n", "p.nod.xml", "-e", "p.edg.xml",
-         "--no-turnarounds", "true", "-o", net.name],
-        cwd=tmp_path, check=True, capture_output=True,
-    )  # fmt: skip
-    return net
+    return _plain_net(tmp_path, "pair", nod, edg, "--no-turnarounds", "true")
 
 
 def test_junctions_a_car_length_apart_are_one_unit_with_paths_through_both(tmp_path):
@@ -206,10 +205,6 @@ def test_braid_cars_cross_two_junctions_a_car_length_apart(tmp_path):
 def _merge_behind_split(tmp_path: Path) -> Path:
     """One-way roads: a road from w splits at S (to x) 6 m before the merge M,
     where a cross road from n joins; M's approach from S is a few metres long."""
-    import subprocess
-
-    from sumo_net.sumo_home import sumo_binary
-
     nodes = {"w": (-150, 0), "S": (-10, 0), "M": (0, 0), "x": (-10, -100), "n": (0, 150),
              "e": (150, 0)}  # fmt: skip
     nod = "".join(
@@ -221,14 +216,7 @@ def _merge_behind_split(tmp_path: Path) -> Path:
         + (' priority="2"/>' if a == "n" or b == "e" else ' priority="1"/>')
         for a, b in [("w", "S"), ("S", "M"), ("S", "x"), ("n", "M"), ("M", "e")]
     )
-    (tmp_path / "m.nod.xml").write_text(f"<nodes>{nod}</nodes>")
-    (tmp_path / "m.edg.xml").write_text(f"<edges>{edg}</edges>")
-    net = tmp_path / "merge.net.xml"
-    subprocess.run(
-        [str(sumo_binary("netconvert")), "-n", "m.nod.xml", "-e", "m.edg.xml", "-o", net.name],
-        cwd=tmp_path, check=True, capture_output=True,
-    )  # fmt: skip
-    return net
+    return _plain_net(tmp_path, "merge", nod, edg)
 
 
 def test_a_short_approach_reaches_back_across_a_split(tmp_path):
