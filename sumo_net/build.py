@@ -278,12 +278,16 @@ def build_four_way(
     approach_length: float = 50.0,
     lane_width: float = 3.6,
     junction_type: str = "priority",
+    lanes: int = 1,
 ) -> Path:
-    """The paper's symmetric 4-way junction: arms N, E, S, W, one lane each way,
-    approach lanes ``approach_length`` (m), lanes ``lane_width`` (m), a 7.2 m x 7.2 m
-    box at the origin (for 3.6 m lanes), no U-turns, no turn-speed limits."""
+    """The paper's symmetric 4-way junction: arms N, E, S, W, ``lanes`` lanes each
+    way (the paper: one), approach lanes ``approach_length`` (m), lanes
+    ``lane_width`` (m), a 7.2 m x 7.2 m box at the origin (for one 3.6 m lane each
+    way), no U-turns, no turn-speed limits. With one lane each way the net is the
+    one built before ``lanes`` existed (same cache key)."""
     arms = [
-        Arm(h, approach_length, name=nm) for h, nm in ((0, "N"), (90, "E"), (180, "S"), (270, "W"))
+        Arm(h, approach_length, lanes, lanes, name=nm)
+        for h, nm in ((0, "N"), (90, "E"), (180, "S"), (270, "W"))
     ]
     if not (isinstance(approach_length, int | float) and approach_length > 0):
         raise NetworkError(f"approach_length must be > 0 (m), got {approach_length!r}")

@@ -205,6 +205,7 @@ class Fleet:
         #: every vehicle seen: its movement id ("" when it does not cross the junction)
         self.movement_of: dict[str, str] = {}
         self._roster: Roster | None = None
+        self._by_lane = lane_movements(junction)
         if junction.signalized:
             for v, _ in self.specs.values():
                 self._refuse_signal(v.id, v.controller)
@@ -260,6 +261,31 @@ class Fleet:
             self._roster = Roster(list(self.live.values()))
         return self._roster
 
+    def follow_lanes(self, lanes: Sequence[str]) -> Roster | None:
+        """The roster with every vehicle on the movement of the lane it drives
+        now (``lanes``: each roster vehicle's SUMO lane id). A route names edges,
+        not lanes: on an approach of several lanes a car is placed on the lane
+        it departed on, or changed to, and on the internal lane it took, so that
+        the others see it on the path it drives (taken for the rightmost lane's,
+        a car on the left lane of two crossed a path it was not on and was hit
+        there). Nothing to do on a junction with one lane per movement."""
+        roster = self._roster
+        if not self._by_lane or roster is None:
+            return roster
+        changed = False
+        for x, lane in zip(roster.vehicles, lanes, strict=True):
+            m = x.movement
+            if m is None or lane in m.lane_scale:
+                continue
+            alt = self._by_lane.get((lane, m.to_edge))
+            if alt is not None:  # else a lane without the turn: projected on its path
+                x.movement = alt
+                self.movement_of[x.id] = alt.id
+                changed = True
+        if changed:
+            self._roster = Roster(list(self.live.values()))
+        return self._roster
+
     def _attach(self, session: SumoSession, vid: str) -> None:
         session.subscribe(vid)
         if vid in self.specs:
@@ -306,3 +332,18 @@ class Fleet:
         """The junction movement a route drives through (None: it does not)."""
         pairs = set(zip(route, route[1:], strict=False))
         return next((x for x in self.junction.movements if (x.from_edge, x.to_edge) in pairs), None)
+
+
+def lane_movements(junction: Junction) -> dict[tuple[str, str], Movement]:
+    """(lane id, exit edge) -> movement, for the approach and internal lanes of
+    the movements that share their pair of edges with another (several lanes
+    make the same turn); empty when every pair of edges has one movement."""
+    pairs: dict[tuple[str, str], int] = {}
+    for m in junction.movements:
+        pairs[(m.from_edge, m.to_edge)] = pairs.get((m.from_edge, m.to_edge), 0) + 1
+    out: dict[tuple[str, str], Movement] = {}
+    for m in junction.movements:
+        if pairs[(m.from_edge, m.to_edge)] > 1:
+            for lane in (m.from_lane, *m.via_lanes):
+                out[(lane, m.to_edge)] = m
+    return out

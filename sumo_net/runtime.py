@@ -343,6 +343,7 @@ class _Loop(StepLoop):
         time spent inside controllers' ``decide``."""
         ids = roster.ids
         pos, heading, speed, lanes, lane_pos = ses.read_states(ids)
+        roster = self.fleet.follow_lanes(lanes) or roster
         self.heading, self.speed = heading, speed
         s = np.array(arc_lengths(roster.movements, lanes, lane_pos, pos))
         mv = roster.movements

@@ -312,6 +312,9 @@ def test_network_keys_are_checked(tmp_path):
         '[network]\nkind = "four_way"\nrows = 2\n': "network.rows",
         '[network]\nkind = "grid"\nrows = 1\ncolumns = 1\n': "network.columns",
         '[network]\nkind = "grid"\nlanes = 9\n': "network.lanes",
+        '[network]\nkind = "file"\npath = "sumo:tools/game/grid6/grid6.net.xml"\nlanes = 2\n': (
+            "network.lanes"
+        ),
     }
     for net, key in bad.items():
         text = f'name = "x"\n{net}[demand]\ntrips_per_hour = 60.0\n[run]\nduration = 10.0\n'

@@ -258,3 +258,40 @@ def test_a_car_stuck_past_sumos_time_to_teleport_is_counted_as_a_teleport(paper_
     assert 3.0 <= t <= 6.0  # it stood from the start, so after about 3 s of waiting
     calm = run(paper_junction, specs[1:], RunConfig(time_limit=20.0, options=opts))
     assert calm.teleports == []
+
+
+
+def test_a_car_on_the_left_lane_of_two_is_on_that_lanes_path(tmp_path_factory, tmp_path):
+    """A route names edges, not lanes: on an approach of two lanes a car that
+    departs on the left one decides on the left lane's movement, and the others
+    see it there once it is in the box (taken for the rightmost lane's, the
+    others saw it on a path 3.6 m beside the one it drove, and hit it)."""
+    from sumo_net.session import SessionOptions
+
+    j = load_junction(build_four_way(tmp_path_factory.mktemp("two"), lanes=2))
+    routes = tmp_path / "left.rou.xml"
+    routes.write_text(
+        '<routes><vType id="car" length="4.7" width="1.8"/>'
+        '<route id="sn" edges="S2C C2N"/>'
+        '<vehicle id="left" type="car" route="sn" depart="0" departLane="1" '
+        'arrivalLane="1" departSpeed="8"/></routes>'
+    )
+    seen = []
+
+    class Spy(ConstantSpeed):
+        def decide(self, obs):
+            known = dict(zip(obs.ids, obs.known_movement.tolist(), strict=True))
+            seen.append((obs.ego_id, obs.own_movement, known.get("left", -1)))
+            return super().decide(obs)
+
+    def factory(vid, type_id, desired_speed):
+        return Spy(8.0) if vid == "left" else None
+
+    cfg = RunConfig(time_limit=30.0, options=SessionOptions(extra_args=["-r", str(routes)]))
+    r = run(j, [VehicleSpec("a", ("E2C", "C2W"), Spy(3.0), 3.0)], cfg, controller_factory=factory)
+    assert "left" in r.arrival_time
+    left_lane = j.movement("S2C", "C2N", lane=1).index
+    own = [m for ego, m, _ in seen if ego == "left"]
+    assert own and set(own) == {left_lane}
+    shown = [k for ego, _, k in seen if ego == "a" and k >= 0]  # "left" in the box
+    assert shown and set(shown) == {left_lane}

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..build import build_four_way, build_grid, build_junction
+from ..build import Arm, build_four_way, build_grid, build_junction
 from ..demand import flow_movements
 from ..errors import NetworkError
 from ..junction import Junction, load_junction, read_net
@@ -39,13 +39,20 @@ def _build(sc: Scenario, junction_type: str | None) -> Junction:
     if net.kind == "four_way":
         return load_junction(
             build_four_way(
-                approach_length=net.approach_length, lane_width=net.lane_width, junction_type=jt
+                approach_length=net.approach_length,
+                lane_width=net.lane_width,
+                junction_type=jt,
+                lanes=net.lanes,
             ),
             vclass=vclass,
         )
     if net.kind == "junction":
         return load_junction(
-            build_junction(list(net.arms), lane_width=net.lane_width, junction_type=jt),
+            build_junction(
+                [Arm(h, length, net.lanes, net.lanes) for h, length in net.arms],
+                lane_width=net.lane_width,
+                junction_type=jt,
+            ),
             vclass=vclass,
         )
     unsig: bool | str = net.unsignalize

@@ -58,7 +58,8 @@ class NetworkSpec:
     sumocfg: str = ""  # resolved SUMO configuration of the user's
     #: the junctions a network run controls (empty: every unsignalized one)
     junctions: tuple[str, ...] = ()
-    # kind "grid" (netgenerate): junctions, their spacing (m) and lanes each way
+    # kind "grid" (netgenerate): junctions and their spacing (m); lanes each way on
+    # every built kind (four_way, junction, grid)
     rows: int = 3
     columns: int = 3
     spacing: float = 150.0

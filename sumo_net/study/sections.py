@@ -235,10 +235,14 @@ def _junctions(v: Validator, net: dict, kind: str) -> tuple[str, ...]:
 def _grid(v: Validator, net: dict, kind: str) -> dict:
     """The grid keys of [network] (only for kind = "grid")."""
     grid: dict = {}
-    for key, default, lo, hi in (("rows", 3, 1, 20), ("columns", 3, 1, 20), ("lanes", 1, 1, 4)):
+    for key, default, lo, hi in (("rows", 3, 1, 20), ("columns", 3, 1, 20)):
         if key in net and kind != "grid":
             raise v.fail(f"network.{key}", "needs kind = 'grid'")
         grid[key] = v.integer(net, key, f"network.{key}", default, lo=lo, hi=hi)
+    # lanes each way: on every built network (a file has its own)
+    if "lanes" in net and kind == "file":
+        raise v.fail("network.lanes", "needs kind = 'four_way', 'junction' or 'grid'")
+    grid["lanes"] = v.integer(net, "lanes", "network.lanes", 1, lo=1, hi=4)
     if "spacing" in net and kind != "grid":
         raise v.fail("network.spacing", "needs kind = 'grid'")
     grid["spacing"] = v.number(net, "spacing", "network.spacing", 150.0, 10, 10_000)
