@@ -145,8 +145,12 @@ class PassOrder:
     wait_after: float = 20.0
     #: s; the head of a lane's queue moving up within PLATOON_REACH m behind the
     #: last car of its lane in the box comes at most this long after that car in
-    #: the order: a queue discharges as a batch (inf: off)
-    platoon: float = 2.0
+    #: the order: a queue discharges as a batch (inf: off, the default). At 2 s
+    #: (braid-3) it served no more on the through layouts (through_1000_uniform:
+    #: 3,989 veh/h with it, 3,996 without) and tripled the delay of turning
+    #: traffic (turning_600: 18.2 s, 6.4 s without): a turning queue's batch
+    #: kept crossing streams waiting (EXPERIMENTS.md, braid-4)
+    platoon: float = math.inf
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.order_gap) and self.order_gap >= 0.0):

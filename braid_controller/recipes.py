@@ -167,7 +167,8 @@ PAPER_CONDITIONS: dict[str, Recipe] = {
 #: (:mod:`braid_controller.speed_limits`: in the command and in the rollouts);
 #: version 3 serves every approach: a head of queue that has waited goes first,
 #: a queue moving up behind its lane's car in the box goes as a batch
-#: (``PassOrder.wait_after``, ``platoon``).
+#: (``PassOrder.wait_after``, ``platoon``); version 4 is version 3 without the
+#: batches (``platoon`` off: no capacity gained, turning delay tripled).
 BRAID = Recipe(
     "the braid driver recommended for real traffic: braid inference deciding when "
     "its situation changes, an order of passage every car derives from what it "
@@ -188,5 +189,5 @@ BRAID = Recipe(
         SpeedLimits(),
         Dynamics(accel_limit=2.6, brake_limit=9.0),
     ),
-    version="braid-3",
+    version="braid-4",
 )

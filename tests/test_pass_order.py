@@ -302,8 +302,9 @@ def test_a_head_of_queue_that_has_waited_goes_before_a_regular_stream():
 
 
 def test_a_queue_moving_up_behind_its_lane_in_the_box_goes_as_a_batch():
-    """The head of lane W moving up 10 m behind the W car in the box comes at
-    most ``platoon`` s after it, before a car of S arriving at the same time."""
+    """With batches on (``platoon``, off by default since braid-4), the head of
+    lane W moving up 10 m behind the W car in the box comes at most ``platoon``
+    s after it, before a car of S arriving at the same time."""
     o = obs_for(
         0,
         [47.0, 60.0, 50.0],
@@ -313,11 +314,13 @@ def test_a_queue_moving_up_behind_its_lane_in_the_box_goes_as_a_batch():
         ["S", "W", "W"],
         [-1, 1, -1],
     )
-    keys = OrderKeys(o.scene, PassOrder())
+    batches = PassOrder(platoon=2.0)
+    keys = OrderKeys(o.scene, batches)
     assert keys.rank == [1, 0, 1]
-    assert keys.time[2] == pytest.approx((57.0 - 60.0) / 6.0 + PassOrder().platoon)
+    assert keys.time[2] == pytest.approx((57.0 - 60.0) / 6.0 + 2.0)
     assert keys.earlier(2, 0)  # the batch goes on
-    plain = OrderKeys(o.scene, _order(platoon=math.inf))
+    assert PassOrder().platoon == math.inf
+    plain = OrderKeys(o.scene, PassOrder())
     assert plain.earlier(0, 2)  # by the time to the entry alone: 2.0 s before 2.3 s
     o.scene.speed[2] = 0.0  # a standing head is no batch: it waits its turn
-    assert OrderKeys(o.scene, PassOrder()).earlier(0, 2)
+    assert OrderKeys(o.scene, batches).earlier(0, 2)

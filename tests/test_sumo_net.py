@@ -98,7 +98,12 @@ def test_two_lanes_each_way_have_a_movement_per_lane(tmp_path):
     j = load_junction(build_four_way(tmp_path, lanes=2, approach_length=60.0))
     assert len(j.movements) == 16  # per approach: right + straight, straight + left
     s = {(m.from_lane, m.turn) for m in j.movements if m.from_edge == "S2C"}
-    assert s == {("S2C_0", "right"), ("S2C_0", "straight"), ("S2C_1", "straight"), ("S2C_1", "left")}
+    assert s == {
+        ("S2C_0", "right"),
+        ("S2C_0", "straight"),
+        ("S2C_1", "straight"),
+        ("S2C_1", "left"),
+    }
     assert j.movement("S2C", "C2N", lane=1).to_lane == "C2N_1"
     assert all(m.entry_s == pytest.approx(60.0, abs=1e-3) for m in j.movements)
 

@@ -452,6 +452,41 @@ def cmd_evaluate(args) -> int:
     return 1 if ev.failed else 0
 
 
+def _scales(text: str) -> list[float]:
+    try:
+        scales = [float(x) for x in text.split(",") if x.strip()]
+    except ValueError as exc:
+        raise UsageError(f"--scales: {text!r} is not a comma-separated list of numbers") from exc
+    if not scales or any(not math.isfinite(x) or x <= 0 for x in scales):
+        raise UsageError(f"--scales: levels must be positive numbers, got {text!r}")
+    return sorted(set(scales))
+
+
+def cmd_capacity(args) -> int:
+    from .capacity import DEFAULT_SCALES, capacity_tasks, write_capacity
+
+    sc = _load(args.scenario)
+    default = [sc.condition, conditions.REFERENCE_SUMO]
+    conds = _conditions(args.conditions) if args.conditions else default
+    scales = _scales(args.scales) if args.scales else list(DEFAULT_SCALES)
+    seeds = args.seeds if args.seeds is not None else sc.repeats
+    if seeds < 1 or not (args.delay_bound > 0):
+        raise UsageError("--seeds must be >= 1 and --delay-bound > 0 (s)")
+    try:
+        tasks = capacity_tasks(sc, list(dict.fromkeys(conds)), scales, seeds)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from exc
+    out = Path(args.out or f"out/capacity-{sc.name}")
+    s = _run_sweep(tasks, out, args)
+    print(f"{sc.name}: {s.done} run, {s.skipped} already done, {s.failed} failed, {s.total} in all")
+    if s.failed == s.total:
+        return 1
+    text, files = write_capacity(out, args.delay_bound)
+    print(text)
+    print(f"wrote {', '.join(str(f) for f in files)}")
+    return 1 if s.failed else 0
+
+
 def _report_run(out: Path) -> int:
     """The summary of a ``run`` folder from its run.json and measures.json."""
     info = json.loads((out / "run.json").read_text())
@@ -610,6 +645,7 @@ def parser() -> argparse.ArgumentParser:
 
     _animate_parser(sub)
     _evaluate_parser(sub, sweep_opts)
+    _capacity_parser(sub, sweep_opts)
 
     cp = sub.add_parser("conditions", help="list every condition with its description")
     cp.set_defaults(func=cmd_conditions)
@@ -633,6 +669,32 @@ def _evaluate_parser(sub, sweep_opts) -> None:
     ev.set_defaults(func=cmd_evaluate)
 
 
+def _capacity_parser(sub, sweep_opts) -> None:
+    ca = sub.add_parser(
+        "capacity",
+        help="a junction's capacity: the scenario's flows scaled through demand levels, "
+        "served against offered per condition",
+    )
+    ca.add_argument("scenario", help="scenario file (.toml) with [[flows]]")
+    ca.add_argument(
+        "--conditions",
+        help="comma-separated conditions (default: the scenario's and SUMO-priority)",
+    )
+    ca.add_argument(
+        "--scales", help="demand levels, times the file's rates (default 0.5,0.75,1,1.25,1.5)"
+    )
+    ca.add_argument("--seeds", type=int, help="seeds per level (default: the file's repeats)")
+    ca.add_argument(
+        "--delay-bound",
+        type=float,
+        default=35.0,
+        help="s of mean control delay a served level may have (default 35: HCM's LOS E)",
+    )
+    ca.add_argument("--out", help="results folder (default out/capacity-<scenario>)")
+    sweep_opts(ca)
+    ca.set_defaults(func=cmd_capacity)
+
+
 def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
     logging.basicConfig(
@@ -640,7 +702,7 @@ def main(argv: list[str] | None = None) -> int:
         format="%(levelname)s %(name)s: %(message)s",
     )
     previous = signal.signal(signal.SIGTERM, _on_sigterm)
-    resumable = ("sweep", "paper", "evaluate")
+    resumable = ("sweep", "paper", "evaluate", "capacity")
     hint = " (rerun with --resume to finish)" if args.command in resumable else ""
     try:
         return args.func(args)

@@ -162,3 +162,7 @@ for _jt, _what in (
             paper=True,
         )
     )
+
+#: SUMO's model a driver is compared with when none is named (`capacity`): the
+#: priority junction, the type netconvert gives an unsignalized junction
+REFERENCE_SUMO = "SUMO-priority"

@@ -163,13 +163,18 @@ class Experiment:
         return self.setup.params
 
 
-def load_scenario(path: str | Path, run: Mapping[str, Any] | None = None) -> Scenario:
+def load_scenario(
+    path: str | Path,
+    run: Mapping[str, Any] | None = None,
+    sweep: Mapping[str, Any] | None = None,
+) -> Scenario:
     """Read and validate a scenario file: cheap and pure, it builds nothing (the
     files it names must exist). :func:`sumo_net.study.networks.check_network`
     then builds or loads the network and checks the vehicles against it.
     ``run``: values that replace keys of the file's ``[run]`` table (e.g. a
     shorter ``duration`` or more ``repeats``, as an evaluation suite asks),
-    validated as if the file had them."""
+    validated as if the file had them. ``sweep``: a ``[sweep]`` table that
+    replaces the file's (e.g. the demand levels of a capacity run)."""
     path = Path(path)
     if not path.is_file():
         raise ScenarioError(f"{path}: scenario file not found")
@@ -179,6 +184,8 @@ def load_scenario(path: str | Path, run: Mapping[str, Any] | None = None) -> Sce
         raise ScenarioError(f"{path}: not valid TOML: {exc}") from exc
     if run:
         data["run"] = {**data.get("run", {}), **run}
+    if sweep is not None:
+        data["sweep"] = dict(sweep)
     v = Validator(path)
     v.table(data, "", TOP)  # sections are checked in the order of the file format
     name = v.string(data, "name", "name", path.stem)
@@ -190,16 +197,22 @@ def load_scenario(path: str | Path, run: Mapping[str, Any] | None = None) -> Sce
     return Scenario(name, path, description, base, sweep, data, repeats)
 
 
-def scenario_ref(path: str | Path, run: Mapping[str, Any] | None = None) -> str:
-    """A scenario file with ``[run]`` overrides as one string (what a sweep task
-    names; :func:`load_scenario_ref` reads it): ``path#key=value;...``."""
-    if not run:
-        return str(path)
-    return f"{path}#" + ";".join(f"{k}={v!r}" for k, v in sorted(run.items()))
+def scenario_ref(
+    path: str | Path,
+    run: Mapping[str, Any] | None = None,
+    sweep: Mapping[str, Any] | None = None,
+) -> str:
+    """A scenario file with ``[run]`` overrides and a replacing ``[sweep]`` as
+    one string (what a sweep task names; :func:`load_scenario_ref` reads it):
+    ``path#key=value;...;sweep."field"=[values]``."""
+    parts = [f"{k}={v!r}" for k, v in sorted((run or {}).items())]
+    parts += [f'sweep."{k}"={list(v)!r}' for k, v in (sweep or {}).items()]
+    return f"{path}#" + ";".join(parts) if parts else str(path)
 
 
 def load_scenario_ref(ref: str) -> Scenario:
     """The scenario a :func:`scenario_ref` names."""
     path, _, spec = ref.partition("#")
-    run = tomllib.loads("\n".join(spec.split(";"))) if spec else None
-    return load_scenario(path, run=run)
+    run = tomllib.loads("\n".join(spec.split(";"))) if spec else {}
+    sweep = run.pop("sweep", None)
+    return load_scenario(path, run=run or None, sweep=sweep)

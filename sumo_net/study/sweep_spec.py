@@ -16,6 +16,7 @@ from .validation import Validator
 #: Sweepable fields: a pattern per kind, checked against the base setup.
 _SWEEP_HELP = (
     "sweep fields are 'vehicles.<id>.speed|start|to', 'flows.<id>.rate|begin|end', "
+    "'flows.*.rate|begin|end', 'flows.*.scale' (every flow's rate times the value), "
     "'flows.<id>.turns.<name>', 'controller.share' or 'controller.params.<name>'"
 )
 
@@ -41,16 +42,17 @@ def sweep_of(v: Validator, data: dict, base: Setup) -> tuple:
         elif parts[0] == "flows":
             ok = len(parts) >= 3 and (parts[1] in flows or (parts[1] == "*" and flows))
             if ok and parts[1] == "*":  # every flow at once (e.g. one demand level)
-                ok = len(parts) == 3 and parts[2] in ("rate", "begin", "end")
+                ok = len(parts) == 3 and parts[2] in ("rate", "begin", "end", "scale")
             if ok and parts[2] == "turns":
                 ok = len(parts) == 4 and parts[3] in dict(flows[parts[1]].turns)
-            elif ok:
+            elif ok and parts[1] != "*":
                 ok = len(parts) == 3 and parts[2] in ("rate", "begin", "end")
             if not ok:
                 raise v.fail(
                     full,
                     "a flow field must be 'flows.<id>.rate|begin|end' ('flows.*.rate' for "
-                    "every flow) or 'flows.<id>.turns.<name>' (a turn the flow names) with "
+                    "every flow, 'flows.*.scale' to multiply every flow's rate) or "
+                    "'flows.<id>.turns.<name>' (a turn the flow names) with "
                     f"id in {list(flows)}",
                 )
         elif parts[0] == "controller":
@@ -89,6 +91,15 @@ def _sweep_values(v: Validator, full: str, spec: Any) -> tuple:
 def substitute(data: dict, key: str, value: Any) -> None:
     """Put a sweep value into the raw file data at field ``key``."""
     parts = key.split(".")
+    if parts == ["flows", "*", "scale"]:  # a demand level: every rate times the value
+        if isinstance(value, bool) or not isinstance(value, int | float) or value < 0:
+            why = f"must be a number >= 0, got {value!r}"
+            raise ScenarioError(f"flows.*.scale {why}", "flows.*.scale", why)
+        for table in data["flows"]:
+            rate = table.get("rate")
+            if isinstance(rate, int | float) and not isinstance(rate, bool):
+                table["rate"] = float(rate) * float(value)
+        return
     if parts[:2] == ["flows", "*"]:
         for table in data["flows"]:
             table[parts[2]] = value
@@ -115,8 +126,8 @@ def check_sweep_values(v: Validator, data: dict, sweep: tuple) -> None:
         full = f"sweep.{key!r}" if "." in key else f"sweep.{key}"
         for i, val in enumerate(values):
             trial = copy.deepcopy(data)
-            substitute(trial, key, val)
             try:
+                substitute(trial, key, val)
                 setup_of(v, trial)
             except ScenarioError as exc:
                 raise v.fail(f"{full}[{i}]", f"value {val!r}: {exc.key}: {exc.reason}") from exc
