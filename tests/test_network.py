@@ -573,3 +573,14 @@ def test_one_junction_named_with_a_flow_beyond_it_says_how_to_route(tmp_path):
     routed = text.replace('junction = "A0"', 'junctions = ["A0"]')
     n = check_network(load_scenario(_write(tmp_path, routed, "routed.toml")))
     assert n.junction_ids == ("A0",)
+
+
+def test_a_network_flow_that_reaches_no_junction_is_refused(tmp_path, capsys):
+    """from = to: a one-edge trip never reaches a junction, yet it counted in
+    throughput and travel time (issue 35)."""
+    text = _through_both("").replace('to = "B0right0"', 'to = "left0A0"')
+    out = tmp_path / "o"
+    assert cli.main(["run", str(_write(tmp_path, text)), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "flows[0]" in err and "reaches no junction" in err
+    assert not out.exists()

@@ -1,5 +1,6 @@
-"""Resuming a sweep reruns what changed and what failed, and reads only rows
-(issue 35: each of these kept a stale or broken result before)."""
+"""Outputs and sweeps you can trust (issue 35): resuming a sweep reruns what
+changed and what failed and reads only rows; bad options, names and output
+folders are refused before any work. Each test reproduced a defect first."""
 
 from __future__ import annotations
 
@@ -131,3 +132,42 @@ def test_report_on_a_sweep_whose_every_run_failed_says_so(tmp_path, capsys, monk
     assert _sweep(sc, out) == 1
     assert cli.main(["report", str(out)]) == 1  # failures, and no traceback
     assert "| smoke | C1 | 0 | 2 |" in capsys.readouterr().out
+
+
+def test_an_output_folder_that_is_a_file_is_refused_before_the_run(tmp_path, capsys):
+    f = tmp_path / "taken"
+    f.write_text("not a folder")
+    assert cli.main(["run", str(SMOKE), "--out", str(f)]) == 2
+    assert "is a file; give a folder" in capsys.readouterr().err
+    assert cli.main(["sweep", str(SMOKE), "--out", str(f), "--jobs", "1", "--quiet"]) == 2
+    assert "is a file; give a folder" in capsys.readouterr().err
+    under = f / "below"  # a folder below a file cannot be made either
+    assert cli.main(["run", str(SMOKE), "--out", str(under)]) == 2
+    assert "not a writable folder" in capsys.readouterr().err
+    assert f.read_text() == "not a folder"
+
+
+def test_a_scenario_name_cannot_put_results_outside_the_folder(tmp_path):
+    from sumo_net.study.scenario import load_scenario
+    from sumo_net.study.scenario_types import ScenarioError
+
+    for name in ("../up", "/etc/x", "a/b", ".hidden"):
+        p = _copy(tmp_path, SMOKE.read_text().replace('name = "smoke"', f"name = {name!r}"))
+        try:
+            load_scenario(p)
+        except ScenarioError as exc:
+            assert exc.key == "name" and "no '/'" in str(exc), name
+        else:
+            raise AssertionError(f"name {name!r} was accepted")
+    spaced = _copy(tmp_path, SMOKE.read_text().replace('name = "smoke"', 'name = "my smoke"'))
+    assert load_scenario(spaced).name == "my smoke"
+
+
+def test_a_byte_order_mark_and_a_folder_given_as_scenario(tmp_path, capsys):
+    from sumo_net.study.scenario import load_scenario
+
+    p = tmp_path / "bom.toml"
+    p.write_bytes(b"\xef\xbb\xbf" + SMOKE.read_bytes())  # as some editors save UTF-8
+    assert load_scenario(p).name == "smoke"
+    assert cli.main(["run", str(tmp_path), "--out", str(tmp_path / "o")]) == 2
+    assert "is a folder; give a scenario file" in capsys.readouterr().err

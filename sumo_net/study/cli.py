@@ -37,14 +37,21 @@ class UsageError(Exception):
     pass
 
 
-def _conditions(text: str) -> list[str]:
-    conds = [c.strip() for c in text.split(",") if c.strip()]
+def _conditions(text: str, option: str = "--conditions") -> list[str]:
+    """The conditions a comma-separated ``option`` names, each once, in order;
+    an empty item, an unknown name or a repeated one is refused (a repeat would
+    run everything twice)."""
+    conds = [c.strip() for c in text.split(",")]
     bad = [c for c in conds if c not in conditions.REGISTRY]
-    if bad or not conds:
+    if bad:
+        what = f"{bad[0]!r} is not a condition" if bad[0] else f"{text!r} has an empty item"
         raise UsageError(
-            f"--conditions: {bad[0] if bad else text!r} is not a condition; "
+            f"{option}: {what}; "
             f"allowed: {', '.join(conditions.names())} (braid-junctions conditions lists them)"
         )
+    twice = sorted({c for c in conds if conds.count(c) > 1})
+    if twice:
+        raise UsageError(f"{option}: {', '.join(twice)} named twice in {text!r}")
     return conds
 
 
@@ -135,13 +142,13 @@ def cmd_run(args) -> int:
     sc = _load(args.scenario)
     _check_parquet(sc)
     cond = args.condition or sc.condition
-    _conditions(cond)
+    _conditions(cond, "--condition")
     if not 0 <= args.index < sc.size:
         raise UsageError(
             f"--index {args.index} is out of range; {sc.name} has experiments 0..{sc.size - 1}"
         )
     exp = sc.experiment(args.index)
-    out = Path(args.out or f"out/run-{sc.name}-{cond}-{args.index}")
+    out = _writable_out(Path(args.out or f"out/run-{sc.name}-{cond}-{args.index}"))
     horizon = exp.setup.warmup + (exp.setup.duration or 0.0) if exp.setup.has_demand else 0.0
     show = _progress_printer(horizon) if horizon > 0 else None
     outcome = run_experiment(exp, cond, out_dir=out, keep_result=True, gui=args.gui, progress=show)
@@ -367,6 +374,8 @@ def _tasks(sc, conds, indices):
 
 
 def _indices(sc, quick: bool, limit: int | None) -> list[int]:
+    if limit is not None and limit < 1:
+        raise UsageError(f"--limit must be >= 1 (experiments), got {limit}")
     idx = list(range(sc.size))
     if quick:
         idx = sorted({int(round(x)) for x in np.linspace(0, sc.size - 1, min(6, sc.size))})
@@ -375,9 +384,24 @@ def _indices(sc, quick: bool, limit: int | None) -> list[int]:
     return idx
 
 
+def _writable_out(out: Path) -> Path:
+    """``out`` if a folder can be written there; refused before any work (it
+    was found only after the whole simulation, with a raw OSError)."""
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"--out {out} is a file; give a folder")
+    probe = next((p for p in (out, *out.parents) if p.exists()), Path.cwd())
+    if not probe.is_dir() or not os.access(probe, os.W_OK | os.X_OK):
+        raise UsageError(f"--out {out}: {probe} is not a writable folder")
+    return out
+
+
 def _run_sweep(tasks, out: Path, args):
     """run_tasks with the shared sweep options of the command line."""
     from .sweep import run_tasks
+
+    if args.jobs < 1:
+        raise UsageError(f"--jobs must be >= 1 (worker processes), got {args.jobs}")
+    _writable_out(out)
 
     return run_tasks(
         tasks,
@@ -397,11 +421,17 @@ def cmd_sweep(args) -> int:
     out = Path(args.out or f"out/{sc.name}")
     tasks = _tasks(sc, conds, _indices(sc, False, args.limit))
     s = _run_sweep(tasks, out, args)
-    print(
-        f"{sc.name}: {s.done} run, {s.skipped} already done, {s.failed} failed, "
-        f"{s.total} in all -> {out / 'results.csv'}"
-    )
+    print(f"{sc.name}: {_summary_line(s)} -> {out / 'results.csv'}")
     return 1 if s.failed else 0
+
+
+def _summary_line(s) -> str:
+    """A sweep's counts in words."""
+    again = f" ({s.rerun} replacing stored rows: other inputs, failed or unreadable)"
+    return (
+        f"{s.done} run{again if s.rerun else ''}, {s.skipped} already done, "
+        f"{s.failed} failed, {s.total} in all"
+    )
 
 
 def cmd_report(args) -> int:
@@ -423,7 +453,10 @@ def cmd_report(args) -> int:
 def cmd_evaluate(args) -> int:
     from .evaluate import SUITES, load_suite, run_evaluation, suite_path
 
-    (driver,) = _conditions(args.condition)
+    named = _conditions(args.condition, "CONDITION")
+    if len(named) != 1:
+        raise UsageError(f"CONDITION: name one driver to judge, got {args.condition!r}")
+    (driver,) = named
     path = suite_path(args.suite, CHECKOUT)
     if args.suite in SUITES and not path.is_file():
         raise UsageError(
@@ -436,7 +469,7 @@ def cmd_evaluate(args) -> int:
     seeds = args.seeds or (3 if suite.name == "full" else 1)
     if seeds < 1 or (vehicles is not None and vehicles < 1):
         raise UsageError("--seeds and --vehicles must be >= 1")
-    out = Path(args.out or f"out/evaluate-{suite.name}-{driver}")
+    out = _writable_out(Path(args.out or f"out/evaluate-{suite.name}-{driver}"))
     opts = {
         "jobs": args.jobs,
         "resume": args.resume,
@@ -478,7 +511,7 @@ def cmd_capacity(args) -> int:
         raise UsageError(str(exc)) from exc
     out = Path(args.out or f"out/capacity-{sc.name}")
     s = _run_sweep(tasks, out, args)
-    print(f"{sc.name}: {s.done} run, {s.skipped} already done, {s.failed} failed, {s.total} in all")
+    print(f"{sc.name}: {_summary_line(s)}")
     if s.failed == s.total:
         return 1
     text, files = write_capacity(out, args.delay_bound)
@@ -536,7 +569,7 @@ def cmd_paper(args) -> int:
     rep = write_report(out)
     print(rep["markdown"])
     print(claims_markdown(rep["claims"]))
-    print(f"{s.done} run, {s.skipped} already done, {s.failed} failed, {s.total} in all -> {out}")
+    print(f"{_summary_line(s)} -> {out}")
     return 1 if s.failed else 0
 
 

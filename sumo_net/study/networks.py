@@ -133,9 +133,18 @@ def check_demand_network(sc: Scenario) -> Network:
         raise v.fail("flows", "a network scenario needs demand: [[flows]], [demand] or routes")
     for k, f in enumerate(sc.flows):
         try:
-            flow_routes(n, f.origin, f.to, f.turns, f.via)
+            routes = flow_routes(n, f.origin, f.to, f.turns, f.via)
         except NetworkError as exc:
             raise v.fail(f"flows[{k}]", str(exc)) from exc
+        for route, _ in routes:
+            # from = to: a one-edge trip reaches no junction yet counted as traffic
+            # (a flow through signalized junctions only is SUMO's background traffic)
+            if len(route) < 2:
+                raise v.fail(
+                    f"flows[{k}]",
+                    f"its route is the one edge {route[0]}: it reaches no junction "
+                    "(give a 'to' beyond one)",
+                )
     return n
 
 

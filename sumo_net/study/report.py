@@ -25,6 +25,9 @@ def summarize(df: pd.DataFrame) -> pd.DataFrame:
     for (sc, cond), g in df.groupby(["scenario", "condition"], sort=False):
         ok = g[g["error"].fillna("") == ""]
         n = len(ok)
+        if not n:  # every run failed: a failed row has no measures (nor their columns)
+            need = ["collided", "timeout", "max_time_to_destination"]
+            ok = ok.reindex(columns=list(dict.fromkeys([*ok.columns, *need])))
         p = float(ok["collided"].astype(bool).mean()) if n else math.nan
         ttd = ok.loc[~ok["timeout"].astype(bool), "max_time_to_destination"].astype(float)
         ttd = ttd[np.isfinite(ttd)]

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import copy
 import itertools
+import re
 import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -163,6 +164,10 @@ class Experiment:
         return self.setup.params
 
 
+#: what a scenario name may be (it names a folder of the results)
+_NAME = re.compile(r"[^./\\\0][^/\\\0]{0,99}")
+
+
 def load_scenario(
     path: str | Path,
     run: Mapping[str, Any] | None = None,
@@ -176,10 +181,13 @@ def load_scenario(
     validated as if the file had them. ``sweep``: a ``[sweep]`` table that
     replaces the file's (e.g. the demand levels of a capacity run)."""
     path = Path(path)
+    if path.is_dir():
+        raise ScenarioError(f"{path}: is a folder; give a scenario file (.toml)")
     if not path.is_file():
         raise ScenarioError(f"{path}: scenario file not found")
     try:
-        data = tomllib.loads(path.read_text())
+        # utf-8-sig: an editor's byte-order mark is not a TOML error
+        data = tomllib.loads(path.read_text(encoding="utf-8-sig"))
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise ScenarioError(f"{path}: not valid TOML: {exc}") from exc
     if run:
@@ -189,6 +197,14 @@ def load_scenario(
     v = Validator(path)
     v.table(data, "", TOP)  # sections are checked in the order of the file format
     name = v.string(data, "name", "name", path.stem)
+    if not _NAME.fullmatch(name):
+        # the name is a folder of the results: '/', '..' or an absolute path put rows
+        # outside --out
+        raise v.fail(
+            "name",
+            f"{name!r}: at most 100 characters, no '/' or '\\', not starting with '.' "
+            "(it names the folder of its results)",
+        )
     description = v.string(data, "description", "description", "")
     base = setup_of(v, data)
     sweep = sweep_of(v, data, base)

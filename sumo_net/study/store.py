@@ -10,6 +10,7 @@ leaves only complete files.
 from __future__ import annotations
 
 import json
+import logging
 import os
 import tempfile
 from pathlib import Path
@@ -17,6 +18,10 @@ from pathlib import Path
 import pandas as pd
 
 from .experiment import Outcome
+
+log = logging.getLogger(__name__)
+#: what every stored row holds (a file without them is not a row)
+ROW_KEYS = ("scenario", "condition", "index")
 
 
 def row_path(out: Path, scenario: str, condition: str, index: int) -> Path:
@@ -30,10 +35,46 @@ def write_atomic(path: Path, text: str) -> None:
     try:
         with os.fdopen(fd, "w") as fh:
             fh.write(text)
+        # mkstemp makes 0600; the outputs beside it are the umask's (0644)
+        os.chmod(tmp, 0o666 & ~_umask())
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def read_row(path: Path) -> dict | None:
+    """A stored row, or None (with a warning naming the file) when the file is
+    not one: unreadable, not JSON, or without scenario, condition and index."""
+    try:
+        row = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        log.warning("%s is not a stored row (%s); it is ignored", path, exc)
+        return None
+    if not isinstance(row, dict) or any(k not in row for k in ROW_KEYS):
+        log.warning("%s is not a stored row (no %s); it is ignored", path, ", ".join(ROW_KEYS))
+        return None
+    return row
+
+
+def row_state(path: Path, fingerprint: str) -> str:
+    """What a sweep finds at a row's place: "missing", "done" (a valid row of
+    the same inputs that did not fail), "failed", "stale" (other inputs, or
+    stored before rows carried a fingerprint) or "invalid" (not a row)."""
+    if not path.is_file():
+        return "missing"
+    row = read_row(path)
+    if row is None:
+        return "invalid"
+    if row.get("fingerprint") != fingerprint:
+        return "stale"
+    return "failed" if row.get("error") else "done"
 
 
 def store_outcome(out: Path, outcome: Outcome) -> None:
@@ -56,7 +97,7 @@ def store_outcome(out: Path, outcome: Outcome) -> None:
 def load_rows(out: Path) -> pd.DataFrame:
     """All stored rows of ``out`` as one table (sorted)."""
     files = sorted((Path(out) / "rows").glob("*/*/*.json"))
-    rows = [json.loads(f.read_text()) for f in files]
+    rows = [r for r in (read_row(f) for f in files) if r is not None]
     if not rows:
         return pd.DataFrame()
     df = pd.DataFrame(rows)

@@ -17,8 +17,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from .experiment import Outcome, run_experiment
+from .fingerprint import fingerprints as fingerprints_of
 from .scenario import Scenario, load_scenario_ref
-from .store import consolidate, row_path, store_outcome
+from .store import consolidate, row_path, row_state, store_outcome
 
 log = logging.getLogger(__name__)
 
@@ -27,15 +28,21 @@ Task = tuple[str, str, int]  # (scenario file, condition, experiment index)
 
 @dataclass
 class SweepSummary:
+    """Tasks run, found done and skipped, failed, in all; ``rerun``: of those
+    run, how many replaced a stored row (of other inputs, failed, or not a
+    row)."""
+
     done: int
     skipped: int
     failed: int
     total: int
+    rerun: int = 0
 
 
-# Process-local cache keyed by scenario file path: a worker validates each file
-# once; a Scenario is frozen, and a sweep's files do not change while it runs.
-_SCENARIOS: dict[str, Scenario] = {}
+# Process-local cache keyed by scenario reference and the file's modification
+# time and size: a worker validates each file once per sweep, and a file edited
+# between two sweeps of one process (jobs = 1 runs in the caller) is read again.
+_SCENARIOS: dict[tuple[str, int, int], Scenario] = {}
 
 
 class _WorkerTerminated(BaseException):
@@ -57,9 +64,11 @@ def _worker_init() -> None:
 def _work(task: Task) -> Outcome:
     """Run one task in a worker process."""
     path, condition, index = task
-    sc = _SCENARIOS.get(path)
+    st = os.stat(path.partition("#")[0])
+    key = (path, st.st_mtime_ns, st.st_size)
+    sc = _SCENARIOS.get(key)
     if sc is None:
-        sc = _SCENARIOS[path] = load_scenario_ref(path)
+        sc = _SCENARIOS[key] = load_scenario_ref(path)
     try:
         return run_experiment(sc.experiment(index), condition)
     except _WorkerTerminated:
@@ -88,10 +97,13 @@ def run_tasks(
     progress: bool = True,
 ) -> SweepSummary:
     """Run ``tasks`` ((scenario name, scenario file, condition, index)) into
-    ``out``. Existing rows are kept and skipped with ``resume``; without it, a
-    store that already has rows for these tasks is refused (nothing is lost)."""
+    ``out``. With ``resume`` a stored row of the same inputs (its fingerprint,
+    :mod:`~sumo_net.study.fingerprint`) that did not fail is kept and skipped,
+    any other stored row is run again and replaced; without it, a store that
+    already has rows for these tasks is refused (nothing is lost)."""
     out = Path(out)
-    todo, existing = _pending(tasks, out, resume)
+    fingerprints = fingerprints_of(tasks)
+    todo, existing, rerun = _pending(tasks, out, resume, fingerprints)
     log.info(
         "%d tasks: %d already stored, %d to run (%s, jobs=%d)",
         len(tasks),
@@ -104,6 +116,8 @@ def run_tasks(
     bar = _progress(len(todo), out.name) if progress and todo else None
     try:
         for outcome in _execute(todo, jobs, executor, scheduler):
+            row = outcome.row
+            row["fingerprint"] = fingerprints[(row["scenario"], row["condition"], row["index"])]
             store_outcome(out, outcome)
             failed += outcome.failed
             _log_outcome(outcome.row)
@@ -114,27 +128,39 @@ def run_tasks(
         if bar is not None:
             bar.close()
         consolidate(out)
-    return SweepSummary(len(todo), existing, failed, len(tasks))
+    return SweepSummary(len(todo), existing, failed, len(tasks), rerun)
 
 
 def _pending(
-    tasks: Sequence[tuple[str, str, str, int]], out: Path, resume: bool
-) -> tuple[list[Task], int]:
-    """The tasks not yet stored in ``out`` and how many are; a store that already
+    tasks: Sequence[tuple[str, str, str, int]],
+    out: Path,
+    resume: bool,
+    fingerprints: dict[tuple[str, str, int], str],
+) -> tuple[list[Task], int, int]:
+    """The tasks to run, how many are stored and done, and how many stored rows
+    the run replaces (other inputs, failed, not a row); a store that already
     has rows for these tasks is refused unless ``resume`` (nothing is lost)."""
     todo: list[Task] = []
-    existing = 0
+    done = 0
+    found: dict[str, int] = {}
     for name, path, cond, idx in tasks:
-        if row_path(out, name, cond, idx).is_file():
-            existing += 1
+        state = row_state(row_path(out, name, cond, idx), fingerprints[(name, cond, idx)])
+        if state == "done":
+            done += 1
             continue
+        if state != "missing":
+            found[state] = found.get(state, 0) + 1
         todo.append((str(path), cond, idx))
-    if existing and not resume:
+    stored = done + sum(found.values())
+    if stored and not resume:
         raise FileExistsError(
-            f"{out} already holds {existing} of these results; rerun with --resume to "
+            f"{out} already holds {stored} of these results; rerun with --resume to "
             "finish the sweep, or choose another --out"
         )
-    return todo, existing
+    if found:
+        what = ", ".join(f"{n} {k}" for k, n in sorted(found.items()))
+        log.warning("%s: rerunning %d stored rows (%s)", out, sum(found.values()), what)
+    return todo, done, sum(found.values())
 
 
 def _log_outcome(row: dict) -> None:
