@@ -171,3 +171,32 @@ def test_a_byte_order_mark_and_a_folder_given_as_scenario(tmp_path, capsys):
     assert load_scenario(p).name == "smoke"
     assert cli.main(["run", str(tmp_path), "--out", str(tmp_path / "o")]) == 2
     assert "is a folder; give a scenario file" in capsys.readouterr().err
+
+
+def test_a_run_into_a_used_folder_keeps_no_earlier_runs_outputs(tmp_path, capsys):
+    """A network run's map and per-junction table stayed beside a later
+    junction run's outputs in the same folder, without a word."""
+    import os
+
+    out = tmp_path / "out"
+    out.mkdir()
+    for name in ("map.png", "junctions.csv", "notes.txt"):
+        (out / name).write_text("an earlier run's")
+        os.utime(out / name, (1e9, 1e9))
+    assert cli.main(["run", str(SMOKE), "--condition", "C1", "--out", str(out)]) == 0
+    assert "removed                : junctions.csv, map.png" in capsys.readouterr().out
+    assert not (out / "map.png").exists() and not (out / "junctions.csv").exists()
+    assert (out / "notes.txt").read_text() == "an earlier run's"  # not a run output
+    assert (out / "measures.json").is_file() and (out / "run.json").is_file()
+
+
+def test_a_run_in_which_no_vehicle_is_due_ends_cleanly(tmp_path, capsys):
+    """Every rate 0: it failed with an internal FileNotFoundError (the empty
+    trajectory spool) and left a temporary file behind."""
+    text = SMOKE.read_text().split("[[vehicles]]")[0]
+    text += '[[flows]]\nid = "S"\nfrom = "S2C"\nto = "C2N"\nrate = 0.0\n[run]\nduration = 10.0\n'
+    sc = _copy(tmp_path, text)
+    out = tmp_path / "out"
+    assert cli.main(["run", str(sc), "--condition", "SUMO-priority", "--out", str(out)]) == 0
+    assert "vehicles               : 0 braid, 0 SUMO" in capsys.readouterr().out
+    assert json.loads((out / "measures.json").read_text())["vehicles_due"] == 0

@@ -13,6 +13,7 @@ import math
 import os
 import signal
 import sys
+import time
 from importlib import resources
 from pathlib import Path
 
@@ -151,6 +152,7 @@ def cmd_run(args) -> int:
     out = _writable_out(Path(args.out or f"out/run-{sc.name}-{cond}-{args.index}"))
     horizon = exp.setup.warmup + (exp.setup.duration or 0.0) if exp.setup.has_demand else 0.0
     show = _progress_printer(horizon) if horizon > 0 else None
+    started = time.time()
     outcome = run_experiment(exp, cond, out_dir=out, keep_result=True, gui=args.gui, progress=show)
     if show is not None and sys.stderr.isatty():
         print(file=sys.stderr)
@@ -188,7 +190,30 @@ def cmd_run(args) -> int:
         _print_measures(outcome.measures, row)
     _print_monitors(outcome.measures)
     print(f"  wrote                  : {', '.join(str(p) for p in wrote)}")
+    stale = _drop_stale(out, started)
+    if stale:
+        print(f"  removed                : {', '.join(stale)} (an earlier run's, not this one's)")
     return 0
+
+
+#: what a ``run`` writes into its folder (an earlier run's copies are removed)
+RUN_OUTPUTS = (
+    "trajectories.*", "tripinfo.*", "collisions.*", "decisions.*", "ssm.*", "queues.*",
+    "measures.json", "run.json", "junctions.*", "crossings.*", "map.png", "spacetime.png",
+)  # fmt: skip
+
+
+def _drop_stale(out: Path, since: float) -> list[str]:
+    """Remove the run outputs in ``out`` older than ``since`` (s since the
+    epoch): files an earlier run into the same folder wrote and this one did
+    not (they were kept beside the new ones without a word). Other files stay."""
+    gone = []
+    for pattern in RUN_OUTPUTS:
+        for f in sorted(out.glob(pattern)):
+            if f.is_file() and f.stat().st_mtime < since - 1.0:
+                f.unlink()
+                gone.append(f.name)
+    return gone
 
 
 def _print_one_shot(exp, res, row) -> None:

@@ -542,6 +542,8 @@ def _drop_trajectory_file(out: Outcome) -> None:
 def _keep_trajectory_file(res: RunResult) -> None:
     """Move the streamed trajectory table out of the work folder (the caller
     removes it)."""
+    if res.trajectory_file is not None and not res.trajectory_file.is_file():
+        res.trajectory_file = None  # no vehicle ever drove: the spool wrote no file
     if res.trajectory_file is not None:
         suffix = res.trajectory_file.suffix
         fd, kept = tempfile.mkstemp(prefix="bj-trajectories-", suffix=suffix)
