@@ -34,7 +34,7 @@ duration = 40.0
 """
 
 
-def _rows(cond, scale, offered, served, delay, worst=1.0, starved=0):
+def _rows(cond, scale, offered, served, delay, worst=1.0, starved=0, saturated=False):
     return {
         "condition": cond,
         "scale": scale,
@@ -43,6 +43,7 @@ def _rows(cond, scale, offered, served, delay, worst=1.0, starved=0):
         "delay_s": delay,
         "worst_served_share": worst,
         "worst_share_of_all": 0.25,
+        "saturated": saturated,
         "stand_max_s": 10.0,
         "starved": starved,
         "collisions": 0,
@@ -59,12 +60,14 @@ def test_a_level_is_served_only_with_bounded_delay_and_every_approach_served():
             _rows("b", 0.5, 1000, 1000, 5.0),
             _rows("b", 1.0, 2000, 2000, 10.0, worst=0.5),  # one approach half served
             _rows("c", 0.5, 1000, 1000, 5.0, starved=1),
+            _rows("d", 0.5, 1000, 1000, 5.0),
+            _rows("d", 1.0, 2000, 1990, 20.0, saturated=True),  # its backlog grew
         ]
     )
     t = level_table(rows, delay_bound=35.0)
-    assert t.served.tolist() == [True, True, False, True, True, False, False]
+    assert t.served.tolist() == [True, True, False, True, True, False, False, True, False]
     caps = capacities(t).set_index("condition")
-    assert caps.capacity_veh_h.to_dict() == {"a": 2000.0, "b": 1000.0, "c": 0.0}
+    assert caps.capacity_veh_h.to_dict() == {"a": 2000.0, "b": 1000.0, "c": 0.0, "d": 1000.0}
     assert caps.loc["a", "most_served_veh_h"] == 3900.0
     assert not caps.above_every_level.any()
 

@@ -8,7 +8,9 @@ Units: veh/h, s. A level is *served* when the throughput reaches
 :data:`SERVED_SHARE` of the demand, the mean control delay stays at most the
 delay bound (HCM's level of service E at an unsignalized junction begins at
 35 s), every approach gets at least :data:`SERVED_SHARE` of its own demand and
-no car stood longer than the starvation threshold; the seeds' means decide.
+no car stood longer than the starvation threshold and the backlog did not grow
+over the window in most seeds (the measures' ``saturated``: HCM's v/c < 1
+sense); the seeds' means decide.
 """
 
 from __future__ import annotations
@@ -79,6 +81,7 @@ def level_rows(results: pd.DataFrame) -> pd.DataFrame:
             "delay_s": df["control_delay_mean_s"],
             "worst_served_share": own.min(axis=1) if len(own.columns) else np.nan,
             "worst_share_of_all": share.min(axis=1) if arms else np.nan,
+            "saturated": df["saturated"].astype(bool) if "saturated" in df else False,
             "stand_max_s": df["stand_max_s"],
             "starved": df["starved_vehicles"],
             "collisions": df["collisions_per_1000.junction"]
@@ -102,6 +105,7 @@ def level_table(rows: pd.DataFrame, delay_bound: float = DELAY_BOUND) -> pd.Data
         delay_s=("delay_s", "mean"),
         worst_served_share=("worst_served_share", "mean"),
         worst_share_of_all=("worst_share_of_all", "mean"),
+        saturated=("saturated", "mean"),
         stand_max_s=("stand_max_s", "max"),
         starved=("starved", "sum"),
         collisions=("collisions", "sum"),
@@ -111,6 +115,7 @@ def level_table(rows: pd.DataFrame, delay_bound: float = DELAY_BOUND) -> pd.Data
         & (t.delay_s <= delay_bound)
         & (t.worst_served_share >= SERVED_SHARE)
         & (t.starved == 0)
+        & (t.saturated < 0.5)
     )
     return t
 
