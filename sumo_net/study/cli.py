@@ -190,9 +190,7 @@ def cmd_run(args) -> int:
         _print_measures(outcome.measures, row)
     _print_monitors(outcome.measures)
     print(f"  wrote                  : {', '.join(str(p) for p in wrote)}")
-    stale = _drop_stale(out, started)
-    if stale:
-        print(f"  removed                : {', '.join(stale)} (an earlier run's, not this one's)")
+    _drop_stale(out, started)
     return 0
 
 
@@ -206,13 +204,16 @@ RUN_OUTPUTS = (
 def _drop_stale(out: Path, since: float) -> list[str]:
     """Remove the run outputs in ``out`` older than ``since`` (s since the
     epoch): files an earlier run into the same folder wrote and this one did
-    not (they were kept beside the new ones without a word). Other files stay."""
+    not (they were kept beside the new ones without a word), said on stdout.
+    Other files stay."""
     gone = []
     for pattern in RUN_OUTPUTS:
         for f in sorted(out.glob(pattern)):
             if f.is_file() and f.stat().st_mtime < since - 1.0:
                 f.unlink()
                 gone.append(f.name)
+    if gone:
+        print(f"  removed                : {', '.join(gone)} (an earlier run's, not this one's)")
     return gone
 
 
