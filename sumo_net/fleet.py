@@ -205,7 +205,8 @@ class Fleet:
         #: every vehicle seen: its movement id ("" when it does not cross the junction)
         self.movement_of: dict[str, str] = {}
         self._roster: Roster | None = None
-        self._by_lane = lane_movements(junction)
+        # only where lanes share a turn can a car be on another lane's movement
+        self._by_lane = junction.lane_movements() if junction.lanes_share_turns else {}
         if junction.signalized:
             for v, _ in self.specs.values():
                 self._refuse_signal(v.id, v.controller)
@@ -333,17 +334,3 @@ class Fleet:
         pairs = set(zip(route, route[1:], strict=False))
         return next((x for x in self.junction.movements if (x.from_edge, x.to_edge) in pairs), None)
 
-
-def lane_movements(junction: Junction) -> dict[tuple[str, str], Movement]:
-    """(lane id, exit edge) -> movement, for the approach and internal lanes of
-    the movements that share their pair of edges with another (several lanes
-    make the same turn); empty when every pair of edges has one movement."""
-    pairs: dict[tuple[str, str], int] = {}
-    for m in junction.movements:
-        pairs[(m.from_edge, m.to_edge)] = pairs.get((m.from_edge, m.to_edge), 0) + 1
-    out: dict[tuple[str, str], Movement] = {}
-    for m in junction.movements:
-        if pairs[(m.from_edge, m.to_edge)] > 1:
-            for lane in (m.from_lane, *m.via_lanes):
-                out[(lane, m.to_edge)] = m
-    return out

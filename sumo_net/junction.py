@@ -228,6 +228,23 @@ class Junction:
         ignore signals: such a junction must be unsignalized first)."""
         return is_signalized(self.type)
 
+    def lane_movements(self) -> dict[tuple[str, str], Movement]:
+        """(lane id, exit edge) -> the movement from that approach or internal
+        lane to that exit (the rightmost lane's first where one lane is on
+        several: a split internal lane). A route names edges, not lanes: this is
+        how a car is placed on the path of the lane it is on."""
+        out: dict[tuple[str, str], Movement] = {}
+        for m in self.movements:
+            for lane in (m.from_lane, *m.via_lanes):
+                out.setdefault((lane, m.to_edge), m)
+        return out
+
+    @property
+    def lanes_share_turns(self) -> bool:
+        """Whether several lanes make the same turn (a pair of edges has more
+        than one movement: an approach of two lanes going straight)."""
+        return len({(m.from_edge, m.to_edge) for m in self.movements}) < len(self.movements)
+
     @property
     def movement_tuple(self) -> tuple[Movement, ...]:
         """The movements as a tuple (cached: observations share it)."""

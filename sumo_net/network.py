@@ -70,9 +70,10 @@ class Network:
         #: SUMO node id -> the controlled junction (or unit) it belongs to
         self.unit_of = {n: j.id for j in self.junctions for n in j.node_ids}
         for j in self.junctions:
+            for key, m in j.lane_movements().items():
+                self._by_lane.setdefault(key, m)
             for m in j.movements:
                 self._turns.setdefault(m.edges, []).append(m)
-                self._by_lane.setdefault((m.from_lane, m.to_edge), m)
                 for span in m.lanes:
                     near.setdefault(span.lane_id, set()).add(j.id)
         #: lane id -> the controlled junctions whose movements run on it (an
