@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import logging
 import math
 import os
 import shutil
@@ -33,6 +34,7 @@ JUNCTION_TYPES = ("priority", "right_before_left", "allway_stop", "unregulated")
 MIN_ARM_SEPARATION_DEG = 20.0
 #: Speed limit of the generated lanes (m/s): above the paper's 10 m/s.
 DEFAULT_SPEED = 13.89
+log = logging.getLogger(__name__)
 _BUILDER_VERSION = 1
 
 _NETCONVERT_OPTIONS = (
@@ -205,18 +207,24 @@ def _cache_key(kind: str, params: dict) -> str:
 
 def build_cached(kind: str, params: dict, out_dir: Path | None, make) -> Path:
     """Return ``<root>/<kind>-<key>/<kind>.net.xml``, building it with ``make(tmp)``
-    in a temporary folder renamed into place only when complete."""
+    in a temporary folder renamed into place only when complete. A cached net
+    whose bytes no longer match the checksum written beside it (a disk error, a
+    hand edit, a cache from before checksums) is built again, with a warning."""
     root = Path(out_dir) if out_dir is not None else default_cache_dir() / "nets"
     target = root / f"{kind}-{_cache_key(kind, params)}"
     net = target / "net.net.xml"
     if net.is_file():
-        return net
+        if _intact(target, net):
+            return net
+        log.warning("cached network %s is damaged: building it again", net)
+        shutil.rmtree(target, ignore_errors=True)
     root.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{kind}-", dir=root))
     try:
         built = make(tmp)
         built.rename(tmp / net.name)
         (tmp / "params.json").write_text(json.dumps(params, indent=1, sort_keys=True))
+        (tmp / _CHECKSUM).write_text(_sha256(tmp / net.name))
         try:
             tmp.rename(target)
         except OSError:
@@ -227,6 +235,28 @@ def build_cached(kind: str, params: dict, out_dir: Path | None, make) -> Path:
         if tmp.exists():
             shutil.rmtree(tmp, ignore_errors=True)
     return net
+
+
+#: the file beside a cached net holding its sha256 (hex)
+_CHECKSUM = "net.sha256"
+
+
+def _sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def _intact(target: Path, net: Path) -> bool:
+    """Whether a cached net's bytes match the checksum written when it was built
+    (a net cached before checksums existed gets one if it parses whole)."""
+    check = target / _CHECKSUM
+    try:
+        if check.is_file():
+            return check.read_text().strip() == _sha256(net)
+        ET.parse(net)
+        check.write_text(_sha256(net))
+        return True
+    except (OSError, ET.ParseError):
+        return False
 
 
 def build_junction(

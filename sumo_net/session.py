@@ -196,7 +196,13 @@ class SumoInputError(NetworkError):
 
     def __init__(self, inputs: str, reason: str) -> None:
         super().__init__(f"SUMO refused the run's inputs ({inputs}): {reason}")
+        self.inputs = inputs
         self.reason = reason
+
+    def __reduce__(self):
+        # a sweep's worker sends it to the parent pickled: the default would
+        # call __init__ with the message alone and break the process pool
+        return (type(self), (self.inputs, self.reason))
 
 
 def _reason(log: Path) -> str:

@@ -172,3 +172,29 @@ def test_sigterm_to_a_sweeps_group_removes_every_workers_folder(tmp_path, privat
 
     _wait_for(group_gone, timeout=30)  # no worker, hence no SUMO, is left
     assert not list(private_tmpdir.iterdir())
+
+
+@pytest.mark.slow
+def test_sigkill_to_a_sweep_stops_its_workers(tmp_path, private_tmpdir, start):
+    """A sweep killed with SIGKILL (``kill -9``, the OOM killer) cannot stop its
+    workers: each notices that its parent is gone, closes SUMO, removes its
+    folder and exits (before: they ran on for minutes, storing nothing)."""
+    sweep = '[sweep]\n"flows.*.rate" = [300.0, 600.0, 900.0]'
+    p = _scenario(tmp_path, 30000.0, sweep)
+    out = str(tmp_path / "s")
+    proc = start(["sweep", str(p), "--conditions", "C1", "--jobs", "2", "--out", out])
+    _wait_for(lambda: len(list(private_tmpdir.glob("bj-run-*/flows.rou.xml"))) == 2)
+    proc.send_signal(signal.SIGKILL)  # the parent alone, not its group
+    proc.communicate(timeout=60)
+
+    def group_gone() -> bool:
+        try:
+            os.killpg(proc.pid, 0)
+        except ProcessLookupError:
+            return True
+        return False
+
+    _wait_for(group_gone, timeout=30)
+    # a worker's folder is removed on its way out; the parent's own entries
+    # (a SIGKILLed process removes nothing) are none: it ran no simulation
+    assert not list(private_tmpdir.glob("bj-run-*"))

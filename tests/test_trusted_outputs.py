@@ -200,3 +200,135 @@ def test_a_run_in_which_no_vehicle_is_due_ends_cleanly(tmp_path, capsys):
     assert cli.main(["run", str(sc), "--condition", "SUMO-priority", "--out", str(out)]) == 0
     assert "vehicles               : 0 braid, 0 SUMO" in capsys.readouterr().out
     assert json.loads((out / "measures.json").read_text())["vehicles_due"] == 0
+
+
+def test_a_route_file_sumo_refuses_is_bad_input_in_a_parallel_sweep(tmp_path, capsys):
+    """SUMO's refusal could not cross the process pool (its exception did not
+    unpickle): the pool broke with a traceback of every worker and exit 1."""
+    (tmp_path / "bad.rou.xml").write_text(
+        '<routes><vehicle id="x" depart="0"><route edges="S2C NOPE"/></vehicle></routes>'
+    )
+    text = SMOKE.read_text().split("[[vehicles]]")[0]
+    text += 'routes = ["bad.rou.xml"]\n[controller]\ncondition = "C1"\n[run]\nduration = 5.0\n'
+    sc = tmp_path / "routes.toml"
+    sc.write_text(text)
+    args = ["sweep", str(sc), "--out", str(tmp_path / "o"), "--jobs", "2", "--quiet"]
+    assert cli.main(args) == 2
+    err = capsys.readouterr().err
+    assert "bad.rou.xml" in err and "'NOPE'" in err and "Traceback" not in err
+
+
+def test_a_sweep_too_large_to_hold_is_refused_before_anything_runs(tmp_path):
+    from sumo_net.study.scenario import load_scenario
+    from sumo_net.study.scenario_types import ScenarioError
+    from sumo_net.study.sweep_spec import MAX_EXPERIMENTS
+
+    huge = '"vehicles.v1.speed" = { start = 5.0, stop = 9.0, count = 1000000000 }'
+    p = _copy(tmp_path, SMOKE.read_text().replace('"vehicles.v1.speed" = [8.0, 9.0]', huge))
+    try:
+        load_scenario(p)
+    except ScenarioError as exc:
+        assert exc.key.endswith(".count") and str(MAX_EXPERIMENTS) in exc.reason
+    else:
+        raise AssertionError("a range of 1e9 values was accepted")
+    # the product of fields and repeats counts too
+    many = SMOKE.read_text().replace("seed = 7", "seed = 7\nrepeats = 60000")
+    try:
+        load_scenario(_copy(tmp_path, many))
+    except ScenarioError as exc:
+        assert exc.key == "sweep" and "120,000 experiments" in exc.reason
+    else:
+        raise AssertionError("120,000 experiments were accepted")
+
+
+def test_a_run_folder_says_what_produced_it_and_travels(tmp_path, monkeypatch, capsys):
+    """run.json held the network path relative to where the run started (so
+    ``animate`` from elsewhere failed) and recorded no provenance."""
+    from sumo_net.build import build_four_way
+    from sumo_net.study.fingerprint import inputs_hash
+
+    # the user's own network file, named relative to the scenario
+    (tmp_path / "my.net.xml").write_bytes(build_four_way().read_bytes())
+    text = SMOKE.read_text().replace('kind = "four_way"', 'kind = "file"\npath = "my.net.xml"')
+    sc = _copy(tmp_path, text)
+    monkeypatch.chdir(tmp_path)
+    assert cli.main(["run", "smoke.toml", "--condition", "C1", "--out", "rel"]) == 0
+    info = json.loads((tmp_path / "rel" / "run.json").read_text())
+    assert Path(info["net"]).is_absolute() and Path(info["net"]).is_file()
+    assert info["scenario_file"] == str(sc.resolve())
+    assert info["scenario_sha256"] == inputs_hash(str(sc.resolve()))
+    assert (info["condition"], info["index"]) == ("C1", 0) and isinstance(info["seed"], int)
+    assert info["condition_version"] and info["sweep_values"] == {"vehicles.v1.speed": 8.0}
+    assert set(info["versions"]) == {"braid-junctions", "sumo", "libsumo", "python"}
+    assert info["versions"]["sumo"][0].isdigit()
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    monkeypatch.chdir(elsewhere)
+    capsys.readouterr()
+    assert cli.main(["animate", str(tmp_path / "rel"), "--out", "a.gif", "--end", "2"]) == 0
+    assert (elsewhere / "a.gif").stat().st_size > 0
+
+
+def test_parameters_a_sumo_condition_does_not_read_are_said(tmp_path, caplog):
+    text = SMOKE.read_text().replace(
+        'condition = "C2"', 'condition = "C2"\n[controller.params]\ndelta = 3.0'
+    )
+    sc = _copy(tmp_path, text)
+    out = tmp_path / "o"
+    assert cli.main(["run", str(sc), "--condition", "SUMO-priority", "--out", str(out)]) == 0
+    assert "controller.params delta ignored" in caplog.text
+    info = json.loads((out / "run.json").read_text())
+    assert info["params"] == {} and info["params_ignored"] == {"delta": 3.0}
+
+
+def test_a_signal_while_a_run_is_written_waits_for_the_folder_to_be_whole():
+    """SIGTERM during the write phase left a partial run folder (exit 143)."""
+    import os
+    import signal
+
+    written = []
+    try:
+        with cli.signals_held():
+            os.kill(os.getpid(), signal.SIGTERM)
+            written.append("every output")  # reached: the signal was held
+    except cli.Terminated:
+        pass
+    else:
+        raise AssertionError("the held SIGTERM was dropped")
+    assert written == ["every output"]
+    assert signal.getsignal(signal.SIGTERM) is not None
+
+
+def test_a_damaged_cached_network_is_built_again(tmp_path, caplog):
+    """A cut net.net.xml in the cache was reported as an error of the scenario
+    file that named the network."""
+    import xml.etree.ElementTree as ET
+
+    from sumo_net.build import build_four_way
+
+    net = build_four_way(tmp_path)
+    whole = net.read_bytes()
+    net.write_bytes(whole[:3000])
+    again = build_four_way(tmp_path)
+    assert "is damaged: building it again" in caplog.text
+    assert again == net  # the same network (netconvert's header comment has the time)
+    assert ET.tostring(ET.parse(again).getroot()) == ET.tostring(ET.fromstring(whole))
+    caplog.clear()
+    (net.parent / "net.sha256").unlink()  # a cache from before checksums: kept, checked once
+    assert build_four_way(tmp_path) == net and "damaged" not in caplog.text
+    assert (net.parent / "net.sha256").is_file()
+
+
+def test_random_streams_follow_the_names_as_the_readme_says():
+    """The README's 'Randomness': an experiment's seed derives from the
+    scenario's name, base seed and index; a flow's draw from that seed and the
+    flow's id, so renaming one flow leaves every other flow's arrivals alone."""
+    from sumo_net.demand import arrivals
+    from sumo_net.study.scenario_types import experiment_seed
+
+    assert experiment_seed("a", 1, 0) == experiment_seed("a", 1, 0)
+    assert experiment_seed("a", 1, 0) != experiment_seed("b", 1, 0)
+    kw = {"rate": 600.0, "begin": 0.0, "end": 600.0, "process": "poisson", "shares": [1.0]}
+    s = experiment_seed("a", 1, 0)
+    assert arrivals("S", seed=s, **kw) == arrivals("S", seed=s, **kw)
+    assert arrivals("S", seed=s, **kw)[0] != arrivals("S2", seed=s, **kw)[0]

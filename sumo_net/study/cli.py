@@ -1,12 +1,15 @@
 """The command line: ``braid-junctions run | sweep | report | paper | conditions``.
 
-Exit codes: 0 success; 1 an experiment failed (SUMO or controller error, recorded);
-2 invalid input (scenario, network, options), with one message and no traceback.
+Exit codes (README, "Exit codes and outputs"): 0 success; 1 an experiment failed
+(SUMO or controller error, recorded) or a bug; 2 invalid input (scenario,
+network, options), with one message and no traceback; 130 / 143 interrupted /
+terminated.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import logging
 import math
@@ -32,6 +35,9 @@ PAPER_SCENARIOS = Path(str(resources.files(__package__) / "scenarios"))
 PAPER = ("s1", "s2", "s3", "s1_inattentive", "s2_inattentive", "s3_inattentive")
 #: A checkout's root (the shipped evaluation suites are in its scenarios/evaluate/).
 CHECKOUT = Path(__file__).resolve().parents[2]
+
+
+log = logging.getLogger(__name__)
 
 
 class UsageError(Exception):
@@ -134,10 +140,8 @@ def _write_trajectories(res, drivers: dict, path: Path, parquet: bool) -> Path:
 
 
 def cmd_run(args) -> int:
-    from .experiment import measures_json, run_experiment
-    from .network_map import network_map, write_run_info
-    from .report import spacetime_figure
-    from .store import write_atomic
+    from .experiment import run_experiment
+    from .provenance import ignored_params
 
     _check_gui(args)
     sc = _load(args.scenario)
@@ -150,20 +154,58 @@ def cmd_run(args) -> int:
         )
     exp = sc.experiment(args.index)
     out = _writable_out(Path(args.out or f"out/run-{sc.name}-{cond}-{args.index}"))
+    ignored = ignored_params(exp, cond)
+    if ignored:  # said, not silently dropped (run.json records them as ignored)
+        log.warning(
+            "%s drives with SUMO's own model: controller.params %s ignored",
+            cond,
+            ", ".join(sorted(ignored)),
+        )
     horizon = exp.setup.warmup + (exp.setup.duration or 0.0) if exp.setup.has_demand else 0.0
     show = _progress_printer(horizon) if horizon > 0 else None
     started = time.time()
     outcome = run_experiment(exp, cond, out_dir=out, keep_result=True, gui=args.gui, progress=show)
     if show is not None and sys.stderr.isatty():
         print(file=sys.stderr)
-    row = outcome.row
     if outcome.failed:
         print(
-            f"{sc.name} experiment {args.index} under {cond} failed: {row['error']}",
+            f"{sc.name} experiment {args.index} under {cond} failed: {outcome.row['error']}",
             file=sys.stderr,
         )
         return 1
-    res, j = outcome.result, outcome.junction
+    with signals_held():  # the run is computed: its folder is written whole
+        _write_run(out, exp, cond, outcome)
+        _drop_stale(out, started)
+    return 0
+
+
+@contextlib.contextmanager
+def signals_held():
+    """Hold SIGINT and SIGTERM while a computed run's outputs are written (a
+    few seconds): the folder is then complete, and the signal takes effect
+    after (exit 130 / 143) instead of leaving it half written."""
+    caught: list[int] = []
+    held = (signal.SIGINT, signal.SIGTERM)
+    previous = {s: signal.signal(s, lambda signum, frame: caught.append(signum)) for s in held}
+    try:
+        yield
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+    if caught:
+        print("braid-junctions: outputs written whole before stopping", file=sys.stderr)
+        raise KeyboardInterrupt() if caught[0] == signal.SIGINT else Terminated()
+
+
+def _write_run(out: Path, exp, cond: str, outcome) -> list[Path]:
+    """Write a finished run's outputs into ``out`` and print its summary."""
+    from .experiment import measures_json
+    from .network_map import network_map
+    from .provenance import run_info, write_run_info
+    from .report import spacetime_figure
+    from .store import write_atomic
+
+    res, j, row = outcome.result, outcome.junction, outcome.row
     parquet = exp.setup.outputs["parquet"]
     try:
         out.mkdir(parents=True, exist_ok=True)
@@ -172,14 +214,13 @@ def cmd_run(args) -> int:
             wrote.append(_write_table(table, out / name, parquet))
         write_atomic(out / "measures.json", measures_json(outcome))
         wrote.append(out / "measures.json")
-        controlled = getattr(j, "junction_ids", None) or (j.id,)
-        what = ("scenario", "condition", "condition_version", "index", "seed")
-        info = {k: row[k] for k in what if k in row}
-        wrote.append(write_run_info(out, j.net_path, list(controlled), info))
+        controlled = list(getattr(j, "junction_ids", None) or (j.id,))
+        wrote.append(write_run_info(out, run_info(exp, cond, row, j.net_path, controlled)))
         if "junctions" in outcome.measures:
             per = outcome.measures["junctions"]
             wrote.append(network_map(j.net_path, per, out / "map.png", j.vclass))
-        print(f"{sc.name} experiment {args.index}/{sc.size} under {cond} (seed {exp.seed})")
+        sc = exp.scenario
+        print(f"{sc.name} experiment {exp.index}/{sc.size} under {cond} (seed {exp.seed})")
         if exp.vehicles:
             wrote.append(spacetime_figure(res, j, exp.vehicles[0].id, out / "spacetime.png"))
             _print_one_shot(exp, res, row)
@@ -190,8 +231,7 @@ def cmd_run(args) -> int:
         _print_measures(outcome.measures, row)
     _print_monitors(outcome.measures)
     print(f"  wrote                  : {', '.join(str(p) for p in wrote)}")
-    _drop_stale(out, started)
-    return 0
+    return wrote
 
 
 #: what a ``run`` writes into its folder (an earlier run's copies are removed)

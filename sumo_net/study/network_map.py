@@ -96,18 +96,6 @@ def _conflicts(m: dict) -> float:
     return float(hits + (pet if isinstance(pet, int | float) and pet == pet else 0))
 
 
-def write_run_info(
-    out: Path, net_path: Path, junctions: list[str], run: dict | None = None
-) -> Path:
-    """``run.json`` of a run folder: what :func:`animate` needs besides the
-    trajectories (the network file and the controlled junctions), and ``run``:
-    what ran (scenario, condition and its version, index, seed)."""
-    p = Path(out) / "run.json"
-    info = {"net": str(net_path), "junctions": junctions, **(run or {})}
-    p.write_text(json.dumps(info, indent=1))
-    return p
-
-
 def animate(
     run_dir: Path,
     out: Path | None = None,

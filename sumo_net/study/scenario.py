@@ -43,7 +43,7 @@ from .scenario_types import (
     experiment_seed,
 )
 from .sections import TOP, setup_of
-from .sweep_spec import check_sweep_values, substitute, sweep_of
+from .sweep_spec import MAX_EXPERIMENTS, check_size, check_sweep_values, substitute, sweep_of
 from .validation import Validator
 
 __all__ = ["Experiment", "Scenario", "ScenarioError", "load_scenario"]
@@ -208,8 +208,9 @@ def load_scenario(
     description = v.string(data, "description", "description", "")
     base = setup_of(v, data)
     sweep = sweep_of(v, data, base)
+    repeats = v.integer(data.get("run", {}), "repeats", "run.repeats", 1, lo=1, hi=MAX_EXPERIMENTS)
+    check_size(v, sweep, repeats)  # before every value is checked: a bounded amount of work
     check_sweep_values(v, data, sweep)
-    repeats = v.integer(data.get("run", {}), "repeats", "run.repeats", 1, lo=1)
     return Scenario(name, path, description, base, sweep, data, repeats)
 
 

@@ -43,6 +43,10 @@ class ScenarioError(ValueError):
         self.key = key
         self.reason = reason
 
+    def __reduce__(self):
+        # kept whole when a sweep's worker sends it to the parent
+        return (type(self), (str(self), self.key, self.reason))
+
 
 @dataclass(frozen=True)
 class NetworkSpec:

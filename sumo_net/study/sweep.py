@@ -11,6 +11,8 @@ from __future__ import annotations
 import logging
 import os
 import signal
+import threading
+import time
 from collections.abc import Iterable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
@@ -55,10 +57,25 @@ def _on_worker_sigterm(signum, frame) -> None:
     raise _WorkerTerminated()
 
 
+#: How often (s) a pool worker checks that the sweep that started it is alive.
+ORPHAN_CHECK_S = 1.0
+
+
 def _worker_init() -> None:
     # A pool worker's default SIGTERM would kill it mid-run, leaving its
     # bj-run-* folder behind (a group kill or a timeout sends SIGTERM to all).
     signal.signal(signal.SIGTERM, _on_worker_sigterm)
+    # A sweep killed with SIGKILL cannot stop its workers, and nobody would store
+    # what they compute: each worker watches its parent and terminates itself
+    # (cleanly, through the handler above) once it is gone.
+    parent = os.getppid()
+    threading.Thread(target=_watch_parent, args=(parent,), daemon=True).start()
+
+
+def _watch_parent(parent: int) -> None:
+    while os.getppid() == parent:
+        time.sleep(ORPHAN_CHECK_S)
+    os.kill(os.getpid(), signal.SIGTERM)
 
 
 def _work(task: Task) -> Outcome:

@@ -5,6 +5,7 @@ it replaces)."""
 from __future__ import annotations
 
 import copy
+import math
 from typing import Any
 
 import numpy as np
@@ -12,6 +13,11 @@ import numpy as np
 from .scenario_types import ScenarioError, Setup
 from .sections import PARAMETERS, setup_of
 from .validation import Validator
+
+#: The most experiments one scenario may hold (sweep points times repeats; a
+#: range's ``count`` too): beyond it the file is refused before anything is
+#: built or run (a range of 1e9 values once filled 24 GB before it was killed).
+MAX_EXPERIMENTS = 100_000
 
 #: Sweepable fields: a pattern per kind, checked against the base setup.
 _SWEEP_HELP = (
@@ -83,9 +89,22 @@ def _sweep_values(v: Validator, full: str, spec: Any) -> tuple:
             raise v.fail(f"{full}.{missing[0]}", "missing; a range needs start, stop and count")
         start = v.number(spec, "start", f"{full}.start", 0.0)
         stop = v.number(spec, "stop", f"{full}.stop", 0.0)
-        count = v.integer(spec, "count", f"{full}.count", 0, lo=1)
+        count = v.integer(spec, "count", f"{full}.count", 0, lo=1, hi=MAX_EXPERIMENTS)
         return tuple(float(x) for x in np.linspace(start, stop, count))
     raise v.fail(full, "must be a list of values or {start, stop, count}")
+
+
+def check_size(v: Validator, sweep: tuple, repeats: int) -> int:
+    """The number of experiments (sweep points times repeats), refused beyond
+    :data:`MAX_EXPERIMENTS`."""
+    size = math.prod(len(values) for _, values in sweep) * repeats
+    if size > MAX_EXPERIMENTS:
+        raise v.fail(
+            "sweep",
+            f"{size:,} experiments (sweep points times run.repeats); at most "
+            f"{MAX_EXPERIMENTS:,} in one scenario: split the sweep over several files",
+        )
+    return size
 
 
 def substitute(data: dict, key: str, value: Any) -> None:
