@@ -70,3 +70,28 @@ def test_a_car_at_its_line_gets_its_turn_against_regular_cross_streams(tmp_path:
     assert not hits, hits
     for a in ("N2C", "E2C", "S2C", "W2C"):  # every approach is served
         assert m[f"approach.{a}.throughput_veh_h"] >= 0.8 * m[f"approach.{a}.demand_veh_h"], a
+
+
+@pytest.mark.slow
+def test_every_approach_gets_a_fair_share_above_capacity(tmp_path: Path):
+    """Regular through streams at 1,500 veh/h from each of four approaches
+    (6,000 offered, far over what one lane each way carries): the junction
+    stays busy, no pair of streams keeps it, and every approach gets at least
+    20 % of the served flow (a quarter is the even split), no car starved."""
+    text = LAYOUT.replace("rate = 700.0", "rate = 1500.0").replace("regular_cross", "overload")
+    text = text.replace("warmup = 0.0", "warmup = 30.0").replace(
+        "duration = 300.0", "duration = 90.0"
+    )
+    scenario = tmp_path / "overload.toml"
+    scenario.write_text(text)
+    out = tmp_path / "out"
+    assert cli.main(["run", str(scenario), "--out", str(out)]) == 0
+    m = json.loads((out / "measures.json").read_text())
+    served = {a: m[f"approach.{a}.throughput_veh_h"] for a in ("N2C", "E2C", "S2C", "W2C")}
+    total = sum(served.values())
+    assert total >= 3400.0, served  # issue 34's mark above capacity
+    for a, veh_h in served.items():
+        assert veh_h >= 0.2 * total, (a, served)
+    assert m["starved_vehicles"] == 0 and m["locks"] == 0
+    hits = {k: v for k, v in m.items() if "collisions_per_1000." in k and v}
+    assert not hits, hits

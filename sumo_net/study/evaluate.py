@@ -34,7 +34,7 @@ from .scenario_types import ScenarioError
 from .stats import interval
 
 #: The shipped suites (scenarios/evaluate/<name>.toml).
-SUITES = ("quick", "full", "soak")
+SUITES = ("quick", "full", "soak", "capacity")
 
 #: The measures of the summary table: (column, what it is).
 MEASURES = (
