@@ -8,8 +8,8 @@ phases that make many small calls (observations, filters) more than the numpy-
 heavy ones: read the split, not the absolute times (the unprofiled wall time is
 printed beside it).
 
-Run:  .venv/bin/python tools/profile_flow.py [--rate 600] [--condition C6]
-      [--duration 60] [--warmup 0]
+Run:  .venv/bin/python tools/profile_flow.py [--rate 600 | --scenario FILE]
+      [--condition C6] [--duration 60] [--warmup 0]
 """
 
 from __future__ import annotations
@@ -63,11 +63,12 @@ def _cumulative(stats: pstats.Stats, suffix: str, name: str) -> float:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--rate", type=int, default=600, help="veh/h per approach (turning_<rate>)")
+    ap.add_argument("--scenario", type=Path, help="a flow scenario instead of turning_<rate>")
     ap.add_argument("--condition", default=conditions.DEFAULT)
     ap.add_argument("--duration", type=float, default=60.0, help="s simulated in the window")
     ap.add_argument("--warmup", type=float, default=0.0)
     args = ap.parse_args()
-    sc = load_scenario(ROOT / "scenarios" / "demand" / f"turning_{args.rate}.toml")
+    sc = load_scenario(args.scenario or ROOT / "scenarios" / "demand" / f"turning_{args.rate}.toml")
     exp = sc.experiment(0)
     exp = replace(exp, setup=replace(exp.setup, warmup=args.warmup, duration=args.duration))
     t0 = time.perf_counter()
@@ -81,7 +82,7 @@ def main() -> None:
         raise SystemExit(out.row["error"])
     stats = pstats.Stats(prof)
     total = _cumulative(stats, "experiment.py", "run_experiment")
-    decide = _cumulative(stats, "runtime.py", "_decide")
+    decide = _cumulative(stats, "runtime.py", "decide_all")
     times = {name: sum(_cumulative(stats, f, n) for f, n in fns) for name, fns in PHASES}
     inside = sum(v for k, v in times.items() if k not in ("SUMO step", "recording"))
     times["rest of the decision (belief, entropy, Decision, counts)"] = decide - inside
@@ -90,7 +91,7 @@ def main() -> None:
     )
     sim = args.warmup + args.duration
     print(
-        f"turning_{args.rate} under {args.condition}, {sim:.0f} s simulated: "
+        f"{sc.name} under {args.condition}, {sim:.0f} s simulated: "
         f"{wall:.1f} s wall unprofiled ({wall / sim:.3f} s per simulated s), "
         f"{plain.row.get('decisions', 0)} decisions ({plain.row.get('decisions', 0) / sim:.1f}/s)"
     )
