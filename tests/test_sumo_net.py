@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 import shutil
 from collections import Counter
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -205,3 +206,24 @@ def test_real_network_unsignalized(tmp_path, sumo_cross_net):
     for m in j.movements:  # plausible: agrees with SUMO's own direction code
         assert m.turn[0] == m.sumo_dir.lower()
     assert len(j.conflicts()) > 0
+
+
+def test_a_scenario_arm_can_have_its_own_lane_count(tmp_path):
+    """A two-lane main road across a one-lane minor road (network.arms entries
+    [heading, length, lanes]); a lane count outside 1-4 is refused."""
+    from sumo_net.study.networks import junction_of
+    from sumo_net.study.scenario import load_scenario
+    from sumo_net.study.scenario_types import ScenarioError
+
+    root = Path(__file__).resolve().parents[1]
+    sc = load_scenario(root / "scenarios" / "capacity" / "major_minor.toml")
+    j = junction_of(sc)
+    net = sumolib.net.readNet(str(j.net_path))
+    lanes = {e: len(net.getEdge(e).getLanes()) for e in ("A02C", "A12C", "A22C", "A32C")}
+    assert lanes == {"A02C": 1, "A12C": 2, "A22C": 1, "A32C": 2}
+    assert {m.from_lane for m in j.movements if m.from_edge == "A12C"} == {"A12C_0", "A12C_1"}
+    text = (root / "scenarios" / "capacity" / "major_minor.toml").read_text()
+    bad = tmp_path / "bad.toml"
+    bad.write_text(text.replace("[0.0, 100.0, 1]", "[0.0, 100.0, 5]"))
+    with pytest.raises(ScenarioError, match="lanes an integer 1-4"):
+        load_scenario(bad)

@@ -49,7 +49,7 @@ def _build(sc: Scenario, junction_type: str | None) -> Junction:
     if net.kind == "junction":
         return load_junction(
             build_junction(
-                [Arm(h, length, net.lanes, net.lanes) for h, length in net.arms],
+                [_arm(a, net.lanes) for a in net.arms],
                 lane_width=net.lane_width,
                 junction_type=jt,
             ),
@@ -59,6 +59,12 @@ def _build(sc: Scenario, junction_type: str | None) -> Junction:
     if junction_type is not None:
         unsig = junction_type
     return load_junction(net.path, net.junction or None, unsignalize=unsig, vclass=vclass)
+
+
+def _arm(spec: tuple, lanes: int) -> Arm:
+    """A scenario's arm (heading deg, length m[, lanes each way]) to build."""
+    n = int(spec[2]) if len(spec) > 2 else lanes
+    return Arm(spec[0], spec[1], n, n)
 
 
 _NETWORKS: dict[tuple, Network] = {}

@@ -54,7 +54,7 @@ class NetworkSpec:
     approach_length: float = 50.0
     lane_width: float = 3.6
     junction_type: str = "priority"
-    arms: tuple[tuple[float, float], ...] = ()
+    arms: tuple[tuple[float, ...], ...] = ()  # (heading deg, length m[, lanes])
     path: str = ""  # resolved network file (kind "file")
     junction: str = ""
     unsignalize: bool = False

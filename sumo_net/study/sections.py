@@ -171,22 +171,7 @@ def _network(v: Validator, data: dict) -> NetworkSpec:
     )
     arms: tuple = ()
     if kind == "junction":
-        raw = net.get("arms")
-        if (
-            not isinstance(raw, list)
-            or len(raw) < 3
-            or not all(
-                isinstance(a, list)
-                and len(a) == 2
-                and all(isinstance(x, int | float) and not isinstance(x, bool) for x in a)
-                for a in raw
-            )
-        ):
-            raise v.fail(
-                "network.arms",
-                f"must be a list of at least 3 [heading_deg, length_m] pairs, got {raw!r}",
-            )
-        arms = tuple((float(a), float(b)) for a, b in raw)
+        arms = _arms(v, net.get("arms"))
     sumocfg = ""
     if "sumocfg" in net:
         sumocfg = v.file(v.string(net, "sumocfg", "network.sumocfg"), "network.sumocfg")
@@ -220,6 +205,27 @@ def _network(v: Validator, data: dict) -> NetworkSpec:
         routes=routes,
         sumocfg=sumocfg,
     )
+
+
+def _arms(v: Validator, raw: object) -> tuple:
+    """network.arms: [heading_deg, length_m] or [heading_deg, length_m, lanes]
+    per arm (lanes each way on that arm, 1-4; without it network.lanes)."""
+
+    def number(x: object) -> bool:
+        return isinstance(x, int | float) and not isinstance(x, bool)
+
+    ok = isinstance(raw, list) and len(raw) >= 3
+    for a in raw if ok else ():
+        ok = ok and isinstance(a, list) and len(a) in (2, 3) and all(number(x) for x in a[:2])
+        if ok and len(a) == 3:
+            ok = isinstance(a[2], int) and not isinstance(a[2], bool) and 1 <= a[2] <= 4
+    if not ok:
+        raise v.fail(
+            "network.arms",
+            "must be a list of at least 3 [heading_deg, length_m] or [heading_deg, "
+            f"length_m, lanes] (lanes an integer 1-4) entries, got {raw!r}",
+        )
+    return tuple((float(a[0]), float(a[1]), *a[2:]) for a in raw)
 
 
 def _junctions(v: Validator, net: dict, kind: str) -> tuple[str, ...]:

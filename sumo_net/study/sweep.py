@@ -57,24 +57,40 @@ def _on_worker_sigterm(signum, frame) -> None:
     raise _WorkerTerminated()
 
 
-#: How often (s) a pool worker checks that the sweep that started it is alive.
+#: How often (s) a pool worker checks that the sweep that started it is alive,
+#: and how long (s) after finding it gone it waits for its run to stop itself.
 ORPHAN_CHECK_S = 1.0
+ORPHAN_GRACE_S = 10.0
+#: the sweep process that started this pool worker (None outside a pool)
+_PARENT: int | None = None
 
 
 def _worker_init() -> None:
     # A pool worker's default SIGTERM would kill it mid-run, leaving its
     # bj-run-* folder behind (a group kill or a timeout sends SIGTERM to all).
+    global _PARENT
     signal.signal(signal.SIGTERM, _on_worker_sigterm)
     # A sweep killed with SIGKILL cannot stop its workers, and nobody would store
-    # what they compute: each worker watches its parent and terminates itself
-    # (cleanly, through the handler above) once it is gone.
-    parent = os.getppid()
-    threading.Thread(target=_watch_parent, args=(parent,), daemon=True).start()
+    # what they compute: a worker's run stops itself at its next progress call
+    # once the parent is gone (a known point of the step loop), and a watchdog
+    # terminates a worker that is elsewhere (building a network, starting SUMO).
+    _PARENT = os.getppid()
+    threading.Thread(target=_watch_parent, args=(_PARENT,), daemon=True).start()
+
+
+def _stop_if_orphaned(t: float, running: int, arrived: int) -> None:
+    """A run's progress hook in a pool worker: unwinds the run (SUMO closed,
+    its folder removed) when the sweep that started the worker is gone."""
+    if _PARENT is not None and os.getppid() != _PARENT:
+        raise _WorkerTerminated()
 
 
 def _watch_parent(parent: int) -> None:
     while os.getppid() == parent:
         time.sleep(ORPHAN_CHECK_S)
+    # an asynchronous SIGTERM may land inside a temporary folder's creation or
+    # removal: it is the fallback for a worker the progress hook did not stop
+    time.sleep(ORPHAN_GRACE_S)
     os.kill(os.getpid(), signal.SIGTERM)
 
 
@@ -87,7 +103,7 @@ def _work(task: Task) -> Outcome:
     if sc is None:
         sc = _SCENARIOS[key] = load_scenario_ref(path)
     try:
-        return run_experiment(sc.experiment(index), condition)
+        return run_experiment(sc.experiment(index), condition, progress=_stop_if_orphaned)
     except _WorkerTerminated:
         # cleaned up on the way here: now die of the SIGTERM (its default is back)
         # rather than take the next queued task
