@@ -115,6 +115,14 @@ class Movement:
         return tuple(sp.lane_id.rsplit("_", 1)[0] for sp in spans if sp.lane_id[0] != ":")
 
     @property
+    def lead_edges(self) -> tuple[str, ...]:
+        """The roads of its lead-in (before the approach; internal lanes of the
+        nodes it passes left out): a car on any lane of them is on its way to
+        this movement, though the path runs on one lane of each."""
+        spans = self.lanes[: self.lead_spans]
+        return tuple(sp.lane_id.rsplit("_", 1)[0] for sp in spans if sp.lane_id[0] != ":")
+
+    @property
     def approach_span(self) -> LaneSpan:
         """The approach lane's part of the path (after any lead-in)."""
         return self.lanes[self.lead_spans]

@@ -76,6 +76,9 @@ class Network:
                 self._turns.setdefault(m.edges, []).append(m)
                 for span in m.lanes:
                     near.setdefault(span.lane_id, set()).add(j.id)
+                for edge in m.lead_edges:  # every lane of a lead-in, not only the path's
+                    for lane in self.net.getEdge(edge).getLanes():
+                        near.setdefault(lane.getID(), set()).add(j.id)
         #: lane id -> the controlled junctions whose movements run on it (an
         #: approach, an internal lane, an exit: a link is both junctions')
         self.lane_junctions = {lane: tuple(sorted(js)) for lane, js in near.items()}

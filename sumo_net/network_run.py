@@ -206,10 +206,12 @@ class _NetworkLoop(StepLoop):
         edge = lane.rsplit("_", 1)[0]
         if i + 1 < len(legs):
             nxt = legs[i + 1]
-            if lane in nxt.lane_scale or edge == nxt.from_edge:
+            if lane in nxt.lane_scale or edge == nxt.from_edge or edge in nxt.lead_edges:
                 i = x.leg = i + 1
         m = legs[i]
         if lane in m.lane_scale:
+            return i, m
+        if edge in m.lead_edges:  # another lane of its lead-in: projected on the path
             return i, m
         if edge == m.from_edge:  # another lane of the approach
             alt = self.network.movement_on_lane(lane, m.to_edge)

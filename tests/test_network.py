@@ -202,9 +202,10 @@ def test_braid_cars_cross_two_junctions_a_car_length_apart(tmp_path):
     assert set(prio["junctions"]) == {"A+B"}
 
 
-def _merge_behind_split(tmp_path: Path) -> Path:
-    """One-way roads: a road from w splits at S (to x) 6 m before the merge M,
-    where a cross road from n joins; M's approach from S is a few metres long."""
+def _merge_behind_split(tmp_path: Path, lanes: int = 1) -> Path:
+    """One-way roads: a road from w (``lanes`` lanes) splits at S (to x) 6 m
+    before the merge M, where a cross road from n joins; M's approach from S is
+    a few metres long."""
     nodes = {"w": (-150, 0), "S": (-10, 0), "M": (0, 0), "x": (-10, -100), "n": (0, 150),
              "e": (150, 0)}  # fmt: skip
     nod = "".join(
@@ -212,11 +213,11 @@ def _merge_behind_split(tmp_path: Path) -> Path:
         for n, (x, y) in nodes.items()
     )
     edg = "".join(
-        f'<edge id="{a}{b}" from="{a}" to="{b}" numLanes="1" speed="13.89"'
-        + (' priority="2"/>' if a == "n" or b == "e" else ' priority="1"/>')
+        f'<edge id="{a}{b}" from="{a}" to="{b}" numLanes="{lanes if a == "w" else 1}"'
+        ' speed="13.89"' + (' priority="2"/>' if a == "n" or b == "e" else ' priority="1"/>')
         for a, b in [("w", "S"), ("S", "M"), ("S", "x"), ("n", "M"), ("M", "e")]
     )
-    return _plain_net(tmp_path, "merge", nod, edg)
+    return _plain_net(tmp_path, f"merge{lanes}", nod, edg)
 
 
 def test_a_short_approach_reaches_back_across_a_split(tmp_path):
@@ -259,6 +260,40 @@ def test_braid_cars_merge_behind_a_split(tmp_path):
     through = t.groupby("vehicle").x.max() > cx + 50.0
     west = t[t.vehicle.map(through) & (t.x < cx - 30.0) & ((t.y - cy).abs() < 5.0)]
     assert len(west) > 500 and west.s.notna().all()
+
+
+def test_every_lane_of_a_lead_in_is_on_its_way_to_the_junction(tmp_path):
+    """A two-lane road before the split: the path runs on one of its lanes, and
+    a car on the other (its route through M) was driven by SUMO, without a place
+    on M's paths, until it reached M's approach a few metres before the box."""
+    n = load_network(_merge_behind_split(tmp_path, lanes=2))
+    m = n.legs(("wS", "SM", "Me"))[0]
+    assert m.lead_edges == ("wS",) and m.edges == ("SM", "Me")
+    assert n.junctions_on_lane("wS_0") == n.junctions_on_lane("wS_1") == ("M",)
+
+
+@pytest.mark.slow
+def test_a_car_on_a_lead_ins_other_lane_is_located(tmp_path):
+    net = _merge_behind_split(tmp_path, lanes=2)
+    cars = "".join(  # through M, departing on either lane of the two-lane road
+        f'<vehicle id="c{k}" depart="{2.5 * k}" departLane="{k % 2}" departSpeed="max">'
+        '<route edges="wS SM Me"/></vehicle>'
+        for k in range(24)
+    )
+    (tmp_path / "cars.rou.xml").write_text(f"<routes>{cars}</routes>")
+    text = f'name = "merge2"\n[network]\nkind = "file"\npath = "{net}"\n'
+    text += 'routes = ["cars.rou.xml"]\n[demand]\ntrips_per_hour = 600.0\n'
+    text += '[controller]\ncondition = "braid"\n[run]\nduration = 120.0\n'
+    m = _run(tmp_path, text)
+    assert m["unlocated"] == 0 and m["unobserved"] == 0
+    hits = {k: v for k, v in m.items() if "collisions_per_1000." in k and v}
+    assert not hits, hits
+    t = pd.read_csv(tmp_path / "out" / "trajectories.csv")
+    cx, _ = load_network(net).centres[0]
+    through = t.groupby("vehicle").x.max() > cx + 50.0
+    west = t[t.vehicle.map(through) & (t.x < cx - 30.0)]  # on wS
+    assert west.y.max() - west.y.min() > 2.5  # both of its lanes carry cars through M
+    assert len(west) > 300 and west.s.notna().all()
 
 
 def test_a_link_is_both_its_junctions_lanes(grid):
