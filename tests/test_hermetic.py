@@ -130,6 +130,14 @@ def start():
         proc.communicate()
 
 
+def _stepping(tmpdir: Path) -> int:
+    """How many runs in ``tmpdir`` are past SUMO's start, in the step loop (their
+    streamed trajectory table has rows): a signal sent while SUMO loads could be
+    taken by SUMO rather than by Python (a run went on for minutes once, under
+    load, when the signal came 1 s after the route file was written)."""
+    return sum(f.stat().st_size > 0 for f in tmpdir.glob("bj-run-*/trajectories.*"))
+
+
 def _wait_for(predicate, timeout: float = 60.0) -> None:
     t0 = time.monotonic()
     while not predicate():
@@ -140,7 +148,7 @@ def _wait_for(predicate, timeout: float = 60.0) -> None:
 @pytest.mark.slow
 def test_sigint_removes_the_run_folder(tmp_path, private_tmpdir, start):
     proc = start(["run", str(_scenario(tmp_path, 30000.0)), "--out", str(tmp_path / "o")])
-    _wait_for(lambda: list(private_tmpdir.glob("bj-run-*/flows.rou.xml")))
+    _wait_for(lambda: _stepping(private_tmpdir) == 1)
     time.sleep(1.0)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
@@ -157,7 +165,7 @@ def test_sigterm_to_a_sweeps_group_removes_every_workers_folder(tmp_path, privat
     out = tmp_path / "s"
     proc = start(["sweep", str(p), "--conditions", "C1", "--jobs", "2", "--out", str(out)])
     # both workers are inside a run
-    _wait_for(lambda: len(list(private_tmpdir.glob("bj-run-*/flows.rou.xml"))) == 2)
+    _wait_for(lambda: _stepping(private_tmpdir) == 2)
     time.sleep(1.0)
     os.killpg(proc.pid, signal.SIGTERM)
     _, err = proc.communicate(timeout=60)
@@ -183,7 +191,7 @@ def test_sigkill_to_a_sweep_stops_its_workers(tmp_path, private_tmpdir, start):
     p = _scenario(tmp_path, 30000.0, sweep)
     out = str(tmp_path / "s")
     proc = start(["sweep", str(p), "--conditions", "C1", "--jobs", "2", "--out", out])
-    _wait_for(lambda: len(list(private_tmpdir.glob("bj-run-*/flows.rou.xml"))) == 2)
+    _wait_for(lambda: _stepping(private_tmpdir) == 2)
     proc.send_signal(signal.SIGKILL)  # the parent alone, not its group
     proc.communicate(timeout=60)
 

@@ -82,6 +82,7 @@ def _stop_if_orphaned(t: float, running: int, arrived: int) -> None:
     """A run's progress hook in a pool worker: unwinds the run (SUMO closed,
     its folder removed) when the sweep that started the worker is gone."""
     if _PARENT is not None and os.getppid() != _PARENT:
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)  # so that _work dies of it at once
         raise _WorkerTerminated()
 
 
