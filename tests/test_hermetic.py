@@ -117,6 +117,10 @@ def start():
             stderr=subprocess.PIPE,
             text=True,
             start_new_session=True,
+            # a job started with '&' by a non-interactive shell (a CI step) has
+            # SIGINT ignored, and Python then installs no KeyboardInterrupt: the
+            # tool is tested with the disposition a terminal gives it
+            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
         )
         started.append(proc)
         return proc
