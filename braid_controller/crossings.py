@@ -22,6 +22,13 @@ from .interaction import distance_to_path
 TOUCH = ON_PATH
 #: Sampling step (m) of the paths for the bands.
 STEP = 0.25
+#: An exit road shorter than this (m, about three car lengths) has no room to
+#: change lanes on: two paths from different roads onto different lanes of it
+#: are ordered like a merge. Side by side there, two cars that each needed the
+#: other's lane for the next turn stood at the lane ends for minutes (a town's
+#: 7.8 m two-lane link behind a merge); a road this short is rare on built
+#: junctions, whose exits run 50 m and more.
+SHORT_EXIT = 15.0
 
 
 class Crossings:
@@ -43,6 +50,8 @@ class Crossings:
                 d = distance_to_path(pts, pb)
                 k = int(d.argmin())
                 if d[k] >= TOUCH:
+                    if short_shared_exit(pa, pb):  # the whole box is their band
+                        self.enter[a, b], self.leave[a, b] = pa.entry_s, pa.exit_s
                     continue
                 lo, hi = k, k
                 while lo > 0 and d[lo - 1] < TOUCH:
@@ -57,6 +66,18 @@ class Crossings:
         #: order of passage (an element of a list costs a tenth of an array's)
         self.enter_rows: list[list[float]] = self.enter.tolist()
         self.leave_rows: list[list[float]] = self.leave.tolist()
+
+
+def short_shared_exit(pa: PathGeometry, pb: PathGeometry) -> bool:
+    """Whether two paths from different roads leave by one road (their optional
+    ``to_edge``) whose part on the paths after the box is shorter than
+    :data:`SHORT_EXIT` m for either (see there)."""
+    road = getattr(pa, "to_edge", None)
+    if road is None or road != getattr(pb, "to_edge", None):
+        return False
+    if pa.from_lane.rsplit("_", 1)[0] == pb.from_lane.rsplit("_", 1)[0]:
+        return False  # one road's lanes side by side: as they came, they go on
+    return min(pa.length - pa.exit_s, pb.length - pb.exit_s) < SHORT_EXIT
 
 
 def crossings(paths: Sequence[PathGeometry]) -> Crossings:

@@ -116,7 +116,9 @@ class PathGeometry(Protocol):
     per lane of the path in driving order (arc length m where it starts, speed
     limit m/s), empty when unknown. A path may also say ``turnaround`` (True:
     a U-turn, which :func:`movements_from` leaves out of the guesses; a path
-    without the attribute is none).
+    without the attribute is none) and ``to_edge`` (the road it leaves by: two
+    paths onto a short one are ordered like a merge, see
+    :data:`braid_controller.crossings.SHORT_EXIT`).
     """
 
     index: int

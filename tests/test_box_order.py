@@ -64,3 +64,29 @@ def test_a_merge_band_ends_at_the_box_exit():
     cr = crossings((NORTH, EAST, SOUTH, merge))
     assert cr.leave[0, 3] == NORTH.exit_s  # not the end of the shared lane
     assert 62.0 < cr.enter[0, 3] < 65.0
+
+
+def test_two_paths_onto_lanes_of_one_short_road_are_ordered_like_a_merge():
+    """From two roads onto the two lanes of a 7.8 m road (3 m apart: they never
+    touch): the whole box is their band, so that one goes after the other and
+    nobody stands side by side where neither can change lanes. Onto a long road,
+    or from one road's two lanes, nothing changes."""
+    from braid_controller.crossings import SHORT_EXIT
+
+    a = Line(0, (0, -60), (0, 1), length=60 + 7.8, entry=50, lane="S_0")  # exit_s 60
+    b = Line(1, (3.0, -60), (0, 1), length=60 + 7.8, entry=50, lane="W_0")
+    a.to_edge = b.to_edge = "short"
+    cr = crossings((a, b))
+    assert cr.enter[0, 1] == a.entry_s and cr.leave[0, 1] == a.exit_s
+    assert cr.enter[1, 0] == b.entry_s
+    long_a = Line(0, (0, -60), (0, 1), length=60 + SHORT_EXIT, entry=50, lane="S_0")
+    long_b = Line(1, (3.0, -60), (0, 1), length=60 + SHORT_EXIT, entry=50, lane="W_0")
+    long_a.to_edge = long_b.to_edge = "long"
+    assert math.isnan(crossings((long_a, long_b)).enter[0, 1])
+    c = Line(0, (0, -60), (0, 1), length=67.8, entry=50, lane="S_0")
+    d = Line(1, (3.0, -60), (0, 1), length=67.8, entry=50, lane="S_1")  # the same road
+    c.to_edge = d.to_edge = "short"
+    assert math.isnan(crossings((c, d)).enter[0, 1])
+    e = Line(0, (0, -60), (0, 1), length=67.8, entry=50, lane="S_0")  # no to_edge known
+    f = Line(1, (3.0, -60), (0, 1), length=67.8, entry=50, lane="W_0")
+    assert math.isnan(crossings((e, f)).enter[0, 1])
