@@ -114,11 +114,12 @@ class Movement:
         spans = self.lanes[self.lead_spans :]
         return tuple(sp.lane_id.rsplit("_", 1)[0] for sp in spans if sp.lane_id[0] != ":")
 
-    @property
+    @cached_property
     def lead_edges(self) -> tuple[str, ...]:
         """The roads of its lead-in (before the approach; internal lanes of the
         nodes it passes left out): a car on any lane of them is on its way to
-        this movement, though the path runs on one lane of each."""
+        this movement, though the path runs on one lane of each. (Cached: the
+        network loop asks for every car every step.)"""
         spans = self.lanes[: self.lead_spans]
         return tuple(sp.lane_id.rsplit("_", 1)[0] for sp in spans if sp.lane_id[0] != ":")
 

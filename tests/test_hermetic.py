@@ -142,6 +142,15 @@ def _stepping(tmpdir: Path) -> int:
     return sum(f.stat().st_size > 0 for f in tmpdir.glob("bj-run-*/trajectories.*"))
 
 
+def _group_gone(pgid: int) -> bool:
+    """Whether no process of group ``pgid`` is left (a sweep and its workers)."""
+    try:
+        os.killpg(pgid, 0)
+    except ProcessLookupError:
+        return True
+    return False
+
+
 def _wait_for(predicate, timeout: float = 60.0) -> None:
     t0 = time.monotonic()
     while not predicate():
@@ -175,14 +184,7 @@ def test_sigterm_to_a_sweeps_group_removes_every_workers_folder(tmp_path, privat
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 143, err
 
-    def group_gone() -> bool:
-        try:
-            os.killpg(proc.pid, 0)
-        except ProcessLookupError:
-            return True
-        return False
-
-    _wait_for(group_gone, timeout=30)  # no worker, hence no SUMO, is left
+    _wait_for(lambda: _group_gone(proc.pid), timeout=30)  # no worker, hence no SUMO, is left
     assert not list(private_tmpdir.iterdir())
 
 
@@ -199,14 +201,7 @@ def test_sigkill_to_a_sweep_stops_its_workers(tmp_path, private_tmpdir, start):
     proc.send_signal(signal.SIGKILL)  # the parent alone, not its group
     proc.communicate(timeout=60)
 
-    def group_gone() -> bool:
-        try:
-            os.killpg(proc.pid, 0)
-        except ProcessLookupError:
-            return True
-        return False
-
-    _wait_for(group_gone, timeout=30)
+    _wait_for(lambda: _group_gone(proc.pid), timeout=30)
     # a worker's folder is removed on its way out; the parent's own entries
     # (a SIGKILLed process removes nothing) are none: it ran no simulation
     assert not list(private_tmpdir.glob("bj-run-*"))

@@ -44,14 +44,15 @@ def run_info(
     (``row``: its row; ``net_path``: the network SUMO ran; ``junctions``: the
     controlled junctions' ids)."""
     source = Path(exp.scenario.source).resolve()
-    info: dict[str, Any] = {
+    ignored = ignored_params(exp, condition)
+    return {
         "net": str(Path(net_path).resolve()),
         "junctions": junctions,
         **{k: row[k] for k in _RAN if k in row},
         "scenario_file": str(source),
         "scenario_sha256": inputs_hash(str(source)),  # the file and every file it names
-        "params": {} if ignored_params(exp, condition) else dict(exp.params),
-        "params_ignored": ignored_params(exp, condition),
+        "params": {} if ignored else dict(exp.params),
+        "params_ignored": ignored,
         "sweep_values": dict(exp.values),
         "versions": {
             "braid-junctions": package_version("braid-junctions"),
@@ -63,7 +64,6 @@ def run_info(
         "cwd": os.getcwd(),
         "finished": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
     }
-    return info
 
 
 def write_run_info(out: Path, info: dict[str, Any]) -> Path:
