@@ -140,15 +140,26 @@ class PathGeometry(Protocol):
     def point_at(self, s: np.ndarray) -> np.ndarray: ...
 
 
-def movements_from(movements: Sequence[PathGeometry], approach_lane: str) -> list[int]:
+def movements_from(
+    movements: Sequence[PathGeometry], approach_lane: str, turnarounds: bool = False
+) -> list[int]:
     """Indices (``index``) of the movements that start on ``approach_lane``, the
-    hypotheses of a car seen there: U-turns (``turnaround``) left out, since a car
-    rarely makes one and each would add a path to every car's guesses; a car on
-    one is modelled on it once it shows it by entering the junction."""
-    return [
+    hypotheses of a car seen there: U-turns (``turnaround``) left out unless
+    ``turnarounds`` (then last), since a car rarely makes one and each would add
+    a path to every car's guesses; a car on one is modelled on it once it shows
+    it by entering the junction. The order of passage asks for them (a U-turn
+    nobody expected merged into a car's exit, see :mod:`.pass_order`)."""
+    common = [
         m.index
         for m in movements
         if m.from_lane == approach_lane and not getattr(m, "turnaround", False)
+    ]
+    if not turnarounds:
+        return common
+    return common + [
+        m.index
+        for m in movements
+        if m.from_lane == approach_lane and getattr(m, "turnaround", False)
     ]
 
 

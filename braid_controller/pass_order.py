@@ -191,6 +191,9 @@ class OrderKeys:
         self.rank: list[int] = [0] * n
         self.time: list[float] = [math.inf] * n
         self.cands: list[list[int]] = []
+        #: how many of ``cands[j]`` (the first ones) are not U-turns guessed for
+        #: a car that has not revealed its path (see ``_PassOrderFilter``)
+        self.likely: list[int] = []
         lanes: dict[str, list[tuple[float, int]]] = {}
         # per approach lane, the last of its cars to enter the box: (m before its entry, j)
         box_last: dict[str, tuple[float, int]] = {}
@@ -199,10 +202,14 @@ class OrderKeys:
             if m >= 0:
                 c = [m]
             elif scene.approach[j]:
-                c = movements_from(scene.movements, scene.approach[j])
+                # U-turns too: one nobody expected merged into a car's exit
+                # while that car took the merge (SUMO's bs3d network)
+                c = movements_from(scene.movements, scene.approach[j], turnarounds=True)
             else:
                 c = []
             self.cands.append(c)
+            likely = sum(1 for i in c if not getattr(scene.movements[i], "turnaround", False))
+            self.likely.append(likely if m < 0 and likely else len(c))
             s = self.s[j]
             if not c or not math.isfinite(s):
                 continue
@@ -293,18 +300,22 @@ class _PassOrderFilter:
             if j == k or not keys.cands[j] or not math.isfinite(keys.time[j]):
                 continue
             s_j = keys.s[j]
+            cands, likely = keys.cands[j], keys.likely[j]
             meets = []
-            for m in keys.cands[j]:
+            common = 0
+            for i, m in enumerate(cands):
                 mine_in = enter_mine[m]
                 if not math.isfinite(mine_in) or s_me >= mine_in:
                     continue  # no crossing, or the ego is in its band: it goes on
                 theirs_in, theirs_out = enter[m][own], leave[m][own]
                 if s_j - self.length > theirs_out:
                     continue  # j's rear has left the crossing
-                meets.append((mine_in, theirs_in, theirs_out))
-            # every path j can still take meets the ego's (one, once revealed)
-            certain = len(meets) == len(keys.cands[j])
-            for mine_in, theirs_in, theirs_out in meets:
+                meets.append((mine_in, theirs_in, theirs_out, i < likely))
+                common += i < likely
+            # every path j can still take meets the ego's (one, once revealed); a
+            # guessed U-turn never makes j's other paths less certain
+            for mine_in, theirs_in, theirs_out, usual in meets:
+                certain = common == likely if usual else len(meets) == len(cands)
                 d_j = theirs_in - s_j
                 if d_j > 0 and not self._after(obs, j, keys, d_j, mine_in - s_me):
                     continue  # the ego goes first

@@ -65,6 +65,7 @@ class Network:
         # (from edge, to edge) -> the movements making that turn, rightmost lane first
         self._turns: dict[tuple[str, str], list[Movement]] = {}
         self._by_lane: dict[tuple[str, str], Movement] = {}
+        self._ends_inside: dict[tuple[str, ...], Movement] = {}
         near: dict[str, set[str]] = {}
         self._longest = max((len(m.edges) for j in self.junctions for m in j.movements), default=2)
         #: SUMO node id -> the controlled junction (or unit) it belongs to
@@ -74,6 +75,10 @@ class Network:
                 self._by_lane.setdefault(key, m)
             for m in j.movements:
                 self._turns.setdefault(m.edges, []).append(m)
+                # a trip may end on a link inside a unit: the part of a movement
+                # up to that link (randomTrips ends trips on 0.2 m links)
+                for k in range(2, len(m.edges)):
+                    self._ends_inside.setdefault(m.edges[:k], m)
                 for span in m.lanes:
                     near.setdefault(span.lane_id, set()).add(j.id)
                 for edge in m.lead_edges:  # every lane of a lead-in, not only the path's
@@ -161,10 +166,16 @@ class Network:
     def legs(self, route: Sequence[str]) -> tuple[Movement, ...]:
         """The movements ``route`` (edge ids in driving order) makes at the
         controlled junctions, in order (the rightmost lane's where several
-        lanes make a turn)."""
+        lanes make a turn). A route that ends on a link inside a unit has the
+        unit's first movement along its last edges there as its last leg (the
+        car is on that path until it arrives)."""
         out = []
         i = 0
         while i < len(route) - 1:
+            inside = len(route) - i < self._longest and self._ends_inside.get(tuple(route[i:]))
+            if inside:
+                out.append(inside)
+                break
             # a unit's movement also runs on the links inside it: the longest first
             for n in range(min(len(route) - i, self._longest), 1, -1):
                 found = self._turns.get(tuple(route[i : i + n]))

@@ -169,6 +169,10 @@ def test_junctions_a_car_length_apart_are_one_unit_with_paths_through_both(tmp_p
     assert all(x.to_edge not in ("AB", "BA") for x in unit.movements)
     assert [x.edges for x in n.legs(("AB", "Be"))] == [("AB", "Be")]
     assert len(n.legs(("bnB", "BA", "Aw"))) == 1  # a left across both boxes
+    # a trip that ends on the link: on a movement along it until it arrives
+    (end,) = n.legs(("wA", "AB"))
+    assert end.edges[:2] == ("wA", "AB") and "AB_0" in end.lane_scale
+    assert n.legs(("wA", "AB", "Be"))[0].edges == ("wA", "AB", "Be")
     assert np.allclose(unit.centre(n.net), np.mean([n.net.getNode(x).getCoord() for x in "AB"], 0))
     far = load_network(build_grid(rows=1, columns=2))  # 150 m apart: two junctions
     assert far.junction_ids == ("A0", "B0")

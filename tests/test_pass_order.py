@@ -249,6 +249,41 @@ def test_until_revealed_a_car_that_may_not_meet_the_ego_is_not_passed_behind_yet
     assert c11(both, 13.0, None) == c10(both, 13.0, None) < stoppable
 
 
+def test_a_u_turn_is_guessed_in_the_order_but_never_makes_other_paths_less_certain():
+    """A car on an approach may turn around into the ego's exit (SUMO's bs3d: the
+    ego took the merge believing the other went straight on, the other yielded
+    too late and stopped on the merge). The order of passage guesses the U-turn:
+    the ego stays able to stop until the other reveals its path. A U-turn that
+    misses the ego's path does not make the other's crossing path less certain:
+    the ego passes behind it as before."""
+
+    def uturn(line):
+        line.turnaround = True
+        return line
+
+    away = Line(3, (-60, -70), (1, 0), length=120, entry=57, lane="W")  # misses NORTH
+    order = PassOrder().build(BraidConfig())
+    t_clear = (BAND_OUT - 47.0 + LEN) / 8.0
+    behind = min((BAND_IN - 37.0) / (t_clear + 0.5), (57.0 - STOP_MARGIN - 37.0) / t_clear)
+    stoppable = math.sqrt(2 * 3.0 * (57.0 - STOP_MARGIN - 37.0))
+
+    def obs(movements, known):
+        return obs_for(0, [37.0, 47.0], [8.0, 8.0], [NEGOTIATION] * 2, movements, ["S", "W"], known)
+
+    # the other's lane: a path that misses the ego's and a U-turn that crosses it
+    crossing_uturn = uturn(Line(1, (-60, 0), (1, 0), length=120, entry=57, lane="W"))
+    movements = [NORTH, crossing_uturn, NORTH2, away]
+    assert OrderKeys(obs(movements, [0, -1]).scene).cands[1] == [3, 1]
+    assert order(obs(movements, [0, -1]), 13.0, None) == pytest.approx(stoppable)
+    assert order(obs(movements, [0, 1]), 13.0, None) == pytest.approx(behind)  # revealed
+    assert order(obs(movements, [0, 3]), 13.0, None) == 13.0
+    # a crossing path and a U-turn that misses the ego's: passed behind at once
+    away_uturn = uturn(Line(3, (-60, -70), (1, 0), length=120, entry=57, lane="W"))
+    assert order(obs([NORTH, EAST, NORTH2, away_uturn], [0, -1]), 13.0, None) == pytest.approx(
+        behind
+    )
+
+
 def test_with_hard_decel_of_two_committed_cars_the_one_that_cannot_stop_goes_first():
     """C12: the ego creeps in the box towards its band (1.6 m/s, 1.25 m before
     it: committed at 3 m/s^2 and within STOP_MARGIN of being so at 4.5, but it
