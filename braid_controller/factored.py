@@ -43,8 +43,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .belief import beliefs, collision_probability, rollout_classes
-from .braids.product import PairEvents
-from .rollouts import OptionTables, rollouts_of, segment_min
+from .braids.product import pair_events
+from .rollouts import OptionTables, pair_minima, rollouts_of
 
 
 @dataclass
@@ -146,11 +146,11 @@ def pair_beliefs(
         gb.append(np.tile(rows, len(ego_rows)))
         owner.append(len(ga[-1]))
     ga, gb = np.concatenate(ga), np.concatenate(gb)
-    ev = PairEvents(tab.X, tab.Y, ga, gb, 1e-10)
+    ev = pair_events(tab.X, tab.Y, ga, gb, 1e-10)
     bad = ev.near | ev.ambiguous
     # a 2-strand braid is sigma_1^m: its class is the exponent sum m
     expo = ev.direction.sum(axis=1) if ev.E else np.zeros(len(ga), dtype=np.int64)
-    d = segment_min((tab.C[ga] - tab.C[gb])[:, None, :])
+    d = pair_minima(tab.C, ga, gb)
     pnc = 1.0 - collision_probability(d, a, delta)
     out, n_cls, start = [], 0, 0
     for j, m in zip(rest, owner, strict=True):

@@ -26,6 +26,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from . import kernel, rollout_kernel
 from .braids.product import layout
 from .geometry import PathGeometry
 from .speed_limits import limited_arcs
@@ -228,11 +229,14 @@ class PathAtlas:
         self.points = np.concatenate(pts)
         self.dirs = np.concatenate(dirs)
         self.lo, self.hi = np.array(lo), np.array(hi)
+        self.bounds = np.array([lo, hi], dtype=np.int64).reshape(2, -1)  # the kernel's
         self.length = np.array([pl.length for pl in polys])
         self.end_dir = np.array([pl.end_direction for pl in polys])
 
     def points_at(self, path: np.ndarray, s: np.ndarray, after_end: str) -> np.ndarray:
         """Points (Q, T, 2) of paths ``path`` (Q,) at arc lengths ``s`` (Q, T)."""
+        if kernel.compiled():
+            return rollout_kernel.points(self, path, s, after_end == "extend")
         L = self.length[path][:, None]
         sc = np.minimum(np.maximum(s, 0.0), L)
         g = sc + self.base[path][:, None]
@@ -422,7 +426,7 @@ def rollouts_of(
     d_ego = d_min if ego_pairs else None
     if n >= 2:
         lay = layout(tuple(sizes))
-        seg = segment_min((tab.C[lay.ga] - tab.C[lay.gb])[:, None, :])  # per combo
+        seg = pair_minima(tab.C, lay.ga, lay.gb)  # per combo
         per_pair = seg[lay.combos(option)]  # (R, P)
         d_min = per_pair.min(axis=1)
         if ego_pairs:
@@ -487,6 +491,14 @@ def min_distance(ctr: np.ndarray) -> np.ndarray:
         return np.full(R, np.inf)
     i, j = np.triu_indices(n, 1)
     return segment_min((ctr[i] - ctr[j]).transpose(1, 0, 2))
+
+
+def pair_minima(C: np.ndarray, ga: np.ndarray, gb: np.ndarray) -> np.ndarray:
+    """Per combo c the least distance (m) over the horizon between option rows
+    ``ga[c]`` and ``gb[c]`` of footprint centres ``C`` (rows, T) complex."""
+    if kernel.compiled():
+        return rollout_kernel.pair_minima(C, ga, gb)
+    return segment_min((C[ga] - C[gb])[:, None, :])
 
 
 def segment_min(rel: np.ndarray) -> np.ndarray:

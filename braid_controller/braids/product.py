@@ -16,11 +16,14 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .. import kernel
+from . import compiled
 from .errors import BraidError
 from .trajectories import (
     CrossingWords,
     LazyErrors,
     apply_crossings,
+    finish_sequentially,
     first_error,
     interpolate_crossings,
     no_crossings,
@@ -133,6 +136,15 @@ class PairEvents:
         return np.flatnonzero(live)
 
 
+def pair_events(X: np.ndarray, Y: np.ndarray, ga: np.ndarray, gb: np.ndarray, tol: float):
+    """The :class:`PairEvents` of rows ``ga`` against rows ``gb`` (or the same
+    attributes from the compiled kernel, which :mod:`braid_controller.kernel`
+    chooses)."""
+    if kernel.compiled():
+        return compiled.pair_events(X, Y, ga, gb, tol)
+    return PairEvents(X, Y, ga, gb, tol)
+
+
 def product_crossing_words(
     xp_tab: Sequence[np.ndarray],
     yp_tab: Sequence[np.ndarray],
@@ -165,7 +177,8 @@ def stacked_crossing_words(
     r_idx = np.arange(R)[:, None]
     rank = np.empty_like(order)
     rank[r_idx, order] = np.arange(n)  # index -> label
-    ev = PairEvents(X, Y, lay.ga, lay.gb, tol)
+    fast = kernel.compiled()
+    ev = pair_events(X, Y, lay.ga, lay.gb, tol)
     combo = lay.combos(option)  # (R, P)
     bad = (ev.near[combo] | ev.ambiguous[combo]).any(axis=1)
     errors = LazyErrors(bad, lambda r: _rollout_error(r, order[r], lay.pairs, ev, combo[r]))
@@ -175,14 +188,17 @@ def stacked_crossing_words(
     # some option pair has a crossing: in dense scenes half the rollouts fail and
     # most pairs never cross, and the sort below dominates otherwise.
     good = np.flatnonzero(~bad)
-    rows = _sorted_events(ev, lay, combo[good], rank[good], n)
-    words = apply_crossings(
-        n,
-        *rows,
-        bad=np.zeros(len(good), dtype=bool),
-        order=order[good],
-        errors=_Sub(errors, good),
-    )
+    if fast:
+        words = _compiled_words(ev, lay, combo[good], rank[good], order[good], _Sub(errors, good))
+    else:
+        rows = _sorted_events(ev, lay, combo[good], rank[good], n)
+        words = apply_crossings(
+            n,
+            *rows,
+            bad=np.zeros(len(good), dtype=bool),
+            order=order[good],
+            errors=_Sub(errors, good),
+        )
     gens = np.zeros((R, words.gens.shape[1]), np.int64)
     gens[good] = words.gens
     lengths = np.zeros(R, np.int64)
@@ -217,6 +233,27 @@ def _sorted_events(ev: PairEvents, lay, cg: np.ndarray, rank: np.ndarray, n: int
     counts = np.count_nonzero(tc < np.inf, axis=1)
     width = int(counts.max()) if len(cg) else 0
     return tc[:, :width], direction[:, :width], left[:, :width], right[:, :width], counts
+
+
+def _compiled_words(ev, lay, cg: np.ndarray, rank: np.ndarray, order: np.ndarray, errors):
+    """:func:`_sorted_events` and :func:`apply_crossings` compiled: the same
+    CrossingWords (rollouts with simultaneous crossings of strands that are
+    not adjacent finished by the same Python as there)."""
+    tc, direction, left, right, counts, gens, fallback = compiled.sorted_words(
+        ev, np.ascontiguousarray(cg), np.ascontiguousarray(rank), lay.pa, lay.pb
+    )
+    lengths = counts.copy()
+    for r in np.flatnonzero(fallback):
+        m = counts[r]
+        rows = zip(
+            tc[r, :m].tolist(),
+            direction[r, :m].tolist(),
+            left[r, :m].tolist(),
+            right[r, :m].tolist(),
+            strict=True,
+        )
+        finish_sequentially(gens, lengths, errors, r=int(r), rows=list(rows), order=order[r])
+    return CrossingWords(gens, lengths, errors, rank.shape[1], tc - 1.0)
 
 
 class _Sub:

@@ -386,13 +386,13 @@ def apply_crossings(
             right[r, :m].tolist(),
             strict=True,
         )
-        _finish_sequentially(gens, lengths, errors, r=int(r), rows=list(rows), order=order[r])
+        finish_sequentially(gens, lengths, errors, r=int(r), rows=list(rows), order=order[r])
     gens[bad] = 0
     # braidlab's times are 1..T; same-time swaps keep the times in order
     return CrossingWords(gens, lengths, errors, n, tc[:, :cmax] - 1.0)
 
 
-def _finish_sequentially(gens, lengths, errors, *, r: int, rows: list, order) -> None:
+def finish_sequentially(gens, lengths, errors, *, r: int, rows: list, order) -> None:
     """Rollout r's word by :func:`_sequential` into ``gens`` (or its error into
     ``errors``, with length 0)."""
     try:

@@ -22,6 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
+from braid_controller import kernel
+
 from ..errors import NetworkError
 from ..spool import Spool
 from . import conditions
@@ -794,6 +796,14 @@ def _capacity_parser(sub, sweep_opts) -> None:
     ca.set_defaults(func=cmd_capacity)
 
 
+def _check_kernel() -> None:
+    """A bad BRAID_KERNEL is refused before anything runs (not in a worker)."""
+    try:
+        kernel.current()
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+
+
 def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
     logging.basicConfig(
@@ -804,6 +814,7 @@ def main(argv: list[str] | None = None) -> int:
     resumable = ("sweep", "paper", "evaluate", "capacity")
     hint = " (rerun with --resume to finish)" if args.command in resumable else ""
     try:
+        _check_kernel()
         return args.func(args)
     except (ScenarioError, NetworkError, UsageError, FileExistsError, FileNotFoundError) as exc:
         print(f"braid-junctions: error: {exc}", file=sys.stderr)

@@ -1,0 +1,191 @@
+"""The crossing words of stacked option tables, compiled with numba: the same
+arithmetic as :mod:`.product` (its :class:`~.product.PairEvents`, the sorted
+events and braidlab's running permutation in
+:func:`~.trajectories.apply_crossings`) as loops over the combos and rollouts,
+one pass each instead of dozens of numpy calls on small arrays.
+
+The numpy path stays the reference (:mod:`braid_controller.kernel` chooses);
+the tests compare the two on random and recorded batches: identical
+generators, lengths, errors and crossing times bit for bit (the same IEEE
+operations in the same order; numba does not contract or reassociate floats
+without ``fastmath``).
+
+Units: the crossing times are in braidlab's sample units, as in the numpy path.
+"""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import numba
+import numpy as np
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _near(X, Y, ga, gb, tol):
+    """Per combo: any sample with |x'_a - x'_b| < tol, whether one of them also
+    has |y'_a - y'_b| < tol (coincident particles), and the first sample of
+    the latter if any, else of the former (-1: none)."""
+    combos, T = ga.shape[0], X.shape[1]
+    near = np.zeros(combos, np.bool_)
+    particles = np.zeros(combos, np.bool_)
+    sample = np.full(combos, -1, np.int64)
+    for c in range(combos):
+        a, b = ga[c], gb[c]
+        first = -1
+        for t in range(T):
+            if abs(X[a, t] - X[b, t]) < tol:
+                if first < 0:
+                    first = t
+                if abs(Y[a, t] - Y[b, t]) < tol:
+                    particles[c] = True
+                    sample[c] = t
+                    break
+        if first >= 0:
+            near[c] = True
+            if not particles[c]:
+                sample[c] = first
+    return near, particles, sample
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _crossings(X, Y, ga, gb):
+    """Per combo its crossings in time order, padded: times ``tc`` (inf),
+    ``direction`` (+-1, 0 where the sign is unresolved) and ``a_left``
+    (strand a left of b before it); and per combo whether a crossing's sign
+    is unresolved and the first such sample (-1: none)."""
+    combos, T = ga.shape[0], X.shape[1]
+    counts = np.zeros(combos, np.int64)
+    for c in range(combos):
+        a, b = ga[c], gb[c]
+        prev = X[a, 0] - X[b, 0] > 0
+        for k in range(1, T):
+            now = X[a, k] - X[b, k] > 0
+            if now != prev:
+                counts[c] += 1
+            prev = now
+    E = counts.max() if combos else 0
+    tc = np.full((combos, E), np.inf)
+    direction = np.zeros((combos, E), np.int64)
+    a_left = np.zeros((combos, E), np.bool_)
+    ambiguous = np.zeros(combos, np.bool_)
+    amb_sample = np.full(combos, -1, np.int64)
+    for c in range(combos):
+        a, b = ga[c], gb[c]
+        slot = 0
+        for k in range(T - 1):
+            x1k, x1k1, x2k, x2k1 = X[a, k], X[a, k + 1], X[b, k], X[b, k + 1]
+            if (x1k - x2k > 0) == (x1k1 - x2k1 > 0):
+                continue
+            y1k, y1k1, y2k, y2k1 = Y[a, k], Y[a, k + 1], Y[b, k], Y[b, k + 1]
+            dtc = -(x2k - x1k) / ((x2k1 - x2k) - (x1k1 - x1k))
+            tc[c, slot] = (k + 1.0) + dtc
+            gap = (y1k + dtc * (y1k1 - y1k)) - (y2k + dtc * (y2k1 - y2k))
+            dY = 1 if gap > 0 else (-1 if gap < 0 else 0)
+            if dY == 0 and not ambiguous[c]:
+                ambiguous[c] = True
+                amb_sample[c] = k
+            left = x1k < x2k
+            a_left[c, slot] = left
+            direction[c, slot] = dY if left else -dY
+            slot += 1
+    return tc, direction, a_left, ambiguous, amb_sample
+
+
+@numba.njit(cache=True, nogil=True)
+def _sorted_rows(events, cg, rank, pairs):
+    """Each rollout's crossings (``events``: the combos' tc, direction and
+    a_left; combos ``cg`` (G, P), labels ``rank`` (G, n); ``pairs``: each
+    pair's strands) gathered pair after pair and sorted by (time, sign with -
+    first, left label, right label), padded with tc = inf: (tc, direction,
+    left, right, counts), the first four (G, width)."""
+    tc, direction, a_left = events
+    pa, pb = pairs
+    G, P = cg.shape
+    n = rank.shape[1]
+    E = tc.shape[1]
+    counts = np.zeros(G, np.int64)
+    for g in range(G):
+        for p in range(P):
+            for e in range(E):
+                if not tc[cg[g, p], e] < np.inf:
+                    break
+                counts[g] += 1
+    width = counts.max() if G else 0
+    tcs = np.full((G, width), np.inf)
+    dirs = np.zeros((G, width), np.int64)
+    lefts = np.zeros((G, width), np.int64)
+    rights = np.zeros((G, width), np.int64)
+    ties = np.zeros(width, np.int64)
+    for g in range(G):
+        m = 0
+        for p in range(P):
+            c = cg[g, p]
+            la, lb = rank[g, pa[p]], rank[g, pb[p]]
+            for e in range(E):
+                t = tc[c, e]
+                if not t < np.inf:
+                    break
+                d = direction[c, e]
+                lft, rgt = (la, lb) if a_left[c, e] else (lb, la)
+                tie = ((d + 1) * n + lft) * n + rgt
+                # insertion (stable: equal keys keep the gathering order)
+                i = m
+                while i > 0 and (tcs[g, i - 1] > t or (tcs[g, i - 1] == t and ties[i - 1] > tie)):
+                    tcs[g, i], ties[i] = tcs[g, i - 1], ties[i - 1]
+                    dirs[g, i], lefts[g, i] = dirs[g, i - 1], lefts[g, i - 1]
+                    rights[g, i] = rights[g, i - 1]
+                    i -= 1
+                tcs[g, i], ties[i], dirs[g, i], lefts[g, i], rights[g, i] = t, tie, d, lft, rgt
+                m += 1
+    return tcs, dirs, lefts, rights, counts
+
+
+@numba.njit(cache=True, nogil=True)
+def _permute(n, dirs, lefts, rights, counts):
+    """braidlab's running permutation over sorted rows: (gens, fallback), a
+    rollout whose next crossing is not between adjacent strands stopping there
+    (``fallback``: finished in Python, as the numpy path does)."""
+    G, width = dirs.shape
+    gens = np.zeros((G, width), np.int64)
+    fallback = np.zeros(G, np.bool_)
+    pos = np.empty(n, np.int64)
+    for g in range(G):
+        for j in range(n):
+            pos[j] = j
+        for i in range(counts[g]):
+            lft, rgt = lefts[g, i], rights[g, i]
+            pl, pr = pos[lft], pos[rgt]
+            if pr != pl + 1:
+                fallback[g] = True
+                break
+            gens[g, i] = (pl + 1) * dirs[g, i]
+            pos[lft], pos[rgt] = pr, pl
+    return gens, fallback
+
+
+def pair_events(X: np.ndarray, Y: np.ndarray, ga: np.ndarray, gb: np.ndarray, tol: float):
+    """What :class:`~.product.PairEvents` holds, compiled (the same attributes)."""
+    near, particles, near_sample = _near(X, Y, ga, gb, tol)
+    tc, direction, a_left, ambiguous, amb_sample = _crossings(X, Y, ga, gb)
+    return SimpleNamespace(
+        near=near,
+        particles=particles,
+        near_sample=near_sample,
+        ambiguous=ambiguous,
+        amb_sample=amb_sample,
+        tc=tc,
+        direction=direction,
+        a_left=a_left,
+        E=tc.shape[1],
+    )
+
+
+def sorted_words(ev, cg: np.ndarray, rank: np.ndarray, pa: np.ndarray, pb: np.ndarray) -> tuple:
+    """The sorted crossings of rollouts with combos ``cg`` and labels ``rank``
+    and their words: (tc, direction, left, right, counts, gens, fallback)."""
+    tcs, dirs, lefts, rights, counts = _sorted_rows(
+        (ev.tc, ev.direction, ev.a_left), cg, rank, (pa, pb)
+    )
+    gens, fallback = _permute(rank.shape[1], dirs, lefts, rights, counts)
+    return tcs, dirs, lefts, rights, counts, gens, fallback

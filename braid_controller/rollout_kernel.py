@@ -1,0 +1,102 @@
+"""The rollouts' two inner loops compiled with numba: the points of every
+option on the junction's paths (:meth:`~.rollouts.PathAtlas.points_at`) and
+the closest approach of every option pair on each segment (for
+:func:`~.rollouts.segment_min` on the pair tables). The same IEEE operations
+in the same order as the numpy reference, so the tables are equal bit for bit
+(the tests compare them); :mod:`braid_controller.kernel` chooses which runs.
+
+Units: m.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+
+@numba.njit(cache=True, nogil=True)
+def _points(atlas, path, s, extend):
+    """Points (Q, T, 2) of atlas paths ``path`` (Q,) at arc lengths ``s`` (Q, T)
+    (``atlas``: the PathAtlas's arrays, ``bounds`` (2, paths) each path's first
+    and last segment row)."""
+    cum, base, points, dirs, bounds, length, end_dir = atlas
+    Q, T = s.shape
+    N = cum.shape[0]
+    out = np.empty((Q, T, 2))
+    for q in range(Q):
+        p = path[q]
+        L, b = length[p], base[p]
+        for t in range(T):
+            v = s[q, t]
+            g = min(max(v, 0.0), L) + b
+            lo, hi = 0, N  # numpy's searchsorted(side="right"): first cum > g
+            while lo < hi:
+                mid = (lo + hi) >> 1
+                if cum[mid] <= g:
+                    lo = mid + 1
+                else:
+                    hi = mid
+            idx = min(max(lo - 1, bounds[0, p]), bounds[1, p])
+            f = g - cum[idx]
+            x = points[idx, 0] + f * dirs[idx, 0]
+            y = points[idx, 1] + f * dirs[idx, 1]
+            if extend:
+                e = max(v - L, 0.0)
+                x += e * end_dir[p, 0]
+                y += e * end_dir[p, 1]
+            out[q, t, 0] = x
+            out[q, t, 1] = y
+    return out
+
+
+@numba.njit(cache=True, nogil=True)
+def _closest(C, ga, gb):
+    """Per combo c and segment t, the relative position of rows ``ga[c]`` and
+    ``gb[c]`` of ``C`` (rows, T) complex where it is least on that segment
+    (linear relative motion): (combos, T - 1) complex, or the relative
+    positions themselves (combos, T) when T < 2. The absolute value and the
+    minimum are numpy's (its complex absolute value is its own algorithm,
+    not libm's hypot: the last bit differed)."""
+    combos, T = ga.shape[0], C.shape[1]
+    out = np.empty((combos, T - 1 if T >= 2 else T), np.complex128)
+    for c in range(combos):
+        a, b = ga[c], gb[c]
+        if T < 2:
+            for t in range(T):
+                out[c, t] = C[a, t] - C[b, t]
+            continue
+        px, py = C[a, 0].real - C[b, 0].real, C[a, 0].imag - C[b, 0].imag
+        for t in range(1, T):
+            nx, ny = C[a, t].real - C[b, t].real, C[a, t].imag - C[b, t].imag
+            qx, qy = nx - px, ny - py
+            qq = max(qx * qx + qy * qy, 1e-300)  # q = 0: tau = 0
+            tau = min(max(-(px * qx + py * qy) / qq, 0.0), 1.0)
+            out[c, t - 1] = complex(px + tau * qx, py + tau * qy)
+            px, py = nx, ny
+    return out
+
+
+def points(atlas, path: np.ndarray, s: np.ndarray, extend: bool) -> np.ndarray:
+    """:meth:`~.rollouts.PathAtlas.points_at`, compiled (``extend``: after_end
+    ``"extend"``)."""
+    arrays = (
+        atlas.cum,
+        atlas.base,
+        atlas.points,
+        atlas.dirs,
+        atlas.bounds,
+        atlas.length,
+        atlas.end_dir,
+    )
+    return _points(
+        arrays,
+        np.ascontiguousarray(path),
+        np.ascontiguousarray(s, dtype=float),
+        extend,
+    )
+
+
+def pair_minima(C: np.ndarray, ga: np.ndarray, gb: np.ndarray) -> np.ndarray:
+    """Per combo c, the least distance (m) between option rows ``ga[c]`` and
+    ``gb[c]`` of ``C`` over the horizon (:func:`~.rollouts.segment_min`)."""
+    return np.abs(_closest(np.ascontiguousarray(C), ga, gb)).min(axis=1)

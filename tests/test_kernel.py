@@ -1,0 +1,182 @@
+"""The compiled braid kernel against the numpy reference (braid_controller.kernel):
+the same crossing words, errors and crossing times bit for bit, and the same
+decisions."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scenes import five_cars
+
+from braid_controller import kernel
+from braid_controller.braids.product import stacked_crossing_words
+from braid_controller.policy import BraidController
+from braid_controller.rollouts import build_rollouts, link_followers
+
+
+def _both(X, Y, sizes, option):
+    out = []
+    for kind in kernel.KERNELS:
+        with kernel.using(kind):
+            out.append(stacked_crossing_words(X, Y, sizes, option))
+    return out
+
+
+def _same(a, b) -> tuple[int, int]:
+    """Assert two CrossingWords are identical; (rollouts, errors) compared."""
+    assert a.n == b.n
+    assert np.array_equal(a.lengths, b.lengths)
+    assert a.gens.shape == b.gens.shape and np.array_equal(a.gens, b.gens)
+    assert (a.times is None) == (b.times is None)
+    if a.times is not None:
+        assert a.times.tobytes() == b.times.tobytes()  # floats bit for bit
+    errors = 0
+    for r in range(len(a.lengths)):
+        ea, eb = a.errors[r], b.errors[r]
+        assert type(ea) is type(eb)
+        if ea is not None:
+            errors += 1
+            assert (ea.strands, ea.sample, str(ea)) == (eb.strands, eb.sample, str(eb))
+    return len(a.lengths), errors
+
+
+def test_compiled_words_equal_the_reference_on_random_batches():
+    rng = np.random.default_rng(7)
+    total = errors = 0
+    for trial in range(300):
+        n, T = int(rng.integers(2, 7)), int(rng.integers(2, 30))
+        sizes = tuple(int(k) for k in rng.integers(1, 4, size=n))
+        start = np.repeat(rng.normal(size=n) * 3, sizes)[:, None]
+        X = start + np.cumsum(rng.normal(size=(sum(sizes), T)), axis=1)
+        Y = rng.normal(size=(sum(sizes), T))
+        if trial % 4 == 0:  # on a grid: simultaneous crossings, coincidences, ties
+            X = np.round(X)
+        if trial % 3 == 0:
+            Y = np.round(Y)
+        option = np.indices(sizes).reshape(n, -1).T
+        if trial % 5 == 0:  # a sampled subset, repeats included
+            option = option[rng.integers(0, len(option), size=len(option) + 3)]
+        a, b = _both(X, Y, sizes, option)
+        r, e = _same(a, b)
+        total, errors = total + r, errors + e
+    assert total > 5000 and errors > 200  # the degenerate cases were exercised
+
+
+def test_simultaneous_crossings_of_strands_not_adjacent_are_finished_alike():
+    """Three strands meet x' = 0 at one time (braidlab takes the adjacent pair
+    first): the compiled permutation stops there and Python finishes it."""
+    X = np.array([[-1.0, 1.0], [0.0, 0.0], [1.0, -1.0]])
+    Y = np.array([[0.0, 0.0], [-1.0, -1.0], [1.0, 1.0]])
+    X[1] = [-0.5, 0.5]  # strand 1 crosses the others at the same time, not between them
+    a, b = _both(X, Y, (1, 1, 1), np.zeros((1, 3), dtype=np.intp))
+    _same(a, b)
+    assert a.word(0) == b.word(0) and len(a.word(0)) == 3
+
+
+def test_compiled_words_equal_the_reference_on_recorded_scenes():
+    """Rollouts of five cars (2,592 combinations), with and without following."""
+    _, o = five_cars()
+    for follow in (False, True):
+        agents, k = BraidController(8.0, 0.7).agents(o)
+        if follow:
+            agents = link_followers(agents, 4.7)
+        ro = build_rollouts(agents, k, 0.3, horizon=10.0, dt=0.2)
+        a, b = _both(ro.X, ro.Y, ro.sizes, ro.option)
+        total, _ = _same(a, b)
+        assert total == len(ro.option) and a.gens.shape[1] > 0
+
+
+def test_decisions_are_the_same_under_both_kernels():
+    _, o = five_cars()
+    decisions = []
+    for kind in kernel.KERNELS:
+        with kernel.using(kind):
+            ctl = BraidController(8.0, 0.7)
+            u = ctl.decide(o)
+            d = ctl.last
+            fields = (u, d.entropy, d.cost, d.mass, d.classes, d.rollouts)
+            decisions.append([np.asarray(x, dtype=float).tobytes() for x in fields])
+    assert decisions[0] == decisions[1]
+
+
+def test_the_kernel_is_chosen_by_its_variable(monkeypatch):
+    saved = kernel.current()
+    try:
+        for value, want in (("numpy", "numpy"), ("numba", "numba"), ("", "numba")):
+            monkeypatch.setenv(kernel.VARIABLE, value)
+            kernel.reset()
+            assert kernel.current() == want
+        monkeypatch.setenv(kernel.VARIABLE, "cuda")
+        kernel.reset()
+        with pytest.raises(ValueError, match="BRAID_KERNEL='cuda': allowed numba, numpy"):
+            kernel.current()
+    finally:
+        monkeypatch.setenv(kernel.VARIABLE, saved)
+        kernel.reset()
+    with pytest.raises(ValueError, match="allowed"):
+        with kernel.using("fortran"):
+            pass
+
+
+def test_the_command_line_refuses_a_kernel_that_does_not_exist(monkeypatch, capsys):
+    from sumo_net.study import cli
+
+    saved = kernel.current()
+    monkeypatch.setenv(kernel.VARIABLE, "cuda")
+    kernel.reset()
+    try:
+        assert cli.main(["conditions"]) == 2
+    finally:
+        monkeypatch.setenv(kernel.VARIABLE, saved)
+        kernel.reset()
+    assert "BRAID_KERNEL='cuda': allowed numba, numpy" in capsys.readouterr().err
+
+
+def test_compiled_rollout_tables_equal_the_reference():
+    from braid_controller.geometry import Polyline
+    from braid_controller.rollouts import PathAtlas, pair_minima
+
+    rng = np.random.default_rng(3)
+
+    class Path:
+        def __init__(self, pts):
+            self.polyline = Polyline(pts)
+
+    paths = [Path(np.cumsum(rng.normal(size=(int(rng.integers(2, 9)), 2)) * 5, axis=0))
+             for _ in range(6)]  # fmt: skip
+    atlas = PathAtlas(paths)
+    path = rng.integers(0, len(paths), size=40)
+    s = rng.uniform(-10, 60, size=(40, 25))
+    s[0, :3] = [0.0, atlas.length[path[0]], -0.0]  # the ends exactly
+    for after_end in ("extend", "stay"):
+        pts = []
+        for kind in kernel.KERNELS:
+            with kernel.using(kind):
+                pts.append(atlas.points_at(path, s, after_end))
+        assert pts[0].shape == pts[1].shape and pts[0].tobytes() == pts[1].tobytes()
+    for T in (1, 2, 30):
+        C = rng.normal(size=(12, T)) + 1j * rng.normal(size=(12, T))
+        C[3] = C[2]  # coincident rows: no relative motion
+        C[5, : T // 2] = C[4, : T // 2]
+        ga, gb = np.repeat(np.arange(12), 12), np.tile(np.arange(12), 12)
+        out = []
+        for kind in kernel.KERNELS:
+            with kernel.using(kind):
+                out.append(pair_minima(C, ga, gb))
+        assert out[0].tobytes() == out[1].tobytes()
+
+
+def test_the_recommended_drivers_decisions_are_the_same_under_both_kernels():
+    from braid_controller.catalogue import make_controller
+    from sumo_net.study.conditions import DEFAULT
+
+    _, o = five_cars()
+    seen = []
+    for kind in kernel.KERNELS:
+        with kernel.using(kind):
+            ctl = make_controller(DEFAULT, 8.0, 0.7)
+            u = ctl.decide(o)
+            d = ctl.last
+            fields = (u, d.entropy, d.cost, d.mass, d.classes, d.rollouts)
+            seen.append([np.asarray(x, dtype=float).tobytes() for x in fields])
+    assert seen[0] == seen[1]
