@@ -56,6 +56,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from . import kernel, pass_order_kernel
 from .config import BraidConfig
 from .crossings import crossings
 from .decision import Decision
@@ -228,6 +229,14 @@ class OrderKeys:
         if params is not None:
             self._batch_and_wait(scene, params, heads, box_last)
         self.ids = scene.ids
+        self._arrays: tuple | None = None
+
+    @property
+    def arrays(self) -> tuple:
+        """These keys as the compiled filter's arrays (made once per step)."""
+        if self._arrays is None:
+            self._arrays = pass_order_kernel.key_arrays(self)
+        return self._arrays
 
     def _batch_and_wait(
         self, scene: Scene, params: PassOrder, heads: list, box_last: dict
@@ -283,6 +292,20 @@ class _PassOrderFilter:
         # SUMO driver then took the crossing it was yielding (mixed traffic, 600 veh/h)
         self.brake = min(FOLLOW_DECEL, params.commit_decel)
         self.length = length
+        # the same settings for the compiled loop (pass_order_kernel.order_cap)
+        self.settings = (
+            float(self.gap),
+            float(self.commit_decel),
+            bool(self.box_clear),
+            bool(self.enter_clear),
+            bool(self.box_standing),
+            bool(self.until_revealed),
+            float(self.hard),
+            float(self.brake),
+            float(length),
+            ORDER_TIE,
+            PLAN_AHEAD,
+        )
 
     def __call__(self, obs: Observation, u: float, last: Decision | None) -> float:
         k = obs.ego
@@ -293,6 +316,10 @@ class _PassOrderFilter:
             return u
         cr = crossings(obs.movements)
         own = mine.index
+        if kernel.compiled():
+            ego = (k, own, float(mine.entry_s), float(mine.exit_s), float(u), obs.step_length)
+            bands = (cr.enter, cr.leave)
+            return pass_order_kernel.order_cap(keys.arrays, bands, ego, self.settings)
         enter_mine, enter, leave = cr.enter_rows[own], cr.enter_rows, cr.leave_rows
         in_box = keys.in_box[k]
         cap = u

@@ -180,3 +180,52 @@ def test_the_recommended_drivers_decisions_are_the_same_under_both_kernels():
             fields = (u, d.entropy, d.cost, d.mass, d.classes, d.rollouts)
             seen.append([np.asarray(x, dtype=float).tobytes() for x in fields])
     assert seen[0] == seen[1]
+
+
+def test_the_compiled_order_of_passage_equals_the_reference_on_random_scenes():
+    """Random cars on crossing, merging and U-turn paths, in and before the box,
+    standing and moving, revealed or not: the same cap for every car."""
+    from scenes import Line, obs_for
+
+    from braid_controller.config import BraidConfig
+    from braid_controller.observation import EXECUTION, NEGOTIATION
+    from braid_controller.pass_order import PassOrder
+
+    rng = np.random.default_rng(11)
+    turn = Line(4, (-60, 0), (1, 0), length=120, entry=57, lane="W")
+    turn.turnaround = True
+    paths = [
+        Line(0, (0, -60), (0, 1), length=120, entry=57, lane="S"),
+        Line(1, (-60, 0), (1, 0), length=120, entry=57, lane="W"),
+        Line(2, (3.0, -60), (0, 1), length=120, entry=57, lane="S2"),
+        Line(3, (-60, -70), (1, 0), length=120, entry=57, lane="W"),
+        turn,
+        Line(5, (60, 1.0), (-1, 0), length=120, entry=57, lane="E"),
+    ]
+    lanes = ["S", "W", "S2", "E"]
+    own_paths = {"S": [0], "W": [1, 3, 4], "S2": [2], "E": [5]}
+    orders = [PassOrder(), PassOrder(box_clear=True, until_revealed=False, hard_decel=np.inf)]
+    compared = 0
+    for _ in range(150):
+        n = int(rng.integers(2, 9))
+        lane = [lanes[i] for i in rng.integers(0, len(lanes), size=n)]
+        s = rng.uniform(20, 75, size=n)
+        s[rng.random(n) < 0.1] = np.nan  # a car without a place on the paths
+        v = rng.choice([0.0, 0.3, 2.0, 8.0, 13.9], size=n)
+        zone = [EXECUTION if x >= 57 else NEGOTIATION for x in s]
+        known = [int(rng.choice(own_paths[ln])) if rng.random() < 0.5 else -1 for ln in lane]
+        for ego in range(n):
+            if not np.isfinite(s[ego]):
+                continue
+            kn = list(known)
+            kn[ego] = int(rng.choice(own_paths[lane[ego]]))
+            o = obs_for(ego, s, v, zone, paths, lane, kn, ids=[f"c{j}" for j in rng.permutation(n)])
+            for params in orders:
+                u = float(rng.choice([0.0, 6.0, 13.9]))
+                out = []
+                for kind in kernel.KERNELS:
+                    with kernel.using(kind):
+                        out.append(params.build(BraidConfig())(o, u, None))
+                assert np.float64(out[0]).tobytes() == np.float64(out[1]).tobytes(), (o, out)
+                compared += out[0] != u
+    assert compared > 100  # the cap bound often, not only passed the command through
