@@ -42,6 +42,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import kernel, pair_kernel
 from .belief import beliefs, collision_probability, rollout_classes
 from .braids.product import pair_events
 from .rollouts import OptionTables, pair_minima, rollouts_of
@@ -122,9 +123,7 @@ def factored_belief(
         pnc_ego = 1.0 - collision_probability(ro.d_min_ego, a, delta)
         core_ego = np.bincount(ro.ego_speed, weights=ro.weight * pnc_ego, minlength=K)
         ego_mass = np.prod([core_ego, *masses[1:]], axis=0)
-    return FactoredBelief(
-        h, mass, rollouts, classes, unclassified, tuple(core), core_bel, ego_mass
-    )
+    return FactoredBelief(h, mass, rollouts, classes, unclassified, tuple(core), core_bel, ego_mass)
 
 
 def pair_beliefs(
@@ -138,20 +137,25 @@ def pair_beliefs(
     For a scene of the ego and one other vehicle this is the exact belief."""
     e = tab.rows(tab.ego)
     ego_rows = np.arange(e.start, e.stop)
-    ga, gb, owner = [], [], []
-    for j in rest:
-        r = tab.rows(j)
-        rows = np.arange(r.start, r.stop)
-        ga.append(np.repeat(ego_rows, len(rows)))  # ego option-major
-        gb.append(np.tile(rows, len(ego_rows)))
-        owner.append(len(ga[-1]))
-    ga, gb = np.concatenate(ga), np.concatenate(gb)
+    fast = kernel.compiled()
+    ga, gb, owner = _pair_rows(tab, rest, fast)
     ev = pair_events(tab.X, tab.Y, ga, gb, 1e-10)
     bad = ev.near | ev.ambiguous
     # a 2-strand braid is sigma_1^m: its class is the exponent sum m
     expo = ev.direction.sum(axis=1) if ev.E else np.zeros(len(ga), dtype=np.int64)
     d = pair_minima(tab.C, ga, gb)
     pnc = 1.0 - collision_probability(d, a, delta)
+    if fast:
+        kj = np.array([tab.sizes[j] for j in rest], np.int64)
+        w_off = np.concatenate(([0], np.cumsum(kj)[:-1]))
+        w_all = np.concatenate([tab.weights[j] for j in rest])
+        out = pair_kernel.pair_classes(
+            (expo, bad, pnc, ga, bool(clustering)),
+            (owner, kj, w_off, w_all),
+            e.start,
+            tab.ego_speeds,
+        )
+        return out, sum(o.shape[1] for o in out), int(bad.sum()), len(ga)
     out, n_cls, start = [], 0, 0
     for j, m in zip(rest, owner, strict=True):
         sl = slice(start, start + m)
@@ -173,6 +177,23 @@ def pair_beliefs(
         out.append(beliefs(ids, count, w, pnc[sl], u, tab.ego_speeds))
         n_cls += count
     return out, n_cls, int(bad.sum()), len(ga)
+
+
+def _pair_rows(tab: OptionTables, rest: Sequence[int], fast: bool) -> tuple:
+    """(ga, gb, owner): the option rows of every (ego option, option of j)
+    pair, j in ``rest`` in order, ego option-major; ``owner``: pairs per j."""
+    if fast:
+        return pair_kernel.pair_rows(tab.row_starts, np.array(rest, np.int64), tab.ego)
+    e = tab.rows(tab.ego)
+    ego_rows = np.arange(e.start, e.stop)
+    ga, gb, owner = [], [], []
+    for j in rest:
+        r = tab.rows(j)
+        rows = np.arange(r.start, r.stop)
+        ga.append(np.repeat(ego_rows, len(rows)))  # ego option-major
+        gb.append(np.tile(rows, len(ego_rows)))
+        owner.append(len(ga[-1]))
+    return np.concatenate(ga), np.concatenate(gb), owner
 
 
 def _product_entropy(masses: Sequence[np.ndarray], form: str) -> float:

@@ -266,7 +266,9 @@ class OptionTables:
     ego_speeds: int  # the ego's speed options (its option index mod this)
 
     def __post_init__(self) -> None:
-        self._starts = np.concatenate(([0], np.cumsum(self.sizes))).tolist()
+        #: each vehicle's first row (and the end), for the compiled pair loops
+        self.row_starts = np.concatenate(([0], np.cumsum(self.sizes))).astype(np.int64)
+        self._starts = self.row_starts.tolist()
 
     def rows(self, j: int) -> slice:
         return slice(self._starts[j], self._starts[j + 1])

@@ -229,3 +229,27 @@ def test_the_compiled_order_of_passage_equals_the_reference_on_random_scenes():
                 assert np.float64(out[0]).tobytes() == np.float64(out[1]).tobytes(), (o, out)
                 compared += out[0] != u
     assert compared > 100  # the cap bound often, not only passed the command through
+
+
+def test_compiled_pair_factors_equal_the_reference():
+    """The pair beliefs of every vehicle with the ego, clustered or not, with and
+    without following (unclassifiable pairs included)."""
+    from braid_controller.factored import pair_beliefs
+    from braid_controller.rollouts import option_tables
+
+    _, o = five_cars()
+    for follow in (False, True):
+        agents, k = BraidController(8.0, 0.7).agents(o)
+        if follow:
+            agents = link_followers(agents, 4.7)
+        tab = option_tables(agents, k, 0.3, horizon=10.0, dt=0.2)
+        rest = [j for j in range(len(agents)) if j != k]
+        for clustering in (True, False):
+            out = []
+            for kind in kernel.KERNELS:
+                with kernel.using(kind):
+                    out.append(pair_beliefs(tab, rest, 1.5, 4.0, clustering))
+            (bel_a, *ca), (bel_b, *cb) = out
+            assert ca == cb
+            assert [b.shape for b in bel_a] == [b.shape for b in bel_b]
+            assert all(x.tobytes() == y.tobytes() for x, y in zip(bel_a, bel_b, strict=True))
