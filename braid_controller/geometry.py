@@ -149,18 +149,23 @@ def movements_from(
     a path to every car's guesses; a car on one is modelled on it once it shows
     it by entering the junction. The order of passage asks for them (a U-turn
     nobody expected merged into a car's exit, see :mod:`.pass_order`)."""
-    common = [
-        m.index
-        for m in movements
-        if m.from_lane == approach_lane and not getattr(m, "turnaround", False)
-    ]
+    by_lane = shared_for_paths(movements, _ByLane)  # asked for every car every step
+    common = by_lane.common.get(approach_lane, [])
     if not turnarounds:
-        return common
-    return common + [
-        m.index
-        for m in movements
-        if m.from_lane == approach_lane and getattr(m, "turnaround", False)
-    ]
+        return list(common)
+    return common + by_lane.turns.get(approach_lane, [])
+
+
+class _ByLane:
+    """A movement tuple's indices per approach lane, in tuple order: U-turns
+    (``turnaround``) apart."""
+
+    def __init__(self, movements: Sequence[PathGeometry]) -> None:
+        self.common: dict[str, list[int]] = {}
+        self.turns: dict[str, list[int]] = {}
+        for m in movements:
+            by = self.turns if getattr(m, "turnaround", False) else self.common
+            by.setdefault(m.from_lane, []).append(m.index)
 
 
 T = TypeVar("T")

@@ -148,12 +148,15 @@ class Modelling:
                 horizon=horizon if reach else math.inf,
                 length=length,
             )
+        changes: dict = {}  # one copy of each agent for all of them (a decision makes dozens)
         if self.rollout_accel > 0:
-            agents = [replace(ag, accel=self.rollout_accel) for ag in agents]
+            changes["accel"] = self.rollout_accel
         if self.rollout_limits:
-            agents = [replace(ag, limited=True) for ag in agents]
+            changes["limited"] = True
         if self.follow_in_rollouts:
-            agents = link_followers(agents, length)
+            agents = link_followers(agents, length, **changes)
+        elif changes:
+            agents = [replace(ag, **changes) for ag in agents]
         return agents, ego
 
 

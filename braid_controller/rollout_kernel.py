@@ -76,6 +76,43 @@ def _closest(C, ga, gb):
     return out
 
 
+@numba.njit(cache=True, nogil=True)
+def _follow(arc, links, order, shared):
+    """:func:`~.rollouts.follow_leaders` on ``arc`` (rows, T), a copy returned:
+    ``links`` (row offsets per vehicle, leader or -1, gap m), vehicles in
+    ``order`` (leaders first), ``shared`` (rows,) m: how far each row shares
+    its leader's road. numpy's ``maximum`` is ``a if a >= b else b``."""
+    off, leader, gap = links
+    out = arc.copy()
+    T = arc.shape[1]
+    bound = np.empty(T)
+    for j in order:
+        lead = leader[j]
+        if lead < 0:
+            continue
+        for t in range(T):
+            m = out[off[lead], t]
+            for r in range(off[lead] + 1, off[lead + 1]):
+                if out[r, t] < m:
+                    m = out[r, t]
+            bound[t] = m - gap[j]
+        for r in range(off[j], off[j + 1]):
+            acc = 0.0
+            for t in range(T):
+                lag = 0.0
+                if bound[t] <= shared[r]:
+                    d = out[r, t] - bound[t]
+                    lag = d if d >= 0.0 else 0.0
+                acc = lag if t == 0 else (acc if acc >= lag else lag)
+                out[r, t] = out[r, t] - acc
+    return out
+
+
+def follow(arc: np.ndarray, links: tuple, order: np.ndarray, shared: np.ndarray) -> np.ndarray:
+    """The compiled :func:`~.rollouts.follow_leaders` (see :func:`_follow`)."""
+    return _follow(np.ascontiguousarray(arc), links, order, shared)
+
+
 def points(atlas, path: np.ndarray, s: np.ndarray, extend: bool) -> np.ndarray:
     """:meth:`~.rollouts.PathAtlas.points_at`, compiled (``extend``: after_end
     ``"extend"``)."""

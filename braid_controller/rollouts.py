@@ -88,10 +88,13 @@ def arc_lengths(
     return s0[:, None] + change + v[:, None] * (times[None, :] - t)
 
 
-def link_followers(agents: Sequence[AgentOptions], vehicle_length: float) -> list[AgentOptions]:
+def link_followers(
+    agents: Sequence[AgentOptions], vehicle_length: float, **changes: object
+) -> list[AgentOptions]:
     """``agents`` with every vehicle linked to the nearest vehicle ahead of it on
     its approach lane (the first path's ``from_lane``; arc lengths of paths from
-    one lane share their origin), so that its rollouts never drive through it.
+    one lane share their origin), so that its rollouts never drive through it;
+    ``changes``: other fields to set on every agent in the same copy.
 
     The gap kept is a vehicle length plus :data:`FOLLOW_GAP`, or today's gap if
     that is smaller (so that no rollout starts with a jump)."""
@@ -100,11 +103,11 @@ def link_followers(agents: Sequence[AgentOptions], vehicle_length: float) -> lis
     for j, ag in enumerate(agents):
         ahead = [i for i, other in enumerate(agents) if lane[i] == lane[j] and other.s0 > ag.s0]
         if not ahead:
-            out.append(replace(ag, leader=None, gap=0.0))
+            out.append(replace(ag, leader=None, gap=0.0, **changes))
             continue
         i = min(ahead, key=lambda x: agents[x].s0)
         gap = min(vehicle_length + FOLLOW_GAP, agents[i].s0 - ag.s0)
-        out.append(replace(ag, leader=i, gap=gap))
+        out.append(replace(ag, leader=i, gap=gap, **changes))
     return out
 
 
@@ -121,8 +124,11 @@ def follow_leaders(
     junction entry. Once held back it keeps the delay it took and drives on at
     its own speed (it never jumps forward)."""
     off = np.concatenate(([0], np.cumsum(sizes)))
+    order = sorted(range(len(agents)), key=lambda x: -agents[x].s0)  # leaders first
+    if kernel.compiled():
+        return _compiled_follow(agents, off, order, arc)
     arc = arc.copy()
-    for j in sorted(range(len(agents)), key=lambda x: -agents[x].s0):  # leaders first
+    for j in order:
         ag = agents[j]
         if ag.leader is None:
             continue
@@ -140,6 +146,19 @@ def follow_leaders(
         lag = np.where(bound[None] <= shared, np.maximum(rows - bound[None], 0.0), 0.0)
         arc[off[j] : off[j + 1]] = rows - np.maximum.accumulate(lag, axis=1)
     return arc
+
+
+def _compiled_follow(agents: Sequence[AgentOptions], off, order: list, arc) -> np.ndarray:
+    """:func:`follow_leaders` by the compiled loop (the same arithmetic)."""
+    leader = np.array([-1 if a.leader is None else a.leader for a in agents], np.int64)
+    gap = np.array([a.gap for a in agents], dtype=float)
+    shared = []
+    for ag in agents:
+        lead = {p.index for p, _ in agents[ag.leader].paths} if ag.leader is not None else set()
+        for p, _ in ag.paths:
+            shared += [np.inf if lead == {p.index} else p.entry_s] * len(ag.speeds)
+    links = (off.astype(np.int64), leader, gap)
+    return rollout_kernel.follow(arc, links, np.array(order, np.int64), np.array(shared, float))
 
 
 @dataclass

@@ -253,3 +253,35 @@ def test_compiled_pair_factors_equal_the_reference():
             assert ca == cb
             assert [b.shape for b in bel_a] == [b.shape for b in bel_b]
             assert all(x.tobytes() == y.tobytes() for x, y in zip(bel_a, bel_b, strict=True))
+
+
+def test_compiled_following_equals_the_reference():
+    """Followers held behind their leaders (queues of four cars on one lane and
+    two on another, leaders on the same or other paths)."""
+    from scenes import Line, obs_for
+
+    from braid_controller.observation import NEGOTIATION
+    from braid_controller.rollouts import follow_leaders, option_tables
+
+    paths = [
+        Line(0, (0, -60), (0, 1), length=120, entry=57, lane="S"),
+        Line(1, (0, -60), (1, 1), length=120, entry=57, lane="S"),
+        Line(2, (-60, 0), (1, 0), length=120, entry=57, lane="W"),
+    ]
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        s = np.concatenate([np.sort(rng.uniform(0, 55, 4)), np.sort(rng.uniform(0, 55, 2))])
+        v = rng.uniform(0, 13.9, 6)
+        o = obs_for(0, s, v, [NEGOTIATION] * 6, paths, ["S"] * 4 + ["W"] * 2, [0, -1, 1, -1, 2, -1])
+        agents, k = BraidController(8.0, 0.7).agents(o)
+        agents = link_followers(agents, 4.7)
+        assert sum(a.leader is not None for a in agents) >= 3
+        sizes = [len(a.paths) * len(a.speeds) for a in agents]
+        tab = option_tables(agents, k, 0.3, horizon=10.0, dt=0.2)
+        arc = rng.uniform(0, 120, size=(sum(sizes), len(tab.times))).cumsum(axis=1) / 20
+        out = []
+        for kind in kernel.KERNELS:
+            with kernel.using(kind):
+                out.append(follow_leaders(agents, sizes, arc))
+        assert out[0].tobytes() == out[1].tobytes()
+        assert not np.array_equal(out[0], arc)  # someone was held back
