@@ -285,3 +285,28 @@ def test_compiled_following_equals_the_reference():
                 out.append(follow_leaders(agents, sizes, arc))
         assert out[0].tobytes() == out[1].tobytes()
         assert not np.array_equal(out[0], arc)  # someone was held back
+
+
+def test_compiled_dynnikov_coordinates_equal_the_reference():
+    """Random words of mixed lengths, some long enough to overflow (reported
+    and reset at the same letters)."""
+    from braid_controller.braids.dynnikov import loop_coordinates
+
+    rng = np.random.default_rng(2)
+    for n, L in ((2, 5), (3, 40), (4, 120), (6, 300)):
+        W = 60
+        lengths = rng.integers(0, L + 1, size=W)
+        gens = np.zeros((W, L), dtype=np.int64)
+        for w, m in enumerate(lengths):
+            gens[w, :m] = rng.integers(1, n, size=m) * rng.choice([-1, 1], size=m)
+        if n > 2:  # (sigma_1 sigma_2^-1)^k grows geometrically: these overflow
+            lengths[:5] = L
+            gens[:5] = np.tile([1, -2], L)[:L]
+        out = []
+        for kind in kernel.KERNELS:
+            with kernel.using(kind):
+                out.append(loop_coordinates(gens, lengths, n))
+        (ca, oa), (cb, ob) = out
+        assert np.array_equal(ca, cb) and np.array_equal(oa, ob)
+        if L >= 120:
+            assert oa.any()  # the overflow path was taken

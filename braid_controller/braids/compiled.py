@@ -164,6 +164,50 @@ def _permute(n, dirs, lefts, rights, counts):
     return gens, fallback
 
 
+@numba.njit(cache=True, nogil=True)
+def _loops(gens, lengths, n, limit):
+    """:func:`~.dynnikov.loop_coordinates` word by word: the same integer
+    updates, and the overflow check at the same letters (every 8th of the
+    batch's longest word and its last, for the words that have a letter there)."""
+    W = gens.shape[0]
+    L = lengths.max() if W else 0
+    a = np.zeros((W, n), np.int64)
+    b = np.full((W, n), -1, np.int64)
+    overflow = np.zeros(W, np.bool_)
+    for w in range(W):
+        for t in range(L):
+            g = gens[w, t]
+            if g == 0:
+                continue
+            s = 1 if g > 0 else -1
+            i1 = abs(g) - 1
+            i2 = i1 + 1
+            a1, a2, b1, b2 = a[w, i1], a[w, i2], b[w, i1], b[w, i2]
+            b1p, b1n = max(b1, 0), min(b1, 0)
+            b2p, b2n = max(b2, 0), min(b2, 0)
+            sc = s * (a1 - a2) + (b1n - b2p)
+            scn = min(sc, 0)
+            a[w, i1] = a1 - s * (b1p + max(b2p + sc, 0))
+            b[w, i1] = b2 + scn
+            a[w, i2] = a2 - s * (b2n + min(b1n - sc, 0))
+            b[w, i2] = b1 - scn
+            if t % 8 == 7 or t == L - 1:
+                big = False
+                for c in range(n):
+                    if abs(a[w, c]) > limit or abs(b[w, c]) > limit:
+                        big = True
+                if big:
+                    overflow[w] = True
+                    for c in range(n):
+                        a[w, c], b[w, c] = 0, -1
+    return np.concatenate((a, b), axis=1), overflow
+
+
+def loop_coordinates(gens: np.ndarray, lengths: np.ndarray, n: int, limit: int) -> tuple:
+    """Compiled :func:`~.dynnikov.loop_coordinates` (integers: exact)."""
+    return _loops(np.ascontiguousarray(gens, dtype=np.int64), lengths.astype(np.int64), n, limit)
+
+
 def pair_events(X: np.ndarray, Y: np.ndarray, ga: np.ndarray, gb: np.ndarray, tol: float):
     """What :class:`~.product.PairEvents` holds, compiled (the same attributes)."""
     near, particles, near_sample = _near(X, Y, ga, gb, tol)

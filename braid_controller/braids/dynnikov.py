@@ -44,6 +44,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from .. import kernel
+from . import compiled
+
 #: Checked every 8 letters; a letter at most quadruples the largest coordinate,
 #: so below this nothing can have wrapped around int64 in between.
 LIMIT = 1 << 40
@@ -58,6 +61,8 @@ def loop_coordinates(
     zero-padded after ``lengths`` (W,); ``n`` strands. Returns ``coords`` (W, 2n)
     int64 -- equal rows iff equal braids -- and ``overflow`` (W,) bool: words whose
     coordinates grew too large to trust (compare those by normal form)."""
+    if kernel.compiled():
+        return compiled.loop_coordinates(gens, lengths, n, LIMIT)
     W = len(gens)
     a = np.zeros(W * n, dtype=np.int64)  # flat (W, n): one gather per column pair
     b = np.full(W * n, -1, dtype=np.int64)
