@@ -203,6 +203,51 @@ def _loops(gens, lengths, n, limit):
     return np.concatenate((a, b), axis=1), overflow
 
 
+@numba.njit(cache=True, nogil=True)
+def _labels(first, option, lay, flagged):
+    """Per rollout: ``order`` (label -> strand: strands sorted by x' then y' at
+    the first sample, ties by index, as a stable lexsort), ``rank`` (its
+    inverse), ``combo`` (R, P) each pair's option-pair combo and ``bad``:
+    some combo ``flagged`` (coincident or ambiguous). ``first``: x', y' of
+    every stacked row at the first sample; ``lay``: voff, offset, pa, pb, kb."""
+    X0, Y0 = first
+    voff, offset, pa, pb, kb = lay
+    R, n = option.shape
+    P = pa.shape[0]
+    order = np.empty((R, n), np.int64)
+    rank = np.empty((R, n), np.int64)
+    combo = np.empty((R, P), np.int64)
+    bad = np.zeros(R, np.bool_)
+    for r in range(R):
+        for i in range(n):
+            x, y = X0[option[r, i] + voff[i]], Y0[option[r, i] + voff[i]]
+            q = i
+            while q > 0:
+                o = order[r, q - 1]
+                xo, yo = X0[option[r, o] + voff[o]], Y0[option[r, o] + voff[o]]
+                if xo > x or (xo == x and yo > y):
+                    order[r, q] = o
+                    q -= 1
+                else:
+                    break
+            order[r, q] = i
+        for i in range(n):
+            rank[r, order[r, i]] = i
+        for p in range(P):
+            c = offset[p] + option[r, pa[p]] * kb[p] + option[r, pb[p]]
+            combo[r, p] = c
+            if flagged[c]:
+                bad[r] = True
+    return order, rank, combo, bad
+
+
+def labels(X: np.ndarray, Y: np.ndarray, option: np.ndarray, lay, flagged: np.ndarray) -> tuple:
+    """(order, rank, combo, bad) of :func:`_labels` for a strand-pair layout."""
+    first = (np.ascontiguousarray(X[:, 0]), np.ascontiguousarray(Y[:, 0]))
+    arrays = (lay.voff.astype(np.int64), lay.offset.astype(np.int64), lay.pa, lay.pb, lay.kb)
+    return _labels(first, np.ascontiguousarray(option, dtype=np.int64), arrays, flagged)
+
+
 def loop_coordinates(gens: np.ndarray, lengths: np.ndarray, n: int, limit: int) -> tuple:
     """Compiled :func:`~.dynnikov.loop_coordinates` (integers: exact)."""
     return _loops(np.ascontiguousarray(gens, dtype=np.int64), lengths.astype(np.int64), n, limit)

@@ -172,15 +172,17 @@ def stacked_crossing_words(
     if n < 2 or R == 0:
         return no_crossings(R, n)
     lay = layout(sizes)
-    rows = option + lay.voff  # (R, n): stacked row of each strand's option
-    order = np.lexsort((Y[rows, 0], X[rows, 0]), axis=-1)  # label -> index
-    r_idx = np.arange(R)[:, None]
-    rank = np.empty_like(order)
-    rank[r_idx, order] = np.arange(n)  # index -> label
     fast = kernel.compiled()
     ev = pair_events(X, Y, lay.ga, lay.gb, tol)
-    combo = lay.combos(option)  # (R, P)
-    bad = (ev.near[combo] | ev.ambiguous[combo]).any(axis=1)
+    if fast:
+        order, rank, combo, bad = compiled.labels(X, Y, option, lay, ev.near | ev.ambiguous)
+    else:
+        rows = option + lay.voff  # (R, n): stacked row of each strand's option
+        order = np.lexsort((Y[rows, 0], X[rows, 0]), axis=-1)  # label -> index
+        rank = np.empty_like(order)
+        rank[np.arange(R)[:, None], order] = np.arange(n)  # index -> label
+        combo = lay.combos(option)  # (R, P)
+        bad = (ev.near[combo] | ev.ambiguous[combo]).any(axis=1)
     errors = LazyErrors(bad, lambda r: _rollout_error(r, order[r], lay.pairs, ev, combo[r]))
     if ev.E == 0:
         return CrossingWords(np.zeros((R, 0), np.int64), np.zeros(R, np.int64), errors, n)
