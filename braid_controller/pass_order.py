@@ -200,17 +200,20 @@ class OrderKeys:
         box_last: dict[str, tuple[float, int]] = {}
         for j in range(n):
             m = int(known[j])
+            likely = 1
             if m >= 0:
                 c = [m]
             elif scene.approach[j]:
                 # U-turns too: one nobody expected merged into a car's exit
                 # while that car took the merge (SUMO's bs3d network)
                 c = movements_from(scene.movements, scene.approach[j], turnarounds=True)
+                turns = [i for i in c if getattr(scene.movements[i], "turnaround", False)]
+                likely = len(c) - len(turns) or len(c)
             else:
                 c = []
+                likely = 0
             self.cands.append(c)
-            likely = sum(1 for i in c if not getattr(scene.movements[i], "turnaround", False))
-            self.likely.append(likely if m < 0 and likely else len(c))
+            self.likely.append(likely)
             s = self.s[j]
             if not c or not math.isfinite(s):
                 continue

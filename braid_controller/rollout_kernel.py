@@ -116,17 +116,8 @@ def follow(arc: np.ndarray, links: tuple, order: np.ndarray, shared: np.ndarray)
 def points(atlas, path: np.ndarray, s: np.ndarray, extend: bool) -> np.ndarray:
     """:meth:`~.rollouts.PathAtlas.points_at`, compiled (``extend``: after_end
     ``"extend"``)."""
-    arrays = (
-        atlas.cum,
-        atlas.base,
-        atlas.points,
-        atlas.dirs,
-        atlas.bounds,
-        atlas.length,
-        atlas.end_dir,
-    )
     return _points(
-        arrays,
+        atlas.arrays,
         np.ascontiguousarray(path),
         np.ascontiguousarray(s, dtype=float),
         extend,

@@ -248,9 +248,13 @@ class PathAtlas:
         self.points = np.concatenate(pts)
         self.dirs = np.concatenate(dirs)
         self.lo, self.hi = np.array(lo), np.array(hi)
-        self.bounds = np.array([lo, hi], dtype=np.int64).reshape(2, -1)  # the kernel's
         self.length = np.array([pl.length for pl in polys])
         self.end_dir = np.array([pl.end_direction for pl in polys])
+        #: the same arrays as the compiled lookup takes them (rollout_kernel.points)
+        bounds = np.array([lo, hi], dtype=np.int64).reshape(2, -1)
+        self.arrays = (
+            self.cum, self.base, self.points, self.dirs, bounds, self.length, self.end_dir
+        )
 
     def points_at(self, path: np.ndarray, s: np.ndarray, after_end: str) -> np.ndarray:
         """Points (Q, T, 2) of paths ``path`` (Q,) at arc lengths ``s`` (Q, T)."""

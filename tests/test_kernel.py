@@ -73,30 +73,41 @@ def test_simultaneous_crossings_of_strands_not_adjacent_are_finished_alike():
     assert a.word(0) == b.word(0) and len(a.word(0)) == 3
 
 
+def _five_car_agents():
+    """The five-car scene's agents as C2 models them, without and with
+    following: (agents, ego index) twice."""
+    _, o = five_cars()
+    agents, k = BraidController(8.0, 0.7).agents(o)
+    return [(agents, k), (link_followers(agents, 4.7), k)]
+
+
 def test_compiled_words_equal_the_reference_on_recorded_scenes():
     """Rollouts of five cars (2,592 combinations), with and without following."""
-    _, o = five_cars()
-    for follow in (False, True):
-        agents, k = BraidController(8.0, 0.7).agents(o)
-        if follow:
-            agents = link_followers(agents, 4.7)
+    for agents, k in _five_car_agents():
         ro = build_rollouts(agents, k, 0.3, horizon=10.0, dt=0.2)
         a, b = _both(ro.X, ro.Y, ro.sizes, ro.option)
         total, _ = _same(a, b)
         assert total == len(ro.option) and a.gens.shape[1] > 0
 
 
-def test_decisions_are_the_same_under_both_kernels():
+def _decisions(make) -> list:
+    """The five-car scene's decision by a controller ``make()`` under each
+    kernel, as the bytes of its choice, entropies, costs, masses and counts."""
     _, o = five_cars()
-    decisions = []
+    seen = []
     for kind in kernel.KERNELS:
         with kernel.using(kind):
-            ctl = BraidController(8.0, 0.7)
+            ctl = make()
             u = ctl.decide(o)
             d = ctl.last
             fields = (u, d.entropy, d.cost, d.mass, d.classes, d.rollouts)
-            decisions.append([np.asarray(x, dtype=float).tobytes() for x in fields])
-    assert decisions[0] == decisions[1]
+            seen.append([np.asarray(x, dtype=float).tobytes() for x in fields])
+    return seen
+
+
+def test_decisions_are_the_same_under_both_kernels():
+    a, b = _decisions(lambda: BraidController(8.0, 0.7))
+    assert a == b
 
 
 def test_the_kernel_is_chosen_by_its_variable(monkeypatch):
@@ -170,16 +181,8 @@ def test_the_recommended_drivers_decisions_are_the_same_under_both_kernels():
     from braid_controller.catalogue import make_controller
     from sumo_net.study.conditions import DEFAULT
 
-    _, o = five_cars()
-    seen = []
-    for kind in kernel.KERNELS:
-        with kernel.using(kind):
-            ctl = make_controller(DEFAULT, 8.0, 0.7)
-            u = ctl.decide(o)
-            d = ctl.last
-            fields = (u, d.entropy, d.cost, d.mass, d.classes, d.rollouts)
-            seen.append([np.asarray(x, dtype=float).tobytes() for x in fields])
-    assert seen[0] == seen[1]
+    a, b = _decisions(lambda: make_controller(DEFAULT, 8.0, 0.7))
+    assert a == b
 
 
 def test_the_compiled_order_of_passage_equals_the_reference_on_random_scenes():
@@ -237,11 +240,7 @@ def test_compiled_pair_factors_equal_the_reference():
     from braid_controller.factored import pair_beliefs
     from braid_controller.rollouts import option_tables
 
-    _, o = five_cars()
-    for follow in (False, True):
-        agents, k = BraidController(8.0, 0.7).agents(o)
-        if follow:
-            agents = link_followers(agents, 4.7)
+    for agents, k in _five_car_agents():
         tab = option_tables(agents, k, 0.3, horizon=10.0, dt=0.2)
         rest = [j for j in range(len(agents)) if j != k]
         for clustering in (True, False):

@@ -23,7 +23,7 @@ from .trajectories import (
     CrossingWords,
     LazyErrors,
     apply_crossings,
-    finish_sequentially,
+    finish_fallbacks,
     first_error,
     interpolate_crossings,
     no_crossings,
@@ -245,16 +245,7 @@ def _compiled_words(ev, lay, cg: np.ndarray, rank: np.ndarray, order: np.ndarray
         ev, np.ascontiguousarray(cg), np.ascontiguousarray(rank), lay.pa, lay.pb
     )
     lengths = counts.copy()
-    for r in np.flatnonzero(fallback):
-        m = counts[r]
-        rows = zip(
-            tc[r, :m].tolist(),
-            direction[r, :m].tolist(),
-            left[r, :m].tolist(),
-            right[r, :m].tolist(),
-            strict=True,
-        )
-        finish_sequentially(gens, lengths, errors, r=int(r), rows=list(rows), order=order[r])
+    finish_fallbacks(gens, lengths, errors, fallback, (tc, direction, left, right), order)
     return CrossingWords(gens, lengths, errors, rank.shape[1], tc - 1.0)
 
 

@@ -377,19 +377,28 @@ def apply_crossings(
         pos[sel, lft] = pr
         pos[sel, rgt] = pl
     lengths = np.where(bad, 0, counts)
+    finish_fallbacks(gens, lengths, errors, fallback, (tc, direction, left, right), order)
+    gens[bad] = 0
+    # braidlab's times are 1..T; same-time swaps keep the times in order
+    return CrossingWords(gens, lengths, errors, n, tc[:, :cmax] - 1.0)
+
+
+def finish_fallbacks(gens, lengths, errors, fallback: np.ndarray, rows: tuple, order) -> None:
+    """Every rollout flagged in ``fallback`` (its next crossing was between
+    strands not adjacent) finished by :func:`finish_sequentially` from its
+    sorted ``rows`` (tc, direction, left, right: (R, E) each, ``lengths[r]``
+    of them its own)."""
+    tc, direction, left, right = rows
     for r in np.flatnonzero(fallback):
-        m = counts[r]
-        rows = zip(
+        m = lengths[r]
+        mine = zip(
             tc[r, :m].tolist(),
             direction[r, :m].tolist(),
             left[r, :m].tolist(),
             right[r, :m].tolist(),
             strict=True,
         )
-        finish_sequentially(gens, lengths, errors, r=int(r), rows=list(rows), order=order[r])
-    gens[bad] = 0
-    # braidlab's times are 1..T; same-time swaps keep the times in order
-    return CrossingWords(gens, lengths, errors, n, tc[:, :cmax] - 1.0)
+        finish_sequentially(gens, lengths, errors, r=int(r), rows=list(mine), order=order[r])
 
 
 def finish_sequentially(gens, lengths, errors, *, r: int, rows: list, order) -> None:
