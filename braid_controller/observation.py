@@ -54,6 +54,9 @@ class Scene:
     #: box), added up; 0 behind another car: what anyone watching the approach
     #: sees (no message); None: not tracked (zeros)
     waited: np.ndarray | None = None
+    #: the people near the junction and its crossings
+    #: (:class:`braid_controller.crosswalks.People`); None: no crossings or nobody
+    people: object | None = None
     #: what every controller's decision of this step shares, made on first use
     #: (braid_controller.step_work.step_work); None until then
     work: object | None = None

@@ -30,6 +30,7 @@ from typing import Any
 
 from .budget import PAPER_BUDGET, Budget
 from .config import BraidConfig
+from .crosswalks import YieldToPeople
 from .dynamics import Dynamics
 from .following import FOLLOW_DECEL, FollowCap
 from .modelling import PAPER_MODELLING, Modelling
@@ -168,7 +169,9 @@ PAPER_CONDITIONS: dict[str, Recipe] = {
 #: version 3 serves every approach: a head of queue that has waited goes first,
 #: a queue moving up behind its lane's car in the box goes as a batch
 #: (``PassOrder.wait_after``, ``platoon``); version 4 is version 3 without the
-#: batches (``platoon`` off: no capacity gained, turning delay tripled).
+#: batches (``platoon`` off: no capacity gained, turning delay tripled);
+#: version 5 is version 4 that also yields to people on and at crossings
+#: (:mod:`braid_controller.crosswalks`; without people it decides as version 4).
 BRAID = Recipe(
     "the braid driver recommended for real traffic: braid inference deciding when "
     "its situation changes, an order of passage every car derives from what it "
@@ -186,8 +189,9 @@ BRAID = Recipe(
     filters=(
         PassOrder(box_clear=False, enter_clear=True, until_revealed=True, hard_decel=FOLLOW_DECEL),
         FollowCap(follow_bounded=True),
+        YieldToPeople(),
         SpeedLimits(),
         Dynamics(accel_limit=2.6, brake_limit=9.0),
     ),
-    version="braid-4",
+    version="braid-5",
 )

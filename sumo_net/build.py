@@ -34,6 +34,29 @@ JUNCTION_TYPES = ("priority", "right_before_left", "allway_stop", "unregulated")
 MIN_ARM_SEPARATION_DEG = 20.0
 #: Speed limit of the generated lanes (m/s): above the paper's 10 m/s.
 DEFAULT_SPEED = 13.89
+#: Width (m) of the sidewalks and zebra crossings a built junction gets with
+#: ``crossings=True``. netconvert lays a crossing inside the box against its
+#: border, which is a sidewalk's width beyond the crossing road's lanes: a
+#: crossing wider than the sidewalk reaches over those lanes (netconvert's
+#: default 4 m over 2 m sidewalks put people in the through cars' way, where
+#: SUMO sees no conflict), so both are 3 m.
+SIDEWALK_WIDTH = 3.0
+CROSSING_WIDTH = 3.0
+#: A junction with crossings keeps netconvert's corner radius (m), corner
+#: detail and turning-speed limits: with a sharp box (radius 0, corner detail 0)
+#: a turning car's body sweeps over the corners' walking areas where people
+#: wait, and a turn at full speed past a zebra is not what a street has.
+CROSSINGS_RADIUS = 4.0
+
+
+def _options(crossings: bool) -> tuple[str, ...]:
+    """netconvert's options for a built junction (with crossings: its own
+    corner shape and turning-speed limits, see :data:`CROSSINGS_RADIUS`)."""
+    if not crossings:
+        return _NETCONVERT_OPTIONS
+    drop = {"--junctions.corner-detail", "--junctions.limit-turn-speed"}
+    pairs = zip(_NETCONVERT_OPTIONS[::2], _NETCONVERT_OPTIONS[1::2], strict=True)
+    return tuple(x for k, v in pairs if k not in drop for x in (k, v))
 log = logging.getLogger(__name__)
 _BUILDER_VERSION = 1
 
@@ -145,16 +168,26 @@ def _validate(arms: list[Arm], lane_width: float, junction_type: str) -> list[Ar
 
 
 def _write_plain(
-    folder: Path, arms: list[Arm], dists: list[float], lane_width: float, junction_type: str
-) -> tuple[Path, Path]:
+    folder: Path,
+    arms: list[Arm],
+    dists: list[float],
+    lane_width: float,
+    junction_type: str,
+    crossings: bool = False,
+) -> tuple[Path, ...]:
+    """The plain nodes and edges (and, with ``crossings``, sidewalks on every
+    edge and a connection file with a zebra across every arm) of a junction."""
     nodes = ET.Element("nodes")
-    ET.SubElement(nodes, "node", id="C", x="0", y="0", type=junction_type, radius="0")
+    radius = f"{CROSSINGS_RADIUS}" if crossings else "0"
+    ET.SubElement(nodes, "node", id="C", x="0", y="0", type=junction_type, radius=radius)
     edges = ET.Element("edges")
     for a, d in zip(arms, dists, strict=True):
         th = math.radians(a.heading_deg)
         x, y = d * math.sin(th), d * math.cos(th)
         ET.SubElement(nodes, "node", id=a.name, x=f"{x:.6f}", y=f"{y:.6f}", type="dead_end")
         common = {"speed": f"{a.speed}", "width": f"{lane_width}", "spreadType": "right"}
+        if crossings:
+            common["sidewalkWidth"] = f"{SIDEWALK_WIDTH}"
         ET.SubElement(
             edges,
             "edge",
@@ -170,7 +203,22 @@ def _write_plain(
     nod, edg = folder / "junction.nod.xml", folder / "junction.edg.xml"
     ET.ElementTree(nodes).write(nod, encoding="utf-8", xml_declaration=True)
     ET.ElementTree(edges).write(edg, encoding="utf-8", xml_declaration=True)
-    return nod, edg
+    if not crossings:
+        return nod, edg
+    # priority="true": a zebra, where vehicles yield to people on or stepping onto it
+    con = ET.Element("connections")
+    for a in arms:
+        ET.SubElement(
+            con,
+            "crossing",
+            node="C",
+            edges=f"{a.name}2C C2{a.name}",
+            priority="true",
+            width=f"{CROSSING_WIDTH}",
+        )
+    path = folder / "junction.con.xml"
+    ET.ElementTree(con).write(path, encoding="utf-8", xml_declaration=True)
+    return nod, edg, path
 
 
 def run_netconvert(args: Sequence[str], cwd: Path) -> None:
@@ -196,7 +244,11 @@ def _approach_lengths(net_path: Path, arms: list[Arm]) -> list[float]:
     for edge in root.iter("edge"):
         eid = edge.get("id", "")
         if eid.endswith("2C") and edge.get("function") is None:
-            lengths[eid[:-2]] = min(float(ln.get("length")) for ln in edge.iter("lane"))
+            lengths[eid[:-2]] = min(
+                float(ln.get("length"))
+                for ln in edge.iter("lane")
+                if ln.get("allow") != "pedestrian"  # a sidewalk ends elsewhere
+            )
     return [lengths[a.name] for a in arms]
 
 
@@ -265,6 +317,7 @@ def build_junction(
     *,
     lane_width: float = 3.6,
     junction_type: str = "priority",
+    crossings: bool = False,
 ) -> Path:
     """Build a junction with k >= 3 arms at arbitrary headings; returns the ``.net.xml``.
 
@@ -272,6 +325,11 @@ def build_junction(
     junction box is as wide as the roads (junction radius 0). Each arm's dead end
     is placed so that its approach lanes are ``length_m`` long (two netconvert
     runs: the second corrects the distances measured on the first).
+    ``crossings``: a sidewalk on every edge and a zebra crossing (pedestrians
+    have priority) across every arm at the junction, with SUMO's walking areas
+    at the corners (both :data:`SIDEWALK_WIDTH` wide), the box's corners
+    rounded and turns limited to netconvert's turning speeds
+    (:data:`CROSSINGS_RADIUS`).
     """
     arm_list = _validate(_as_arms(arms), lane_width, junction_type)
     params = {
@@ -279,6 +337,8 @@ def build_junction(
         "lane_width": lane_width,
         "junction_type": junction_type,
     }
+    if crossings:  # only then: the nets built before crossings keep their cache key
+        params["crossings"] = [SIDEWALK_WIDTH, CROSSING_WIDTH, CROSSINGS_RADIUS]
 
     def make(tmp: Path) -> Path:
         # first guess: the box reaches about half the crossing road's width
@@ -286,9 +346,19 @@ def build_junction(
         dists = [a.length_m + half for a in arm_list]
         out = tmp / "out.net.xml"
         for _ in range(3):
-            nod, edg = _write_plain(tmp, arm_list, dists, lane_width, junction_type)
+            files = _write_plain(tmp, arm_list, dists, lane_width, junction_type, crossings)
             run_netconvert(
-                ["-n", nod.name, "-e", edg.name, "-o", out.name, *_NETCONVERT_OPTIONS], cwd=tmp
+                [
+                    "-n",
+                    files[0].name,
+                    "-e",
+                    files[1].name,
+                    *(["-x", files[2].name] if crossings else []),
+                    "-o",
+                    out.name,
+                    *_options(crossings),
+                ],
+                cwd=tmp,
             )
             got = _approach_lengths(out, arm_list)
             err = [a.length_m - g for a, g in zip(arm_list, got, strict=True)]
@@ -309,19 +379,24 @@ def build_four_way(
     lane_width: float = 3.6,
     junction_type: str = "priority",
     lanes: int = 1,
+    crossings: bool = False,
 ) -> Path:
     """The paper's symmetric 4-way junction: arms N, E, S, W, ``lanes`` lanes each
     way (the paper: one), approach lanes ``approach_length`` (m), lanes
     ``lane_width`` (m), a 7.2 m x 7.2 m box at the origin (for one 3.6 m lane each
     way), no U-turns, no turn-speed limits. With one lane each way the net is the
-    one built before ``lanes`` existed (same cache key)."""
+    one built before ``lanes`` existed (same cache key). ``crossings``: sidewalks
+    and a zebra across every arm (:func:`build_junction`; the box then holds
+    the crossings and rounded corners)."""
     arms = [
         Arm(h, approach_length, lanes, lanes, name=nm)
         for h, nm in ((0, "N"), (90, "E"), (180, "S"), (270, "W"))
     ]
     if not (isinstance(approach_length, int | float) and approach_length > 0):
         raise NetworkError(f"approach_length must be > 0 (m), got {approach_length!r}")
-    return build_junction(arms, out_dir, lane_width=lane_width, junction_type=junction_type)
+    return build_junction(
+        arms, out_dir, lane_width=lane_width, junction_type=junction_type, crossings=crossings
+    )
 
 
 def build_grid(

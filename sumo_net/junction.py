@@ -232,6 +232,17 @@ class Junction:
         return np.mean([net.getNode(n).getCoord()[:2] for n in self.node_ids], axis=0)
 
     @property
+    def crossings(self) -> tuple:
+        """Its pedestrian crossings (:class:`sumo_net.crosswalks.Crossing`),
+        read from the network once."""
+        got = self.__dict__.get("_crossings")
+        if got is None:
+            from .crosswalks import read_crossings
+
+            got = self.__dict__["_crossings"] = read_crossings(self.net_path, self.node_ids)
+        return got
+
+    @property
     def signalized(self) -> bool:
         """Whether a traffic light controls the junction (braid-controlled cars
         ignore signals: such a junction must be unsignalized first)."""

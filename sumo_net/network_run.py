@@ -33,6 +33,7 @@ from typing import NamedTuple
 import numpy as np
 import pandas as pd
 
+from braid_controller.crosswalks import Crosswalks
 from braid_controller.observation import Scene
 
 from .fleet import Fleet, LiveVehicle, Roster
@@ -40,7 +41,7 @@ from .junction import Movement, arc_lengths
 from .network import Network
 from .recorder import Recorder
 from .result import RunResult
-from .runtime import RunConfig, StepLoop
+from .runtime import RunConfig, StepLoop, crosswalks_of
 from .session import STRATEGIC_LANE_CHANGES, SumoSession
 from .specs import ControllerFactory, SumoNative
 
@@ -173,6 +174,7 @@ class _NetworkLoop(StepLoop):
             self.log.queued[j] = array("H")
         # vehicle id -> {leg index: (reached s, s at that time)} until its rear clears
         self._pending: dict[str, dict[int, tuple[float, float]]] = {}
+        self._crosswalks: dict[str, Crosswalks] = {}
 
     def roster_changed(self, roster: Roster) -> None:
         self._driven = {d.k: d for d in roster.driven}
@@ -388,9 +390,17 @@ class _NetworkLoop(StepLoop):
             step_length=self.dt,
             # a car's waiting counts at the junction it is on its way to
             waited=np.where([here for _, _, here in mine], self.waits(ids), 0.0),
+            people=self.people_of(self._walks(jid)),
         )
         jobs = [(local, self._driven[k], m.index) for local, k, m in deciding]
         return self.decide_all(ses, roster, scene, jobs, true_mv)
+
+    def _walks(self, jid: str) -> Crosswalks:
+        """Junction ``jid``'s crossings as its drivers know them (one per run)."""
+        got = self._crosswalks.get(jid)
+        if got is None:
+            got = self._crosswalks[jid] = crosswalks_of(self.network.by_id[jid])
+        return got
 
     def _unseen(self, roster: Roster, jid: str, mine: list, t: float) -> None:
         """Cars in junction ``jid``'s box that its scene misses or cannot place."""
@@ -448,7 +458,7 @@ class _NetworkLoop(StepLoop):
             pairs = zip(ii.tolist(), jj.tolist(), strict=True)
             keep = [meet(st.lanes[i], st.lanes[j]) for i, j in pairs]
             ii, jj = ii[keep], jj[keep]
-        sumo_now = ses.collisions()
+        sumo_now = self.watch_people(ses, roster, st.t, (st.pos, st.heading, st.speed))
         if not len(ii) and not sumo_now:
             return
         kind = self.collision_kind(roster, st.lanes, current, s, st.t)

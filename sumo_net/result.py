@@ -53,6 +53,9 @@ class RunResult:
     teleports: list = field(default_factory=list)
     #: what the monitors found (:class:`sumo_net.monitors.MonitorLog`)
     monitors: object | None = field(default=None, compare=False, repr=False)
+    #: the people of the run (:class:`sumo_net.people.PeopleLog`): hits, closest
+    #: approaches, waits at kerbs
+    people: object | None = field(default=None, compare=False, repr=False)
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, RunResult):

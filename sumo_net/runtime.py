@@ -26,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
+from braid_controller.crosswalks import CrossingMap, Crosswalks, People
 from braid_controller.observation import Observation, Scene
 from braid_controller.thresholds import STANDING_SPEED
 
@@ -33,6 +34,7 @@ from .collisions import Collision, CollisionLog
 from .fleet import Driven, Fleet, LiveVehicle, Roster
 from .junction import Junction, arc_lengths
 from .monitors import Monitors, MonitorSettings
+from .people import PeopleWatch
 from .recorder import Recorder
 from .result import RunResult
 from .session import SessionOptions, SumoSession
@@ -130,6 +132,7 @@ class StepLoop:
         #: vehicle id -> s it has stood (below STANDING_SPEED) at the head of its
         #: approach lane's queue, added up (Scene.waited)
         self.waited: dict[str, float] = {}
+        self.people = PeopleWatch(dt)
 
     def step_once(self, ses: SumoSession, roster: Roster, codes: np.ndarray, t: float) -> float:
         """The step's work with vehicles in; returns the time spent in decide."""
@@ -171,6 +174,7 @@ class StepLoop:
             teleports=self.teleports,
             trajectory_file=cfg.spool if self.recorder.spool is not None else None,
             monitors=self.monitors.finish(t),
+            people=self.people.log if self.people.log.seen else None,
             **extra,
         )
 
@@ -210,6 +214,28 @@ class StepLoop:
                 waited.pop(ids[k], None)
             elif speed[k] < STANDING_SPEED:
                 waited[ids[k]] = waited.get(ids[k], 0.0) + self.dt
+
+    def watch_people(
+        self, ses: SumoSession, roster: Roster, t: float, states: tuple
+    ) -> list[tuple[str, str]]:
+        """The people's share of the step: read them, look for vehicles
+        touching them (``states``: the vehicles' fronts, headings, speeds in
+        roster order); returns SUMO's collision records between vehicles
+        (those with a person are logged with the people)."""
+        people = ses.read_people()
+        pos, heading, speed = states
+        if people[0] or self.people.ids:
+            vehicles = (roster.ids, pos, heading, speed, roster.length, roster.width)
+            self.people.step(t, people, vehicles)
+        records = ses.collisions()
+        return self.people.sumo_records(t, records) if records and self.people.log.seen else records
+
+    def people_of(self, walks: Crosswalks) -> People | None:
+        """The step's people as a scene shows them (None: nobody)."""
+        w = self.people
+        if not w.ids:
+            return None
+        return People(w.position, w.velocity, walks)
 
     def waits(self, ids: Sequence[str]) -> np.ndarray:
         """The waiting times (s) of vehicles ``ids`` (see :attr:`waited`)."""
@@ -327,6 +353,7 @@ class _Loop(StepLoop):
         super().__init__(dt, recorder)
         self.movements = junction.movement_tuple
         self.box = f":{junction.id}_"  # the junction's internal lanes
+        self.walks = crosswalks_of(junction)
 
     def _unlocated(self, t: float, lanes: Sequence[str], s: np.ndarray, ids) -> None:
         """Cars in the box with no place on the junction's paths (every car is
@@ -351,7 +378,7 @@ class _Loop(StepLoop):
         executing = s >= roster.entry  # NaN (no movement) never is
         zone = executing.view(np.int8)  # NEGOTIATION 0, EXECUTION 1
         ii, jj = roster.overlaps(pos, heading)
-        sumo_now = ses.collisions()
+        sumo_now = self.watch_people(ses, roster, t, (pos, heading, speed))
         if len(ii) or sumo_now:
             kind = self.collision_kind(roster, lanes, roster.movements, s, t)
             if len(ii):
@@ -373,6 +400,7 @@ class _Loop(StepLoop):
                 movements=self.movements,
                 step_length=self.dt,
                 waited=self.waits(ids),
+                people=self.people_of(self.walks),
             )
             self._unlocated(t, lanes, s, ids)
             deciding = [(d.k, d, d.movement_index) for d in roster.driven]
@@ -390,6 +418,17 @@ class _Loop(StepLoop):
             zone=zone,
         )
         return spent
+
+
+def crosswalks_of(junction: Junction) -> Crosswalks:
+    """A junction's crossings as its drivers know them from the map (none:
+    people are still seen in a car's way). One per junction and run: it keeps
+    where each of the junction's paths meets them."""
+    maps = tuple(
+        CrossingMap(c.id, tuple(c.centre[0]), tuple(c.centre[-1]), c.width, c.priority)
+        for c in junction.crossings
+    )
+    return Crosswalks(maps)
 
 
 def checked_command(faults: list[dict], x: LiveVehicle, u: object, limit: float, t: float) -> float:

@@ -400,6 +400,22 @@ class SumoSession:
         records = self._api.simulation.getCollisions()
         return [(c.collider, c.victim) for c in records] if records else []
 
+    def read_people(self) -> tuple[list[str], np.ndarray, np.ndarray, np.ndarray, list[str]]:
+        """Every person in the simulation: ids, positions (m, 2) m, headings
+        (m,) rad CCW from east, speeds (m,) m/s and the edge each is on (a
+        walking area or crossing is an internal edge, ``:C_w0`` / ``:C_c0``).
+        Read directly (no subscriptions): a person's first step would
+        otherwise be missed, and a run without people pays one call a step."""
+        p = self._api.person
+        if p.getIDCount() == 0:
+            return [], np.zeros((0, 2)), np.zeros(0), np.zeros(0), []
+        ids = list(p.getIDList())
+        xy = [p.getPosition(k) for k in ids]
+        heading = [(90.0 - p.getAngle(k)) * _RAD for k in ids]
+        speed = [p.getSpeed(k) for k in ids]
+        roads = [p.getRoadID(k) for k in ids]
+        return ids, np.array(xy, dtype=float), np.array(heading), np.array(speed), roads
+
     # -- one vehicle --------------------------------------------------------------
 
     def vehicle_type(self, vid: str) -> str:

@@ -158,7 +158,7 @@ def test_observers_see_every_decision_and_every_filter_step_while_registered():
         u = ctl.decide(o)
     assert len(seen) == 1 and seen[0][0] is ctl and seen[0][1] == seen[0][2]
     (c, names, trace, speed), = steps
-    assert c is ctl and speed == u and len(names) == len(ctl.filters) == 4
+    assert c is ctl and speed == u and len(names) == len(ctl.filters) == 5
     assert trace[0].before == ctl.command and trace[-1].after == u
     assert all(a.after == b.before for a, b in zip(trace, trace[1:], strict=False))
     ctl.decide(o)  # no longer registered: nothing recorded

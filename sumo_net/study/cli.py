@@ -232,6 +232,7 @@ def _write_run(out: Path, exp, cond: str, outcome) -> list[Path]:
     if exp.setup.has_demand:
         _print_measures(outcome.measures, row)
     _print_monitors(outcome.measures)
+    _print_people(outcome.measures)
     print(f"  wrote                  : {', '.join(str(p) for p in wrote)}")
     return wrote
 
@@ -240,6 +241,7 @@ def _write_run(out: Path, exp, cond: str, outcome) -> list[Path]:
 RUN_OUTPUTS = (
     "trajectories.*", "tripinfo.*", "collisions.*", "decisions.*", "ssm.*", "queues.*",
     "measures.json", "run.json", "junctions.*", "crossings.*", "map.png", "spacetime.png",
+    "people_hits.*",
 )  # fmt: skip
 
 
@@ -299,6 +301,29 @@ def _print_monitors(m: dict) -> None:
             f"  unseen in a box        : {m['unobserved']} not in the junction's scene, "
             f"{m['unlocated']} in it without a place on its paths"
         )
+
+
+def _print_people(m: dict) -> None:
+    """The people's measures: delay and its LOS, kerb waits, vehicles touching them."""
+    if "people_entered" not in m:
+        return
+
+    def f(key: str, fmt: str = ".1f") -> str:
+        v = m.get(key)
+        return "n/a" if v is None or (isinstance(v, float) and v != v) else format(v, fmt)
+
+    print(
+        f"  pedestrians            : {m['people_entered']} set out, {m['people_arrived']} "
+        f"arrived; delay mean {f('ped_delay_mean_s')} s, p95 {f('ped_delay_p95_s')} s; "
+        f"wait mean {f('ped_wait_mean_s')} s, LOS {m['ped_los'] or 'n/a'}; "
+        f"longest kerb wait {f('kerb_wait_max_s')} s "
+        f"({m['kerb_waits_over_10s']} over 10 s)"
+    )
+    print(
+        f"  vehicles and people    : {m['ped_collisions']} touching (SUMO: "
+        f"{m['ped_collisions_sumo']}); closest {f('ped_closest_m', '.2f')} m, "
+        f"{m['ped_close_calls']} closer than 0.5 m"
+    )
 
 
 def _print_queues(m: dict) -> None:

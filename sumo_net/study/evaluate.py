@@ -51,6 +51,9 @@ MEASURES = (
     ("speeding_worst_braid_mps", "worst excess over the limit, m/s"),
     ("unobserved", "cars in a box unseen by its scene"),
     ("unlocated", "cars in a box seen without a place on its paths"),
+    ("ped_collisions", "vehicles touching people (our geometry)"),
+    ("ped_delay_mean_s", "pedestrian delay, s"),
+    ("kerb_wait_max_s", "longest wait at a kerb, s"),
 )
 
 
@@ -217,6 +220,13 @@ def verdicts(mine: pd.DataFrame, failed: int) -> list[str]:
     where = _where(mine, "unobserved") or _where(mine, "unlocated")
     found = f"FOUND {missed:g} not in the scene, {unplaced:g} without a place on its paths{where}"
     out.append(f"{'unobserved':<12}: " + ("clean" if missed + unplaced == 0 else found))
+    if "people_entered" in mine:
+        hit, kept = _total(mine, "ped_collisions"), _total(mine, "kerb_waits_over_10s")
+        found = (
+            f"FOUND {hit:g} people touched, {kept:g} kept over 10 s at a kerb"
+            f"{_where(mine, 'ped_collisions') or _where(mine, 'kerb_waits_over_10s')}"
+        )
+        out.append(f"{'people':<12}: " + ("clean" if hit + kept == 0 else found))
     return out
 
 

@@ -48,6 +48,8 @@ from .conditions import Condition, VehicleContext, condition, version_of
 from .measures import RunRecord, measures, queue_table, read_ssm, read_tripinfo
 from .network_measures import junction_table, network_measures
 from .networks import is_network, junction_of, network_of
+from .pedestrian_demand import people_routes
+from .pedestrian_measures import hits_table, read_personinfo
 from .scenario import Experiment
 from .scenario_types import Setup, VehicleTypeSpec
 from .window import Window
@@ -388,6 +390,7 @@ def _run(
     ours = [v for f in flows for v in draw_flow(f, exp.seed)]
     factory = DemandDrivers(exp, cond, {v.id: v for v in ours})
     cfg = _run_config(exp, j, work, ours, gui=gui, progress=progress)
+    cfg.options.route_files += people_routes(setup, j.net_path, j.node_ids, exp.seed, work)
     res = run(j, specs, cfg, controller_factory=factory)
     res.inputs["vehicle_length"] = setup.vtypes["car"].length
     end = window_end(setup)
@@ -410,6 +413,7 @@ def _run(
         approaches=len({f.origin for f in setup.flows}),
         decision_times_ms=times,
         decisions=cols["decisions"],
+        personinfo=read_personinfo(work / OUTPUT_FILES["tripinfo"]) if setup.pedestrians else None,
     )
     m = measures(record)
     out.row.update(_row_of(exp, res, j, cols))
@@ -452,6 +456,7 @@ def _run_network(
     routes, offered = _network_routes(exp, n, flows, ours, work)
     factory = DemandDrivers(exp, cond, {v.id: v for v in ours})
     cfg = _run_config(exp, None, work, routes, gui=gui, progress=progress)
+    cfg.options.route_files += people_routes(setup, n.net_path, None, exp.seed, work)
     res = run_network(n, cfg, controller_factory=factory)
     res.inputs["vehicle_length"] = setup.vtypes["car"].length
     window = Window(setup.warmup, end if end else res.end_time)
@@ -470,6 +475,7 @@ def _run_network(
         approaches=len({f.origin for f in setup.flows}),
         decision_times_ms=times,
         decisions=cols["decisions"],
+        personinfo=read_personinfo(work / OUTPUT_FILES["tripinfo"]) if setup.pedestrians else None,
     )
     m = network_measures(record)
     per = m.pop("junctions")
@@ -646,6 +652,8 @@ def _tables(
     decisions = decision_table(stats)
     if len(decisions):
         tables["decisions"] = decisions
+    if res.people is not None:  # every vehicle touching a person, ours and SUMO's
+        tables["people_hits"] = hits_table(res.people)
     if conflicts is not None:
         tables["ssm"] = conflicts.assign(
             ego_controller=controller(conflicts.ego), foe_controller=controller(conflicts.foe)

@@ -24,6 +24,7 @@ from ..monitors import monitor_measures
 from ..result import RunResult
 from ..session import SSM_THRESHOLDS
 from .delays import approach_measures, delay_measures, trip_delays, turn_measures
+from .pedestrian_measures import pedestrian_measures
 from .window import Window, level_of_service
 
 #: A vehicle slower than this (m/s) before the junction is queued.
@@ -243,6 +244,8 @@ class RunRecord:
     approaches: int
     decision_times_ms: Iterable[float] = ()
     decisions: int = 0
+    #: SUMO's personinfo records (:func:`sumo_net.study.pedestrian_measures.read_personinfo`)
+    personinfo: pd.DataFrame | None = None
 
 
 def measures(rec: RunRecord) -> dict:
@@ -282,6 +285,8 @@ def measures(rec: RunRecord) -> dict:
     out["sumo_vehicles"] = len(kinds) - out["braid_vehicles"]
     out.update(decision_measures(rec))
     out.update(monitor_measures(result.monitors))
+    if rec.personinfo is not None:
+        out.update(pedestrian_measures(result.people, rec.personinfo, window))
     exits = [x for x in junction_exit_times(result, rec.junction).values()]
     out["max_time_to_junction_exit"] = (
         float(max(exits)) if exits and not any(math.isnan(x) for x in exits) else math.nan

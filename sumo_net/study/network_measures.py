@@ -26,6 +26,7 @@ from ..network import Network
 from ..network_run import NetworkLog
 from ..session import SSM_THRESHOLDS
 from .measures import RunRecord, decision_measures, safety_measures, sumo_delays
+from .pedestrian_measures import pedestrian_measures
 from .window import Window, level_of_service
 
 
@@ -68,6 +69,8 @@ def network_measures(rec: RunRecord) -> dict:
     out["sumo_vehicles"] = len(kinds) - out["braid_vehicles"]
     out.update(decision_measures(rec))
     out.update(monitor_measures(result.monitors, per_edge=False))
+    if rec.personinfo is not None:
+        out.update(pedestrian_measures(result.people, rec.personinfo, window))
     per = junction_measures(
         network, log, result.collisions, result.sumo_collisions, window, ssm=rec.ssm
     )

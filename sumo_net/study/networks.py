@@ -43,6 +43,7 @@ def _build(sc: Scenario, junction_type: str | None) -> Junction:
                 lane_width=net.lane_width,
                 junction_type=jt,
                 lanes=net.lanes,
+                crossings=net.crossings,
             ),
             vclass=vclass,
         )
@@ -52,6 +53,7 @@ def _build(sc: Scenario, junction_type: str | None) -> Junction:
                 [_arm(a, net.lanes) for a in net.arms],
                 lane_width=net.lane_width,
                 junction_type=jt,
+                crossings=net.crossings,
             ),
             vclass=vclass,
         )
@@ -151,7 +153,20 @@ def check_demand_network(sc: Scenario) -> Network:
                     f"its route is the one edge {route[0]}: it reaches no junction "
                     "(give a 'to' beyond one)",
                 )
+    check_people(v, sc, n.net_path, None)
     return n
+
+
+def check_people(v: Validator, sc: Scenario, net_path, nodes) -> None:
+    """Every ``[[pedestrians]]`` table's crossing or sidewalk edges exist on
+    the network at ``net_path`` (crossings of ``nodes``; None: any)."""
+    from .pedestrian_demand import pedestrian_flows
+
+    try:
+        pedestrian_flows(sc.base, net_path, nodes)
+    except NetworkError as exc:
+        key, _, reason = str(exc).partition(": ")
+        raise v.fail(key, reason) from exc
 
 
 def check_network(sc: Scenario) -> Junction | Network:
@@ -212,6 +227,7 @@ def check_network(sc: Scenario) -> Junction | Network:
         if f.speed is not None:
             for m, _ in moves:
                 _check_speed(v, f"{key}.speed", f.speed, m)
+    check_people(v, sc, j.net_path, j.node_ids)
     return j
 
 

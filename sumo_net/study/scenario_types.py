@@ -68,6 +68,8 @@ class NetworkSpec:
     columns: int = 3
     spacing: float = 150.0
     lanes: int = 1
+    #: a built junction (four_way, junction) with sidewalks and a zebra across every arm
+    crossings: bool = False
 
     @property
     def is_network(self) -> bool:
@@ -137,6 +139,25 @@ class FlowEntry:
 
 
 @dataclass(frozen=True)
+class PedestrianEntry:
+    """People from one ``[[pedestrians]]`` table: ``rate`` per hour from
+    ``begin`` to ``end`` s (None: until the window closes), each walking
+    ``across`` a crossing (its SUMO id or, on a built junction, an arm's name;
+    either way with equal chance) or from sidewalk edge ``origin`` to
+    ``destination``, at a speed drawn uniformly from ``speed`` (m/s)."""
+
+    id: str
+    across: str = ""
+    origin: str = ""
+    destination: str = ""
+    rate: float = 0.0
+    arrivals: str = "poisson"
+    begin: float = 0.0
+    end: float | None = None
+    speed: tuple[float, float] = (1.07, 1.5)
+
+
+@dataclass(frozen=True)
 class Setup:
     """Everything one experiment runs with, validated (a scenario's base and each
     sweep point have one)."""
@@ -156,13 +177,18 @@ class Setup:
     step_length: float
     outputs: dict[str, bool]
     random_trips: RandomTrips | None = None
+    pedestrians: tuple[PedestrianEntry, ...] = ()
 
     @property
     def has_demand(self) -> bool:
         """Flows, random trips or the user's route files insert vehicles (not
         only one-shot cars)."""
         return bool(
-            self.flows or self.random_trips or self.network.routes or self.network.sumocfg
+            self.flows
+            or self.random_trips
+            or self.network.routes
+            or self.network.sumocfg
+            or self.pedestrians
         )
 
 

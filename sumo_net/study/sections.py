@@ -15,6 +15,7 @@ from .scenario_types import (
     VCLASSES,
     FlowEntry,
     NetworkSpec,
+    PedestrianEntry,
     RandomTrips,
     Setup,
     VehicleEntry,
@@ -35,6 +36,7 @@ TOP = {
     "run",
     "outputs",
     "demand",
+    "pedestrians",
 }
 
 
@@ -54,6 +56,7 @@ _NETWORK = {
     "columns",
     "spacing",
     "lanes",
+    "crossings",
 }
 
 
@@ -77,6 +80,9 @@ _FLOW = {
     "lane",
     "via",
 }
+
+
+_PEDESTRIANS = {"id", "across", "from", "to", "rate", "arrivals", "begin", "end", "speed"}
 
 
 _DEMAND = {"trips_per_hour", "period", "begin", "end", "seed", "min_distance", "fringe_factor"}
@@ -105,9 +111,10 @@ def setup_of(v: Validator, data: dict) -> Setup:
     )
     flows = _flows(v, data, vtypes)
     trips = _random_trips(v, data, network)
+    people = _pedestrians(v, data)
     condition, params, share, control_vtypes = _controller(v, data)
     run = v.table(data.get("run", {}), "run", _RUN)
-    demand = bool(flows or trips or network.routes or network.sumocfg)
+    demand = bool(flows or trips or network.routes or network.sumocfg or people)
     warmup = v.number(run, "warmup", "run.warmup", 0.0, 0, 86_400)
     duration = v.optional_number(run, "duration", "run.duration", lo=0, hi=86_400, lo_open=True)
     if duration is None and demand:
@@ -135,7 +142,49 @@ def setup_of(v: Validator, data: dict) -> Setup:
             k: v.boolean(out, k, f"outputs.{k}", demand and k == "ssm") for k in sorted(_OUTPUTS)
         },
         random_trips=trips,
+        pedestrians=people,
     )
+
+
+def _pedestrians(v: Validator, data: dict) -> tuple[PedestrianEntry, ...]:
+    """The [[pedestrians]] tables (their crossings and edges are checked on
+    the network, when the experiment is built)."""
+    raw = data.get("pedestrians", [])
+    if not isinstance(raw, list):
+        raise v.fail("pedestrians", "must be an array of tables ([[pedestrians]])")
+    out = []
+    for k, rp in enumerate(raw):
+        key = f"pedestrians[{k}]"
+        v.table(rp, key, _PEDESTRIANS)
+        pid = v.string(rp, "id", f"{key}.id", f"p{k + 1}")
+        if not pid.replace("_", "").replace("-", "").isalnum():
+            raise v.fail(f"{key}.id", f"{pid!r}: use letters, digits, '_' and '-' only")
+        if ("across" in rp) == ("from" in rp or "to" in rp):
+            raise v.fail(key, "give either 'across' (a crossing) or 'from' and 'to' (edges)")
+        if "across" not in rp and not ("from" in rp and "to" in rp):
+            raise v.fail(key, "a walk between edges needs both 'from' and 'to'")
+        begin = v.number(rp, "begin", f"{key}.begin", 0.0, 0, 86_400)
+        end = v.optional_number(rp, "end", f"{key}.end", lo=0, hi=86_400)
+        if end is not None and end <= begin:
+            raise v.fail(f"{key}.end", f"{end:g} s is not after begin {begin:g} s")
+        speed = _flow_speed(v, rp, key, hi=3.0)
+        out.append(
+            PedestrianEntry(
+                id=pid,
+                across=v.string(rp, "across", f"{key}.across", ""),
+                origin=v.string(rp, "from", f"{key}.from", ""),
+                destination=v.string(rp, "to", f"{key}.to", ""),
+                rate=v.number(rp, "rate", f"{key}.rate", None, 0, 20_000),
+                arrivals=v.string(rp, "arrivals", f"{key}.arrivals", "poisson", ARRIVALS),
+                begin=begin,
+                end=end,
+                speed=speed or PedestrianEntry.speed,
+            )
+        )
+    ids = [p.id for p in out]
+    if len(set(ids)) != len(ids):
+        raise v.fail("pedestrians", f"pedestrian flow ids must be unique, got {ids}")
+    return tuple(out)
 
 
 def _random_trips(v: Validator, data: dict, network: NetworkSpec) -> RandomTrips | None:
@@ -204,7 +253,20 @@ def _network(v: Validator, data: dict) -> NetworkSpec:
         unsignalize=v.boolean(net, "unsignalize", "network.unsignalize", False),
         routes=routes,
         sumocfg=sumocfg,
+        crossings=_crossings(v, net, kind),
     )
+
+
+def _crossings(v: Validator, net: dict, kind: str) -> bool:
+    """network.crossings: sidewalks and zebras on a built junction."""
+    on = v.boolean(net, "crossings", "network.crossings", False)
+    if on and kind not in ("four_way", "junction"):
+        raise v.fail(
+            "network.crossings",
+            "builds zebras on kind = 'four_way' or 'junction'; a network file "
+            "keeps the crossings it has (netconvert --crossings.guess makes some)",
+        )
+    return on
 
 
 def _arms(v: Validator, raw: object) -> tuple:
@@ -384,19 +446,22 @@ def _turns(v: Validator, rf: dict, key: str) -> tuple[tuple[str, float], ...]:
     return turns
 
 
-def _flow_speed(v: Validator, rf: dict, key: str) -> tuple[float, float] | None:
-    """A flow's desired speeds (lo, hi) m/s: one number or a [low, high] range
-    (None: the lanes' limits)."""
+def _flow_speed(
+    v: Validator, rf: dict, key: str, hi: float = 50.0
+) -> tuple[float, float] | None:
+    """A flow's desired speeds (lo, hi) m/s, each in (0, ``hi``]: one number or
+    a [low, high] range (None: the lanes' limits)."""
+    top = hi
     if "speed" not in rf:
         return None
     sp = rf["speed"]
     if not isinstance(sp, list):
-        x = v.number(rf, "speed", f"{key}.speed", None, 0, 50, lo_open=True)
+        x = v.number(rf, "speed", f"{key}.speed", None, 0, top, lo_open=True)
         return (x, x)
     if len(sp) != 2:
         raise v.fail(f"{key}.speed", f"a range is [low, high], got {sp!r}")
-    lo = v.number({"x": sp[0]}, "x", f"{key}.speed[0]", None, 0, 50, lo_open=True)
-    hi = v.number({"x": sp[1]}, "x", f"{key}.speed[1]", None, 0, 50, lo_open=True)
+    lo = v.number({"x": sp[0]}, "x", f"{key}.speed[0]", None, 0, top, lo_open=True)
+    hi = v.number({"x": sp[1]}, "x", f"{key}.speed[1]", None, 0, top, lo_open=True)
     if hi < lo:
         raise v.fail(f"{key}.speed", f"low {lo:g} is above high {hi:g}")
     return (lo, hi)

@@ -1,0 +1,240 @@
+"""People on and near pedestrian crossings, as a braid car's command filter.
+
+What a car sees: the crossings of its junction (the map: centre line, width,
+whether people have priority) and every person's position and velocity (no
+message, no intent: where they walk is read from how they move). What it does,
+every step, whatever its decision said (:class:`YieldToPeople`):
+
+- at a crossing with priority (a zebra) it stops before the crossing while a
+  person is on it, or at its kerb standing or stepping towards it, and has not
+  yet passed the band the car's body sweeps across it; once the person is
+  beyond that band and walking away, the car goes on behind them;
+- at a crossing without priority it stops for a person on it (or stepping onto
+  it) who has not passed its band, and does not wait for people at the kerb;
+- a car that can no longer stop before a crossing (braking at
+  :data:`KERB_DECEL` for a person at the kerb, at :data:`BRAKE` for one on the
+  crossing) goes on across it rather than stopping on it;
+- it never drives into a person in its way: anyone whose disc is within its
+  half width plus :data:`CLEARANCE` of its path ahead is a standing obstacle to
+  stop behind (the safe speed of :func:`braid_controller.following.safe_speed`).
+
+Conventions: m, s, m/s; a crossing's axis ``t`` runs from its centre line's
+first point (0) to its last (``length``), its offset ``w`` to the left of that.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .following import safe_speed
+from .geometry import PathGeometry
+
+#: Half the width (m) of the car's body swept along its path (a 1.8 m car).
+HALF_WIDTH = 0.9
+#: Room (m) a person keeps from the car's body before it counts as in the way.
+CLEARANCE = 0.5
+#: A person within this (m) beyond a crossing's end, on its walking area, is at its kerb.
+KERB = 2.0
+#: Where (m before the crossing, front bumper) a car stops for it.
+STOP_GAP = 1.0
+#: Beyond the band (m) a person who walks away from it has passed the car.
+PASSED = 0.5
+#: Braking (m/s^2) a car accepts to stop for a person at a kerb; for one on the
+#: crossing, up to its emergency braking BRAKE.
+KERB_DECEL = 4.5
+BRAKE = 9.0
+#: A person moving slower than this (m/s) stands; faster along the axis, walks that way.
+STANDING = 0.2
+#: How far ahead (m) people in the car's way are looked for.
+LOOK_AHEAD = 40.0
+#: Path sample spacing (m) for where a path meets a crossing.
+_STEP = 0.25
+
+
+@dataclass(frozen=True)
+class CrossingMap:
+    """A crossing as a driver knows it from the map: id, centre line from
+    ``a`` to ``b`` (m), width (m), whether people have priority (a zebra)."""
+
+    id: str
+    a: tuple[float, float]
+    b: tuple[float, float]
+    width: float
+    priority: bool
+
+
+@dataclass(frozen=True)
+class Zone:
+    """Where a path meets a crossing: the front bumper's arc lengths (m) from
+    first touching its strip to leaving it, and the band ``[t_lo, t_hi]`` (m on
+    the crossing's axis) the car's body sweeps."""
+
+    crossing: int
+    s_in: float
+    s_out: float
+    t_lo: float
+    t_hi: float
+
+
+@dataclass
+class Crosswalks:
+    """The crossings of a junction and, per path, where it meets them (worked
+    out once per path and kept: the map does not change)."""
+
+    crossings: tuple[CrossingMap, ...]
+    _zones: dict[int, tuple[Zone, ...]] = field(default_factory=dict, repr=False)
+    _samples: dict[int, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict, repr=False)
+
+    def samples(self, path: PathGeometry) -> tuple[np.ndarray, np.ndarray]:
+        """Arc lengths (k,) and points (k, 2) every :data:`_STEP` m along a path."""
+        got = self._samples.get(path.index)
+        if got is None:
+            s = np.arange(0.0, path.length + _STEP, _STEP)
+            got = self._samples[path.index] = (s, np.asarray(path.point_at(s), dtype=float))
+        return got
+
+    def zones(self, path: PathGeometry) -> tuple[Zone, ...]:
+        """Where ``path`` meets each crossing, in order along it."""
+        got = self._zones.get(path.index)
+        if got is None:
+            s, pts = self.samples(path)
+            found = [z for k, c in enumerate(self.crossings) if (z := _zone(k, c, s, pts))]
+            got = self._zones[path.index] = tuple(sorted(found, key=lambda z: z.s_in))
+        return got
+
+
+def _axes(c: CrossingMap) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    a, b = np.asarray(c.a, dtype=float), np.asarray(c.b, dtype=float)
+    length = float(np.hypot(*(b - a)))
+    u = (b - a) / length if length > 0 else np.array([1.0, 0.0])
+    return a, u, np.array([-u[1], u[0]]), length
+
+
+def _zone(k: int, c: CrossingMap, s: np.ndarray, pts: np.ndarray) -> Zone | None:
+    a, u, n, length = _axes(c)
+    d = pts - a
+    t, w = d @ u, d @ n
+    inside = (np.abs(w) <= 0.5 * c.width + HALF_WIDTH) & (t >= -HALF_WIDTH)
+    inside &= t <= length + HALF_WIDTH
+    if not inside.any():
+        return None
+    hit = np.flatnonzero(inside)
+    tt = t[hit]
+    return Zone(
+        k,
+        float(s[hit[0]]),
+        float(s[hit[-1]]),
+        float(tt.min()) - HALF_WIDTH,
+        float(tt.max()) + HALF_WIDTH,
+    )
+
+
+@dataclass(slots=True)
+class People:
+    """The people of one step as every car sees them: positions (m, 2) m,
+    velocities (m, 2) m/s, and the junction's :class:`Crosswalks`."""
+
+    position: np.ndarray
+    velocity: np.ndarray
+    walks: Crosswalks
+
+
+def _blocking(c: CrossingMap, z: Zone, people: People) -> tuple[bool, bool]:
+    """(anyone on the crossing who has not passed the band, anyone at its kerb
+    the car must wait for)."""
+    a, u, n, length = _axes(c)
+    d = people.position - a
+    t, w = d @ u, d @ n
+    vt = people.velocity @ u
+    speed = np.hypot(people.velocity[:, 0], people.velocity[:, 1])
+    near = (np.abs(w) <= 0.5 * c.width + CLEARANCE) & (t >= -KERB) & (t <= length + KERB)
+    if not near.any():
+        return False, False
+    on = near & (t >= 0.0) & (t <= length)
+    away = ((t > z.t_hi + PASSED) & (vt > STANDING)) | ((t < z.t_lo - PASSED) & (vt < -STANDING))
+    # a walk on a crossing that has passed the band (or has not reached it, walking away)
+    on_crossing = bool((on & ~away).any())
+    kerb = near & ~on
+    stepping = ((t < 0.0) & (vt > STANDING)) | ((t > length) & (vt < -STANDING))
+    waiting = speed < STANDING
+    if c.priority:
+        at_kerb = bool((kerb & (stepping | waiting)).any())
+    else:
+        at_kerb = bool((kerb & stepping).any())
+    return on_crossing, at_kerb
+
+
+def _in_the_way(s_me: float, path: PathGeometry, walks: Crosswalks, people: People) -> float:
+    """Distance (m) along the path from the front bumper to the first person
+    in the car's way ahead (inf: nobody within :data:`LOOK_AHEAD`)."""
+    s, pts = walks.samples(path)
+    ahead = (s > s_me) & (s < s_me + LOOK_AHEAD)
+    if not ahead.any():
+        return math.inf
+    sa, pa = s[ahead], pts[ahead]
+    reach = HALF_WIDTH + CLEARANCE + 0.24  # + a person's radius
+    # only people within reach of the stretch ahead (a town has many elsewhere)
+    lo, hi = pa.min(axis=0) - reach, pa.max(axis=0) + reach
+    pos = people.position
+    box = (pos[:, 0] >= lo[0]) & (pos[:, 0] <= hi[0]) & (pos[:, 1] >= lo[1]) & (pos[:, 1] <= hi[1])
+    best = math.inf
+    for p in pos[box]:
+        dd = np.hypot(pa[:, 0] - p[0], pa[:, 1] - p[1])
+        k = int(np.argmin(dd))
+        if dd[k] < reach:
+            best = min(best, float(sa[k]) - s_me)
+    return best
+
+
+def yield_speed(
+    s_me: float, v_me: float, length: float, path: PathGeometry, people: People, dt: float
+) -> float:
+    """The highest speed (m/s) at which a car at arc length ``s_me`` (m, front
+    bumper) on ``path``, driving ``v_me`` m/s, keeps the rules above (inf: no
+    person constrains it); ``length``: its body (m)."""
+    cap = math.inf
+    walks = people.walks
+    for z in walks.zones(path):
+        if s_me - length > z.s_out:
+            continue  # the whole body is past this crossing
+        room = z.s_in - STOP_GAP - s_me
+        if room < -0.5:
+            continue  # its front is on the crossing: clear it
+        on, kerb = _blocking(walks.crossings[z.crossing], z, people)
+        stop = v_me * v_me / (2.0 * BRAKE) <= room + 0.5
+        gentle = v_me * v_me / (2.0 * KERB_DECEL) <= room + 0.5
+        if (on and stop) or (kerb and gentle):
+            cap = min(cap, safe_speed(room, 0.0, dt))
+    gap = _in_the_way(s_me, path, walks, people)
+    if gap < math.inf:
+        cap = min(cap, safe_speed(gap - STOP_GAP, 0.0, dt))
+    return cap
+
+
+@dataclass(frozen=True)
+class YieldToPeople:
+    """The command filter of :func:`yield_speed`: the command is at most the
+    speed that keeps every person safe and a zebra's priority (stateless; a
+    scene without people leaves the command as it is)."""
+
+    def build(self, config) -> _YieldFilter:
+        return _YieldFilter(config.vehicle_length)
+
+
+class _YieldFilter:
+    def __init__(self, length: float) -> None:
+        self.length = length
+
+    def __call__(self, obs, u: float, last) -> float:
+        people = obs.scene.people
+        if people is None or not len(people.position):
+            return u
+        s_me = float(obs.s[obs.ego])
+        if s_me != s_me:
+            return u
+        path = obs.movements[obs.own_movement]
+        v = yield_speed(s_me, float(obs.speed[obs.ego]), self.length, path, people, obs.step_length)
+        return u if v >= u else v

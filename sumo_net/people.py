@@ -1,0 +1,162 @@
+"""The people of a run, watched every step: their states for the controllers,
+collisions with vehicles (each vehicle's body against the person's disc), the
+closest approach of a vehicle to each person, and how long each stood at a
+kerb.
+
+A person is a disc of :data:`PERSON_RADIUS` m around SUMO's position; a vehicle
+is its ``length`` x ``width`` rectangle behind the front bumper (as in
+:mod:`sumo_net.collisions`). A person stands at a kerb while its speed is below
+:data:`STANDING` m/s on a walking area (where SUMO's people wait for a
+crossing).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+#: Radius (m) of a person's disc: half the width of SUMO's pedestrian type (0.48 m).
+PERSON_RADIUS = 0.24
+#: Below this speed (m/s) a person stands.
+STANDING = 0.1
+#: People this close (m) to a vehicle's body count for the closest approach;
+#: farther ones are not looked at (the cost stays a few numpy calls a step).
+NEAR = 10.0
+
+
+@dataclass(frozen=True)
+class PersonHit:
+    """A vehicle's body first touching a person's disc at ``time`` (s), at the
+    person's position ``x``, ``y`` (m); ``speed``: the vehicle's (m/s)."""
+
+    vehicle: str
+    person: str
+    time: float
+    x: float
+    y: float
+    speed: float
+    source: str = "ours"  # "ours" (the geometric test) or "sumo" (SUMO's own report)
+
+
+@dataclass
+class PeopleLog:
+    """What the watch found in a run: hits (ours and SUMO's), each person's
+    closest approach (m, between the body and the disc; absent: no vehicle
+    within :data:`NEAR`), its longest stand at a kerb (s) and when it was first
+    and last seen (s)."""
+
+    hits: list[PersonHit] = field(default_factory=list)
+    closest: dict[str, float] = field(default_factory=dict)
+    kerb_wait: dict[str, float] = field(default_factory=dict)
+    seen: dict[str, tuple[float, float]] = field(default_factory=dict)
+
+    def ours(self) -> list[PersonHit]:
+        return [h for h in self.hits if h.source == "ours"]
+
+    def sumo(self) -> list[PersonHit]:
+        return [h for h in self.hits if h.source == "sumo"]
+
+
+def body_distance(
+    point: np.ndarray, front: np.ndarray, heading: np.ndarray, length: np.ndarray, width: np.ndarray
+) -> np.ndarray:
+    """Distance (m) from ``point`` (2,) to each vehicle's rectangle (0 inside):
+    ``front`` (n, 2) m, ``heading`` (n,) rad CCW from east, ``length`` / ``width``
+    (n,) m."""
+    d = point[None, :] - front
+    c, s = np.cos(heading), np.sin(heading)
+    along = d[:, 0] * c + d[:, 1] * s  # forward from the front bumper
+    side = -d[:, 0] * s + d[:, 1] * c
+    ex = np.maximum(np.maximum(along, -length - along), 0.0)  # outside [-length, 0]
+    ey = np.maximum(np.abs(side) - 0.5 * width, 0.0)
+    return np.hypot(ex, ey)
+
+
+class PeopleWatch:
+    """Reads the people every step and keeps their :class:`PeopleLog`."""
+
+    def __init__(self, dt: float) -> None:
+        self.dt = dt
+        self.log = PeopleLog()
+        self._touching: set[tuple[str, str]] = set()
+        self._standing: dict[str, float] = {}
+        self._sumo_seen: set[frozenset[str]] = set()
+        #: the step's people: ids, positions (m, 2) m, velocities (m, 2) m/s
+        self.ids: tuple[str, ...] = ()
+        self.position = np.zeros((0, 2))
+        self.velocity = np.zeros((0, 2))
+
+    def step(
+        self,
+        t: float,
+        people: tuple,
+        vehicles: tuple[Sequence[str], np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+    ) -> None:
+        """One step: ``people`` = (ids, positions (m, 2), headings (m,) rad,
+        speeds (m,), road ids) from SUMO; ``vehicles`` = (ids, fronts (n, 2),
+        headings, speeds, lengths, widths)."""
+        ids, pos, heading, speed, roads = people
+        self.ids = tuple(ids)
+        self.position = pos
+        self.velocity = np.stack([speed * np.cos(heading), speed * np.sin(heading)], axis=-1)
+        for k, pid in enumerate(ids):
+            first = self.log.seen.get(pid, (t, t))[0]
+            self.log.seen[pid] = (first, t)
+            self._stand(pid, roads[k], float(speed[k]))
+        if len(ids) and len(vehicles[0]):
+            self._contacts(t, vehicles)
+
+    def _stand(self, pid: str, road: str, v: float) -> None:
+        """Count a step a person stands on a walking area (its longest stand kept)."""
+        if v < STANDING and road.startswith(":") and "_w" in road:
+            w = self._standing.get(pid, 0.0) + self.dt
+            self._standing[pid] = w
+            if w > self.log.kerb_wait.get(pid, 0.0):
+                self.log.kerb_wait[pid] = w
+        else:
+            self._standing.pop(pid, None)
+            self.log.kerb_wait.setdefault(pid, 0.0)
+
+    def _contacts(self, t: float, vehicles: tuple) -> None:
+        vids, front, heading, speed, length, width = vehicles
+        reach = NEAR + length  # a front within this of a person can bring the body near
+        for k, pid in enumerate(self.ids):
+            p = self.position[k]
+            near = np.hypot(front[:, 0] - p[0], front[:, 1] - p[1]) < reach
+            if not near.any():
+                continue
+            idx = np.flatnonzero(near)
+            dist = body_distance(p, front[idx], heading[idx], length[idx], width[idx])
+            gap = float(dist.min()) - PERSON_RADIUS
+            if gap < self.log.closest.get(pid, math.inf):
+                self.log.closest[pid] = max(gap, 0.0)
+            for i, d in zip(idx.tolist(), dist.tolist(), strict=True):
+                key = (vids[i], pid)
+                if d < PERSON_RADIUS:
+                    if key not in self._touching:
+                        self._touching.add(key)
+                        hit = PersonHit(vids[i], pid, t, float(p[0]), float(p[1]), float(speed[i]))
+                        self.log.hits.append(hit)
+                else:
+                    self._touching.discard(key)
+
+    def sumo_records(self, t: float, records: list[tuple[str, str]]) -> list[tuple[str, str]]:
+        """SUMO's collision records of the step: those with a person logged
+        (once per pair), the vehicles' own returned."""
+        people = set(self.log.seen)
+        rest = []
+        for collider, victim in records:
+            if collider in people or victim in people:
+                key = frozenset((collider, victim))
+                if key not in self._sumo_seen:
+                    self._sumo_seen.add(key)
+                    pid, vid = (collider, victim) if collider in people else (victim, collider)
+                    self.log.hits.append(
+                        PersonHit(vid, pid, t, math.nan, math.nan, math.nan, "sumo")
+                    )
+            else:
+                rest.append((collider, victim))
+        return rest

@@ -1,0 +1,125 @@
+"""A braid car and people at crossings (braid_controller.crosswalks): pure
+geometry and kinematics, no SUMO. A car drives north along x = 1.8 m; a
+crossing runs along x at y = 50 m (3 m wide)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scenes import Line
+
+from braid_controller.crosswalks import (
+    STOP_GAP,
+    CrossingMap,
+    Crosswalks,
+    People,
+    yield_speed,
+)
+from braid_controller.following import safe_speed
+
+DT = 0.1
+LENGTH = 4.7
+PATH = Line(0, (1.8, 0.0), (0.0, 1.0), length=100.0)
+
+
+def _walks(priority: bool = True, far_end: float = 3.6) -> Crosswalks:
+    return Crosswalks((CrossingMap("c", (-3.6, 50.0), (far_end, 50.0), 3.0, priority),))
+
+
+def _people(walks, pos, vel) -> People:
+    return People(
+        np.asarray(pos, float).reshape(-1, 2), np.asarray(vel, float).reshape(-1, 2), walks
+    )
+
+
+def _drive(walks, person, velocity, *, s0=0.0, v0=10.0, seconds=20.0):
+    """Drive the car at 10 m/s under the rule (braking at most 9 m/s^2,
+    speeding up at most 2.6 m/s^2) while the person walks straight on at
+    ``velocity``; returns the car's (s, v) and the person's position per step."""
+    s, v = s0, v0
+    p = np.asarray(person, float)
+    out = []
+    for _ in range(int(seconds / DT)):
+        cap = yield_speed(s, v, LENGTH, PATH, _people(walks, p, velocity), DT)
+        u = min(10.0, cap)
+        v = min(max(u, v - 9.0 * DT, 0.0), v + 2.6 * DT)
+        s += v * DT
+        p = p + np.asarray(velocity, float) * DT
+        out.append((s, v, p.copy()))
+    return out
+
+
+def _zone(walks):
+    (z,) = walks.zones(PATH)
+    return z
+
+
+def test_where_a_path_meets_a_crossing():
+    walks = _walks()
+    z = _zone(walks)
+    # the strip is y in [48.5, 51.5]; the car's half width (0.9 m) widens it
+    assert 47.5 <= z.s_in <= 47.75 and 52.25 <= z.s_out <= 52.5
+    # the car's body sweeps x in [0.9, 2.7], i.e. t = x + 3.6 in [4.5, 6.3]
+    assert math.isclose(z.t_lo, 4.5, abs_tol=1e-9) and math.isclose(z.t_hi, 6.3, abs_tol=1e-9)
+
+
+def test_a_car_yields_to_a_person_stepping_onto_a_zebra():
+    walks = _walks()
+    z = _zone(walks)
+    # a person at the kerb's edge (t = -0.5), stepping on at 1 m/s
+    run = _drive(walks, (-4.1, 50.0), (1.0, 0.0), s0=10.0)
+    band = [(s, p) for s, _, p in run if z.t_lo - 0.5 <= p[0] + 3.6 <= z.t_hi + 0.5]
+    assert band, "the person reaches the car's band"
+    for s, p in band:  # while the person is in the band the car is before the crossing
+        assert s < z.s_in, (s, p)
+    stopped = [s for s, v, _ in run if v == 0.0]
+    assert stopped and max(stopped) <= z.s_in - STOP_GAP + 1e-6
+    assert run[-1][0] > z.s_out + LENGTH  # and it went on once they had passed
+
+
+def test_a_car_passes_behind_a_person_who_has_crossed_its_lane():
+    # a wide road (14.4 m): the person is still on the crossing long after
+    # passing the car's band
+    walks = _walks(far_end=10.8)
+    z = _zone(walks)
+    run = _drive(walks, (-2.6, 50.0), (1.3, 0.0))
+    off_crossing = next(k for k, (_, _, p) in enumerate(run) if p[0] > 10.8)
+    s_then = run[off_crossing][0]
+    assert s_then > z.s_out + LENGTH, "the car was across before the person left the crossing"
+    for s, _, p in run:  # never beside the person: it passed behind
+        if z.s_in <= s <= z.s_out + LENGTH:
+            assert p[0] + 3.6 > z.t_hi + 0.5
+
+
+def test_a_person_waiting_at_a_kerb_holds_cars_at_a_zebra_only():
+    kerb = ((-4.6, 50.0), (0.0, 0.0))  # standing 1 m before the crossing
+    zebra = yield_speed(20.0, 10.0, LENGTH, PATH, _people(_walks(True), *kerb), DT)
+    room = _zone(_walks()).s_in - STOP_GAP - 20.0
+    assert zebra == safe_speed(room, 0.0, DT)
+    plain = yield_speed(20.0, 10.0, LENGTH, PATH, _people(_walks(False), *kerb), DT)
+    assert plain == math.inf
+    stepping = ((-4.6, 50.0), (1.3, 0.0))
+    held = yield_speed(20.0, 10.0, LENGTH, PATH, _people(_walks(False), *stepping), DT)
+    assert held == safe_speed(room, 0.0, DT)
+
+
+def test_people_walking_away_or_elsewhere_do_not_hold_a_car():
+    walks = _walks()
+    away = _people(walks, (-4.6, 50.0), (-1.3, 0.0))  # leaving the kerb
+    assert yield_speed(20.0, 10.0, LENGTH, PATH, away, DT) == math.inf
+    far = _people(walks, (-30.0, 50.0), (1.3, 0.0))
+    assert yield_speed(20.0, 10.0, LENGTH, PATH, far, DT) == math.inf
+    behind = _people(walks, (1.8, 10.0), (0.0, 0.0))  # in the lane, behind the car
+    assert yield_speed(20.0, 10.0, LENGTH, PATH, behind, DT) == math.inf
+
+
+def test_a_car_too_close_to_stop_goes_on_but_never_into_a_person():
+    walks = _walks()
+    z = _zone(walks)
+    s = z.s_in - STOP_GAP - 3.0  # 3 m before the stop point at 10 m/s: 11 m to stop gently
+    kerb = _people(walks, (-4.6, 50.0), (0.0, 0.0))
+    assert yield_speed(s, 10.0, LENGTH, PATH, kerb, DT) == math.inf
+    # someone in its lane ahead: it stops behind them whatever the crossing
+    ahead = _people(walks, (1.8, s + 20.0), (0.0, 0.0))
+    assert yield_speed(s, 10.0, LENGTH, PATH, ahead, DT) <= safe_speed(20.0 - 0.24, 0.0, DT)

@@ -1,0 +1,126 @@
+"""People at crossings with SUMO for real: built zebras, pedestrian flows in
+scenario files (and their errors), and short coupled runs whose people
+measures come from SUMO's walks and the step loop's geometry."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from sumo_net import build_four_way, load_junction
+from sumo_net.crosswalks import read_crossings
+from sumo_net.study import cli
+from sumo_net.study.networks import check_network
+from sumo_net.study.pedestrian_measures import pedestrian_los, read_personinfo
+from sumo_net.study.scenario import ScenarioError, load_scenario
+
+ZEBRAS = """
+name = "zebras"
+[network]
+kind = "four_way"
+crossings = true
+[[flows]]
+id = "S"
+from = "S2C"
+turns = { straight = 0.6, left = 0.2, right = 0.2 }
+rate = 400.0
+[[flows]]
+id = "W"
+from = "W2C"
+turns = { straight = 0.6, left = 0.2, right = 0.2 }
+rate = 400.0
+[[pedestrians]]
+id = "xS"
+across = "S"
+rate = 600.0
+[[pedestrians]]
+id = "xW"
+across = "W"
+rate = 600.0
+[controller]
+condition = "braid"
+[run]
+seed = 2
+warmup = 20.0
+duration = 70.0
+"""
+
+
+def _file(tmp_path: Path, text: str) -> Path:
+    p = tmp_path / "sc.toml"
+    p.write_text(text)
+    return p
+
+
+def test_a_built_junction_gets_zebras_on_every_arm_and_keeps_its_approaches():
+    j = load_junction(build_four_way(crossings=True))
+    cs = read_crossings(j.net_path)
+    assert len(cs) == 4 and all(c.priority for c in cs) and {c.width for c in cs} == {3.0}
+    assert {frozenset(c.crossed) for c in cs} == {frozenset((f"{a}2C", f"C2{a}")) for a in "NESW"}
+    assert [c.id for c in j.crossings] == [c.id for c in cs]
+    # the cars' lanes and approach lengths are the paper junction's
+    assert {m.entry_s for m in j.movements} == {50.0}
+    assert all(m.from_lane.endswith("_1") for m in j.movements)  # lane 0 is the sidewalk
+    # without crossings: no sidewalk, no crossing (the paper's net, untouched)
+    assert read_crossings(build_four_way()) == ()
+
+
+@pytest.mark.parametrize(
+    ("change", "key", "fragment"),
+    [
+        ('across = "S"', "pedestrians[0].across", "no pedestrian crossing 'Q'"),
+        ('id = "xS"', "pedestrians[0]", "either 'across'"),
+    ],
+)
+def test_a_crossing_that_does_not_exist_is_named(tmp_path, change, key, fragment):
+    text = ZEBRAS.replace('across = "S"', 'across = "Q"')
+    if key == "pedestrians[0]":
+        text = ZEBRAS.replace('across = "S"', 'across = "S"\nfrom = "C2S"')
+    with pytest.raises(ScenarioError) as err:
+        check_network(load_scenario(_file(tmp_path, text)))
+    assert err.value.key == key and fragment in str(err.value)
+    if key.endswith("across"):
+        assert ":C_c0" in str(err.value)  # what the network has
+
+
+def test_a_walk_from_an_edge_that_does_not_exist_is_refused(tmp_path):
+    text = ZEBRAS.replace('across = "S"', 'from = "C2Q"\nto = "N2C"')
+    with pytest.raises(ScenarioError) as err:
+        check_network(load_scenario(_file(tmp_path, text)))
+    assert err.value.key == "pedestrians[0].from" and "'C2Q' is not in the network" in str(
+        err.value
+    )
+
+
+def test_crossings_are_built_only_on_built_junctions(tmp_path, paper_net):
+    text = f'name = "x"\n[network]\nkind = "file"\npath = "{paper_net}"\ncrossings = true\n'
+    text += '[[vehicles]]\nid = "a"\nfrom = "S2C"\nto = "C2N"\n'
+    with pytest.raises(ScenarioError) as err:
+        load_scenario(_file(tmp_path, text))
+    assert err.value.key == "network.crossings"
+
+
+def test_pedestrian_level_of_service_follows_the_hcm_bounds():
+    assert [pedestrian_los(x) for x in (0, 5, 5.1, 10, 20, 30, 45, 46)] == list("AABBCDEF")
+    assert pedestrian_los(float("nan")) == ""
+    assert len(read_personinfo(Path("/nonexistent/tripinfo.xml"))) == 0
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("condition", ["braid", "SUMO-priority"])
+def test_people_walk_across_zebras_and_no_car_touches_them(tmp_path, condition):
+    out = tmp_path / "out"
+    sc = _file(tmp_path, ZEBRAS)
+    assert cli.main(["run", str(sc), "--condition", condition, "--out", str(out)]) == 0
+    m = json.loads((out / "measures.json").read_text())
+    assert m["people_entered"] > 10 and m["people_arrived"] > 5
+    assert m["ped_delay_mean_s"] is not None and m["ped_los"] in "ABCDEF"
+    assert m["collisions_per_1000.junction"] == 0 and m["sumo_collisions_per_1000.junction"] == 0
+    if condition == "braid":
+        # the recommended driver yields: nobody touched, nobody kept at a zebra's kerb
+        assert m["ped_collisions"] == 0 and m["ped_collisions_sumo"] == 0
+        assert m["kerb_wait_max_s"] <= 10.0 and m["ped_closest_m"] > 0.2
+        assert m["braid_vehicles"] > 5
+    assert (out / "people_hits.csv").is_file()
