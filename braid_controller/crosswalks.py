@@ -6,8 +6,9 @@ message, no intent: where they walk is read from how they move). What it does,
 every step, whatever its decision said (:class:`YieldToPeople`):
 
 - at a crossing with priority (a zebra) it stops before the crossing while a
-  person is on it, or at its kerb standing or stepping towards it, and has not
-  yet passed the band the car's body sweeps across it; once the person is
+  person is on it, or at its kerb standing or stepping towards it, or walking
+  so that they are on it within :data:`STEP_ON` s, and has not yet passed the
+  band the car's body sweeps across it; once the person is
   beyond that band and walking away, the car goes on behind them;
 - at a crossing without priority it stops for a person on it (or stepping onto
   it) who has not passed its band, and does not wait for people at the kerb;
@@ -38,6 +39,12 @@ HALF_WIDTH = 0.9
 CLEARANCE = 0.5
 #: A person within this (m) beyond a crossing's end, on its walking area, is at its kerb.
 KERB = 2.0
+#: A person off a zebra whose walk, held straight, takes them onto it within
+#: this (s) is about to step on: a car waits for them as for one at the kerb
+#: (SUMO's people step onto a zebra without looking, so a car that waits only
+#: for the kerb is seconds late).
+STEP_ON = 3.0
+_STEP_TIMES = np.arange(0.5, STEP_ON + 1e-9, 0.5)
 #: Where (m before the crossing, front bumper) a car stops for it.
 STOP_GAP = 1.0
 #: Beyond the band (m) a person who walks away from it has passed the car.
@@ -152,7 +159,7 @@ def _blocking(c: CrossingMap, z: Zone, people: People) -> tuple[bool, bool]:
     speed = np.hypot(people.velocity[:, 0], people.velocity[:, 1])
     near = (np.abs(w) <= 0.5 * c.width + CLEARANCE) & (t >= -KERB) & (t <= length + KERB)
     if not near.any():
-        return False, False
+        return False, c.priority and _stepping_on(c, t, w, people)
     on = near & (t >= 0.0) & (t <= length)
     away = ((t > z.t_hi + PASSED) & (vt > STANDING)) | ((t < z.t_lo - PASSED) & (vt < -STANDING))
     # a walk on a crossing that has passed the band (or has not reached it, walking away)
@@ -160,11 +167,24 @@ def _blocking(c: CrossingMap, z: Zone, people: People) -> tuple[bool, bool]:
     kerb = near & ~on
     stepping = ((t < 0.0) & (vt > STANDING)) | ((t > length) & (vt < -STANDING))
     waiting = speed < STANDING
-    if c.priority:
-        at_kerb = bool((kerb & (stepping | waiting)).any())
-    else:
-        at_kerb = bool((kerb & stepping).any())
-    return on_crossing, at_kerb
+    if not c.priority:
+        return on_crossing, bool((kerb & stepping).any())
+    at_kerb = bool((kerb & (stepping | waiting)).any())
+    return on_crossing, at_kerb or _stepping_on(c, t, w, people)
+
+
+def _stepping_on(c: CrossingMap, t: np.ndarray, w: np.ndarray, people: People) -> bool:
+    """Anyone off the crossing (axis coordinates ``t``, ``w``) whose walk held
+    straight reaches it within :data:`STEP_ON` s."""
+    _, u, n, length = _axes(c)
+    half = 0.5 * c.width
+    off = ~((t >= 0.0) & (t <= length) & (np.abs(w) <= half))
+    if not off.any():
+        return False
+    vt, vw = people.velocity[off] @ u, people.velocity[off] @ n
+    tt = t[off][:, None] + vt[:, None] * _STEP_TIMES
+    ww = w[off][:, None] + vw[:, None] * _STEP_TIMES
+    return bool(((tt >= 0.0) & (tt <= length) & (np.abs(ww) <= half)).any())
 
 
 def _in_the_way(s_me: float, path: PathGeometry, walks: Crosswalks, people: People) -> float:

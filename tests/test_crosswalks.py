@@ -123,3 +123,22 @@ def test_a_car_too_close_to_stop_goes_on_but_never_into_a_person():
     # someone in its lane ahead: it stops behind them whatever the crossing
     ahead = _people(walks, (1.8, s + 20.0), (0.0, 0.0))
     assert yield_speed(s, 10.0, LENGTH, PATH, ahead, DT) <= safe_speed(20.0 - 0.24, 0.0, DT)
+
+
+def test_a_person_heading_onto_a_zebra_holds_a_car_one_walking_past_does_not():
+    walks = _walks()
+    room = _zone(walks).s_in - STOP_GAP - 20.0
+    # 3.2 m from the zebra's start, walking diagonally onto it (on it in 2.5 s)
+    up = _people(walks, (-5.6, 47.5), (0.9, 0.9))
+    assert yield_speed(20.0, 10.0, LENGTH, PATH, up, DT) == safe_speed(room, 0.0, DT)
+    # walking along the sidewalk past the zebra's end, away from it, and too far
+    past = _people(walks, (-4.6, 46.0), (0.0, 1.3))
+    assert yield_speed(20.0, 10.0, LENGTH, PATH, past, DT) == math.inf
+    away = _people(walks, (-5.6, 47.5), (-0.9, -0.9))
+    assert yield_speed(20.0, 10.0, LENGTH, PATH, away, DT) == math.inf
+    far = _people(walks, (-9.6, 44.0), (0.9, 0.9))
+    assert yield_speed(20.0, 10.0, LENGTH, PATH, far, DT) == math.inf
+    # at a crossing without priority nobody on the way holds it
+    plain = _walks(False)
+    up = _people(plain, (-5.6, 47.5), (0.9, 0.9))
+    assert yield_speed(20.0, 10.0, LENGTH, PATH, up, DT) == math.inf
