@@ -25,6 +25,9 @@ STANDING = 0.1
 #: People this close (m) to a vehicle's body count for the closest approach;
 #: farther ones are not looked at (the cost stays a few numpy calls a step).
 NEAR = 10.0
+#: Every this many s of run time the people's positions are kept (``people.csv``
+#: of ``run``, what ``animate`` draws): an hour of 100 people is 720,000 rows.
+TRACK_EVERY = 0.5
 
 
 @dataclass(frozen=True)
@@ -52,6 +55,8 @@ class PeopleLog:
     closest: dict[str, float] = field(default_factory=dict)
     kerb_wait: dict[str, float] = field(default_factory=dict)
     seen: dict[str, tuple[float, float]] = field(default_factory=dict)
+    #: (time s, person, x m, y m, speed m/s) every :data:`TRACK_EVERY` s
+    track: list[tuple[float, str, float, float, float]] = field(default_factory=list)
 
     def ours(self) -> list[PersonHit]:
         return [h for h in self.hits if h.source == "ours"]
@@ -84,6 +89,7 @@ class PeopleWatch:
         self._touching: set[tuple[str, str]] = set()
         self._standing: dict[str, float] = {}
         self._sumo_seen: set[frozenset[str]] = set()
+        self._next_track = 0.0
         #: the step's people: ids, positions (m, 2) m, velocities (m, 2) m/s
         self.ids: tuple[str, ...] = ()
         self.position = np.zeros((0, 2))
@@ -106,6 +112,10 @@ class PeopleWatch:
             first = self.log.seen.get(pid, (t, t))[0]
             self.log.seen[pid] = (first, t)
             self._stand(pid, roads[k], float(speed[k]))
+        if t >= self._next_track - 1e-9 and len(ids):
+            self._next_track = t + TRACK_EVERY
+            xy, v = pos.tolist(), speed.tolist()
+            self.log.track += [(t, p, *xy[k], v[k]) for k, p in enumerate(ids)]
         if len(ids) and len(vehicles[0]):
             self._contacts(t, vehicles)
 

@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import pandas as pd
 import pytest
 
 from sumo_net import build_four_way, load_junction
@@ -124,3 +125,31 @@ def test_people_walk_across_zebras_and_no_car_touches_them(tmp_path, condition):
         assert m["kerb_wait_max_s"] <= 10.0 and m["ped_closest_m"] > 0.2
         assert m["braid_vehicles"] > 5
     assert (out / "people_hits.csv").is_file()
+    people = pd.read_csv(out / "people.csv")
+    assert set(people.columns) == {"time", "person", "x", "y", "speed"} and len(people) > 100
+
+
+def test_the_watch_counts_a_body_touching_a_person_once_and_the_closest_approach():
+    import numpy as np
+
+    from sumo_net.people import PERSON_RADIUS, PeopleWatch, body_distance
+
+    front = np.array([[0.0, 0.0], [20.0, 0.0]])
+    heading = np.array([0.0, np.pi / 2])  # east, north
+    length, width = np.array([4.7, 4.7]), np.array([1.8, 1.8])
+    # beside the first car's middle, 0.5 m off its side; inside it; ahead of its front
+    d = body_distance(np.array([-2.0, 1.4]), front, heading, length, width)
+    assert np.isclose(d[0], 0.5)
+    assert body_distance(np.array([-2.0, 0.0]), front, heading, length, width)[0] == 0.0
+    assert np.isclose(body_distance(np.array([3.0, 4.9]), front, heading, length, width)[0], 5.0)
+    watch = PeopleWatch(0.1)
+    vehicles = (("a", "b"), front, heading, np.array([5.0, 0.0]), length, width)
+    for k, x in enumerate((-2.0, -2.0, -2.0, 8.0)):  # touching for three steps, then away
+        y = 0.9 + PERSON_RADIUS - 0.05 if k < 3 else 0.0
+        people = (["p"], np.array([[x, y]]), np.zeros(1), np.zeros(1), [":C_w0"])
+        watch.step(0.1 * k, people, vehicles)
+    assert [(h.vehicle, h.person, h.time) for h in watch.log.ours()] == [("a", "p", 0.0)]
+    assert watch.log.closest["p"] == 0.0
+    assert np.isclose(watch.log.kerb_wait["p"], 0.4)  # standing on a walking area
+    rest = watch.sumo_records(0.3, [("a", "p"), ("a", "b")])
+    assert rest == [("a", "b")] and [h.source for h in watch.log.sumo()] == ["sumo"]

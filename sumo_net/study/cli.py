@@ -241,7 +241,7 @@ def _write_run(out: Path, exp, cond: str, outcome) -> list[Path]:
 RUN_OUTPUTS = (
     "trajectories.*", "tripinfo.*", "collisions.*", "decisions.*", "ssm.*", "queues.*",
     "measures.json", "run.json", "junctions.*", "crossings.*", "map.png", "spacetime.png",
-    "people_hits.*",
+    "people_hits.*", "people.*",
 )  # fmt: skip
 
 

@@ -49,7 +49,7 @@ from .measures import RunRecord, measures, queue_table, read_ssm, read_tripinfo
 from .network_measures import junction_table, network_measures
 from .networks import is_network, junction_of, network_of
 from .pedestrian_demand import people_routes
-from .pedestrian_measures import hits_table, read_personinfo
+from .pedestrian_measures import hits_table, read_personinfo, track_table
 from .scenario import Experiment
 from .scenario_types import Setup, VehicleTypeSpec
 from .window import Window
@@ -654,6 +654,7 @@ def _tables(
         tables["decisions"] = decisions
     if res.people is not None:  # every vehicle touching a person, ours and SUMO's
         tables["people_hits"] = hits_table(res.people)
+        tables["people"] = track_table(res.people)
     if conflicts is not None:
         tables["ssm"] = conflicts.assign(
             ego_controller=controller(conflicts.ego), foe_controller=controller(conflicts.foe)

@@ -108,7 +108,8 @@ def animate(
     """An animation (GIF, or MP4 when ``out`` ends in .mp4 and ffmpeg is
     installed) of a ``braid-junctions run`` folder: a frame every ``every`` s
     of run time from ``start`` to ``end`` (s), cars as dots coloured by their
-    controller, a ring where one is commanded slower than it drives."""
+    controller, a ring where one is commanded slower than it drives, people
+    (``people.csv`` or ``.parquet``, where the run had some) as small green dots."""
     from matplotlib import animation
 
     plt = _plt()
@@ -129,15 +130,25 @@ def animate(
     _draw_roads(ax, net)
     dots = ax.scatter([], [], s=18, zorder=4)
     rings = ax.scatter([], [], s=70, facecolor="none", edgecolor="red", lw=1.0, zorder=5)
+    walkers = ax.scatter([], [], s=6, color="green", zorder=6)
+    people = _people(run_dir)
     label = ax.set_title("")
 
     def draw(t):
+        walking = ""
+        if people is not None:  # their latest position (kept every half second)
+            k = int(np.searchsorted(people[0], t, side="right"))
+            xy = people[1][k - 1] if k else np.zeros((0, 2))
+            walkers.set_offsets(xy)
+            walking = f", {len(xy)} people (green)"
         d = by_time[t]
         dots.set_offsets(d[["x", "y"]].to_numpy())
         dots.set_color([COLOURS.get(str(c).split(":")[0], "k") for c in d.controller])
         slow = d[d.command < d.speed - SLOWING]
         rings.set_offsets(slow[["x", "y"]].to_numpy() if len(slow) else np.zeros((0, 2)))
-        label.set_text(f"t = {t:.1f} s, {len(d)} cars (blue braid, orange SUMO; red: slowing)")
+        label.set_text(
+            f"t = {t:.1f} s, {len(d)} cars (blue braid, orange SUMO; red: slowing){walking}"
+        )
         return dots, rings, label
 
     anim = animation.FuncAnimation(fig, draw, frames=frames, blit=False)
@@ -148,6 +159,23 @@ def animate(
         anim.save(target, writer=animation.PillowWriter(fps=fps))
     plt.close(fig)
     return target
+
+
+def _people(run_dir: Path) -> tuple[np.ndarray, list[np.ndarray]] | None:
+    """A run's people (``people.csv``) as their sample times and, per time,
+    the positions (k, 2) m; None without people."""
+    found = [p for p in (run_dir / "people.parquet", run_dir / "people.csv") if p.is_file()]
+    if not found:
+        return None
+    p, cols = found[0], ["time", "x", "y"]
+    if p.suffix == ".parquet":
+        table = pd.read_parquet(p, columns=cols)
+    else:
+        table = pd.read_csv(p, usecols=cols)
+    if not len(table):
+        return None
+    groups = [(t, g[["x", "y"]].to_numpy()) for t, g in table.groupby("time", sort=True)]
+    return np.array([t for t, _ in groups]), [xy for _, xy in groups]
 
 
 def _trajectories(run_dir: Path) -> pd.DataFrame:

@@ -99,3 +99,9 @@ def hits_table(log: PeopleLog | None) -> pd.DataFrame:
     cols = ["vehicle", "person", "time", "x", "y", "speed", "source"]
     hits = log.hits if log is not None else []
     return pd.DataFrame([[getattr(h, c) for c in cols] for h in hits], columns=cols)
+
+
+def track_table(log: PeopleLog | None) -> pd.DataFrame:
+    """Every person's position every half second: time (s), person, x, y (m), speed (m/s)."""
+    cols = ["time", "person", "x", "y", "speed"]
+    return pd.DataFrame(log.track if log is not None else [], columns=cols)
