@@ -25,6 +25,14 @@ STANDING = 0.1
 #: People this close (m) to a vehicle's body count for the closest approach;
 #: farther ones are not looked at (the cost stays a few numpy calls a step).
 NEAR = 10.0
+#: Post-encroachment time: the cell size (m) of the grid on which a person and
+#: a vehicle's body meet, and how long (s) after one left a cell the other's
+#: arrival still counts (longer is no conflict).
+PET_CELL = 0.5
+PET_WINDOW = 5.0
+#: Points of a vehicle's body, as (fraction of its length back from the front,
+#: fraction of its width to the left of the centre): where it covers cells.
+_BODY = [(a, b) for a in (0.0, 0.25, 0.5, 0.75, 1.0) for b in (-0.5, -0.17, 0.17, 0.5)]
 #: Every this many s of run time the people's positions are kept (``people.csv``
 #: of ``run``, what ``animate`` draws): an hour of 100 people is 720,000 rows.
 TRACK_EVERY = 0.5
@@ -57,6 +65,9 @@ class PeopleLog:
     seen: dict[str, tuple[float, float]] = field(default_factory=dict)
     #: (time s, person, x m, y m, speed m/s) every :data:`TRACK_EVERY` s
     track: list[tuple[float, str, float, float, float]] = field(default_factory=list)
+    #: person -> the shortest post-encroachment time (s) of a vehicle with them
+    #: (absent: none within PET_WINDOW)
+    pet: dict[str, float] = field(default_factory=dict)
 
     def ours(self) -> list[PersonHit]:
         return [h for h in self.hits if h.source == "ours"]
@@ -90,6 +101,9 @@ class PeopleWatch:
         self._standing: dict[str, float] = {}
         self._sumo_seen: set[frozenset[str]] = set()
         self._next_track = 0.0
+        # grid cell -> (last time s a vehicle's body covered it, which); -> a person
+        self._cell_vehicle: dict[tuple[int, int], tuple[float, str]] = {}
+        self._cell_person: dict[tuple[int, int], tuple[float, str]] = {}
         #: the step's people: ids, positions (m, 2) m, velocities (m, 2) m/s
         self.ids: tuple[str, ...] = ()
         self.position = np.zeros((0, 2))
@@ -133,11 +147,13 @@ class PeopleWatch:
     def _contacts(self, t: float, vehicles: tuple) -> None:
         vids, front, heading, speed, length, width = vehicles
         reach = NEAR + length  # a front within this of a person can bring the body near
+        near_any = np.zeros(len(vids), dtype=bool)
         for k, pid in enumerate(self.ids):
             p = self.position[k]
             near = np.hypot(front[:, 0] - p[0], front[:, 1] - p[1]) < reach
             if not near.any():
                 continue
+            near_any |= near
             idx = np.flatnonzero(near)
             dist = body_distance(p, front[idx], heading[idx], length[idx], width[idx])
             gap = float(dist.min()) - PERSON_RADIUS
@@ -152,6 +168,35 @@ class PeopleWatch:
                         self.log.hits.append(hit)
                 else:
                     self._touching.discard(key)
+        self._encroachments(t, vehicles, np.flatnonzero(near_any))
+
+    def _encroachments(self, t: float, vehicles: tuple, idx: np.ndarray) -> None:
+        """Post-encroachment times on a grid of PET_CELL: a person entering a
+        cell a vehicle's body left less than PET_WINDOW s ago, or a body
+        covering a cell a person left that recently (the vehicles near people)."""
+        vids, front, heading, _, length, width = vehicles
+        mine: dict[tuple[int, int], str] = {}
+        for i in idx.tolist():
+            c, s_ = math.cos(heading[i]), math.sin(heading[i])
+            for a, b in _BODY:
+                x = front[i, 0] - a * length[i] * c - b * width[i] * s_
+                y = front[i, 1] - a * length[i] * s_ + b * width[i] * c
+                mine[(int(x // PET_CELL), int(y // PET_CELL))] = vids[i]
+        for cell, vid in mine.items():
+            seen = self._cell_person.get(cell)
+            if seen is not None and 0.0 < t - seen[0] <= PET_WINDOW:
+                self._encroached(seen[1], t - seen[0])
+            self._cell_vehicle[cell] = (t, vid)
+        for k, pid in enumerate(self.ids):
+            cell = (int(self.position[k, 0] // PET_CELL), int(self.position[k, 1] // PET_CELL))
+            seen = self._cell_vehicle.get(cell)
+            if seen is not None and cell not in mine and 0.0 < t - seen[0] <= PET_WINDOW:
+                self._encroached(pid, t - seen[0])
+            self._cell_person[cell] = (t, pid)
+
+    def _encroached(self, pid: str, pet: float) -> None:
+        if pet < self.log.pet.get(pid, math.inf):
+            self.log.pet[pid] = pet
 
     def sumo_records(self, t: float, records: list[tuple[str, str]]) -> list[tuple[str, str]]:
         """SUMO's collision records of the step: those with a person logged

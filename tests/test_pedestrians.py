@@ -153,3 +153,22 @@ def test_the_watch_counts_a_body_touching_a_person_once_and_the_closest_approach
     assert np.isclose(watch.log.kerb_wait["p"], 0.4)  # standing on a walking area
     rest = watch.sumo_records(0.3, [("a", "p"), ("a", "b")])
     assert rest == [("a", "b")] and [h.source for h in watch.log.sumo()] == ["sumo"]
+
+
+def test_post_encroachment_time_of_a_person_crossing_where_a_car_just_was():
+    import numpy as np
+
+    from sumo_net.people import PeopleWatch
+
+    watch = PeopleWatch(0.1)
+    length, width = np.array([4.7]), np.array([1.8])
+    # a car drives east along y = 0 at 10 m/s; a person stands at (20, 3), then
+    # steps to (9.4, 0.2) at t = 1.5 s, where the car's body was at 0.94-1.41 s
+    for k in range(30):
+        t = round(0.1 * k, 9)
+        front = np.array([[10.0 * t, 0.0]])
+        where = (20.0, 3.0) if t < 1.5 else (9.4, 0.2)
+        vehicles = (("a",), front, np.zeros(1), np.array([10.0]), length, width)
+        watch.step(t, (["p"], np.array([where]), np.zeros(1), np.zeros(1), ["e"]), vehicles)
+    assert watch.log.ours() == []
+    assert 0.0 < watch.log.pet["p"] <= 0.7

@@ -322,7 +322,8 @@ def _print_people(m: dict) -> None:
     print(
         f"  vehicles and people    : {m['ped_collisions']} touching (SUMO: "
         f"{m['ped_collisions_sumo']}); closest {f('ped_closest_m', '.2f')} m, "
-        f"{m['ped_close_calls']} closer than 0.5 m"
+        f"{m['ped_close_calls']} closer than 0.5 m; PET min {f('ped_pet_min_s')} s, "
+        f"{m['ped_pet_conflicts']} under 2 s"
     )
 
 

@@ -3,7 +3,8 @@ walk, mean and p95), their waiting (SUMO's time standing, whose mean gives the
 HCM level of service for pedestrians at unsignalized crossings: HCM's delay
 there is the wait for a gap), how long they stood at a kerb, vehicles touching
 them (ours: a vehicle's body against the person's disc; SUMO's own count
-beside it) and how close vehicles came.
+beside it), how close vehicles came and the post-encroachment time (PET: how
+soon after one of them left a spot the other reached it, on a 0.5 m grid).
 
 SUMO's time loss of a walk is not zero when nobody waits: on the built
 junctions it is about 5 s of a 52 m walk with every driver alike (measured;
@@ -34,6 +35,9 @@ PEDESTRIAN_LOS_BOUNDS = (("A", 5.0), ("B", 10.0), ("C", 20.0), ("D", 30.0), ("E"
 KERB_WAIT_BOUND = 10.0
 #: A vehicle's body this close (m) to a person's disc is a close call.
 CLOSE_CALL = 0.5
+#: A post-encroachment time below this (s) is a conflict (SUMO's SSM threshold
+#: for two vehicles, :data:`sumo_net.session.SSM_THRESHOLDS`).
+PET_CONFLICT = 2.0
 
 PERSON_COLUMNS = ["id", "depart", "arrival", "duration", "timeLoss", "waitingTime", "routeLength"]
 
@@ -76,6 +80,7 @@ def pedestrian_measures(log: PeopleLog | None, personinfo: pd.DataFrame, window:
     loss = done.timeLoss.to_numpy(dtype=float)
     kerb = np.array([log.kerb_wait.get(p, 0.0) for p in sorted(inside)])
     near = np.array([log.closest[p] for p in sorted(inside) if p in log.closest])
+    pet = np.array([log.pet[p] for p in sorted(inside) if p in log.pet])
     mean = float(loss.mean()) if len(loss) else math.nan
     wait = float(done.waitingTime.mean()) if len(done) else math.nan
     return {
@@ -91,6 +96,8 @@ def pedestrian_measures(log: PeopleLog | None, personinfo: pd.DataFrame, window:
         "ped_collisions_sumo": sum(1 for h in log.sumo() if h.person in inside),
         "ped_closest_m": float(near.min()) if len(near) else math.nan,
         "ped_close_calls": int((near < CLOSE_CALL).sum()),
+        "ped_pet_min_s": float(pet.min()) if len(pet) else math.nan,
+        "ped_pet_conflicts": int((pet < PET_CONFLICT).sum()),
     }
 
 
