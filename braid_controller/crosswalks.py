@@ -15,6 +15,13 @@ every step, whatever its decision said (:class:`YieldToPeople`):
 - a car that can no longer stop before a crossing (braking at
   :data:`KERB_DECEL` for a person at the kerb, at :data:`BRAKE` for one on the
   crossing) goes on across it rather than stopping on it;
+- it does not enter a crossing it cannot clear, nor wait on one: while the
+  car ahead on its path, if it braked now, would stand with its body less
+  than the car's length plus :data:`CLEAR_ROOM` beyond the crossing, or while
+  the rest of its decision holds it (the order of passage's hold line is the
+  box's entry, and SUMO lays crossings inside the box), it waits before the
+  crossing (a car stopped on a zebra blocks the people, and SUMO's people wait
+  for it: it and they would wait for each other);
 - it never drives into a person in its way: anyone whose disc is within its
   half width plus :data:`CLEARANCE` of its path ahead is a standing obstacle to
   stop behind (the safe speed of :func:`braid_controller.following.safe_speed`).
@@ -30,7 +37,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .following import safe_speed
+from .following import FOLLOW_DECEL, body_ahead, safe_speed
 from .geometry import PathGeometry
 
 #: Half the width (m) of the car's body swept along its path (a 1.8 m car).
@@ -55,6 +62,10 @@ KERB_DECEL = 4.5
 BRAKE = 9.0
 #: A person moving slower than this (m/s) stands; faster along the axis, walks that way.
 STANDING = 0.2
+#: A command below this (m/s) holds a car; the room (m) a car needs beyond a
+#: crossing behind the car ahead, besides its own length.
+QUEUED = 1.0
+CLEAR_ROOM = 1.0
 #: How far ahead (m) people in the car's way are looked for.
 LOOK_AHEAD = 40.0
 #: Path sample spacing (m) for where a path meets a crossing.
@@ -187,11 +198,15 @@ def _stepping_on(c: CrossingMap, t: np.ndarray, w: np.ndarray, people: People) -
     return bool(((tt >= 0.0) & (tt <= length) & (np.abs(ww) <= half)).any())
 
 
-def _in_the_way(s_me: float, path: PathGeometry, walks: Crosswalks, people: People) -> float:
+def _in_the_way(
+    s_me: float, length: float, path: PathGeometry, walks: Crosswalks, people: People
+) -> float:
     """Distance (m) along the path from the front bumper to the first person
-    in the car's way ahead (inf: nobody within :data:`LOOK_AHEAD`)."""
+    in the car's way ahead (inf: nobody within :data:`LOOK_AHEAD`). A person
+    whose nearest point of the path is beside the car's body (behind its
+    front) is beside it, not in its way."""
     s, pts = walks.samples(path)
-    ahead = (s > s_me) & (s < s_me + LOOK_AHEAD)
+    ahead = (s > s_me - length) & (s < s_me + LOOK_AHEAD)
     if not ahead.any():
         return math.inf
     sa, pa = s[ahead], pts[ahead]
@@ -204,31 +219,52 @@ def _in_the_way(s_me: float, path: PathGeometry, walks: Crosswalks, people: Peop
     for p in pos[box]:
         dd = np.hypot(pa[:, 0] - p[0], pa[:, 1] - p[1])
         k = int(np.argmin(dd))
-        if dd[k] < reach:
+        if dd[k] < reach and sa[k] > s_me:
             best = min(best, float(sa[k]) - s_me)
     return best
 
 
 def yield_speed(
-    s_me: float, v_me: float, length: float, path: PathGeometry, people: People, dt: float
+    s_me: float,
+    v_me: float,
+    length: float,
+    path: PathGeometry,
+    people: People,
+    dt: float,
+    *,
+    queue: float = math.inf,
+    held: bool = False,
 ) -> float:
     """The highest speed (m/s) at which a car at arc length ``s_me`` (m, front
     bumper) on ``path``, driving ``v_me`` m/s, keeps the rules above (inf: no
-    person constrains it); ``length``: its body (m)."""
+    person constrains it); ``length``: its body (m); ``queue``: how far (m)
+    ahead of its front the body of the car ahead on its path would begin if
+    that car braked now (inf: none); ``held``: whether the rest of its decision
+    holds it (commands it below :data:`QUEUED`): it then waits before the next
+    crossing rather than on it (the order of passage holds cars at the box's
+    entry, and SUMO lays crossings inside the box)."""
     cap = math.inf
     walks = people.walks
     for z in walks.zones(path):
         if s_me - length > z.s_out:
             continue  # the whole body is past this crossing
-        room = z.s_in - STOP_GAP - s_me
-        if room < -0.5:
-            continue  # its front is on the crossing: clear it
+        # stop STOP_GAP before the zone; past that point, at the zone's edge (the
+        # strip widened by half the car's width): a car only creeping past its
+        # stop point can still stop short of the strip
+        stop_at = z.s_in - STOP_GAP if s_me <= z.s_in - STOP_GAP + 0.5 else z.s_in
+        room = stop_at - s_me
+        if room < 0.0:
+            continue  # its front is at the crossing: clear it
+        blocked = held or s_me + queue < z.s_out + length + CLEAR_ROOM
+        if blocked and v_me * v_me <= 2.0 * BRAKE * (room + 0.5):
+            cap = min(cap, safe_speed(room, 0.0, dt))  # it could not clear it
+            continue
         on, kerb = _blocking(walks.crossings[z.crossing], z, people)
         stop = v_me * v_me / (2.0 * BRAKE) <= room + 0.5
         gentle = v_me * v_me / (2.0 * KERB_DECEL) <= room + 0.5
         if (on and stop) or (kerb and gentle):
             cap = min(cap, safe_speed(room, 0.0, dt))
-    gap = _in_the_way(s_me, path, walks, people)
+    gap = _in_the_way(s_me, length, path, walks, people)
     if gap < math.inf:
         cap = min(cap, safe_speed(gap - STOP_GAP, 0.0, dt))
     return cap
@@ -256,5 +292,10 @@ class _YieldFilter:
         if s_me != s_me:
             return u
         path = obs.movements[obs.own_movement]
-        v = yield_speed(s_me, float(obs.speed[obs.ego]), self.length, path, people, obs.step_length)
+        ahead = body_ahead(obs, self.length, LOOK_AHEAD)
+        # where the car ahead's body would stand if it braked now
+        queue = math.inf if ahead is None else ahead[0] + ahead[1] ** 2 / (2.0 * FOLLOW_DECEL)
+        v_me = float(obs.speed[obs.ego])
+        dt = obs.step_length
+        v = yield_speed(s_me, v_me, self.length, path, people, dt, queue=queue, held=u < QUEUED)
         return u if v >= u else v

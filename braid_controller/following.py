@@ -50,6 +50,24 @@ def follow_speed(
     the path, and the ego drove into its side. Requiring cars to head along the
     path removed C6's timeouts but raised its collisions everywhere
     (EXPERIMENTS.md); the price is that two cars can block each other."""
+    found = body_ahead(obs, length, horizon)
+    if found is None:
+        return math.inf
+    gap, vl = found
+    if step_ahead:
+        return safe_speed(gap - FOLLOW_GAP, vl, obs.step_length)
+    b, dt = FOLLOW_DECEL, obs.step_length
+    room = gap - FOLLOW_GAP - vl * dt
+    return math.sqrt(max(vl * vl + 2.0 * b * room, 0.0)) if room > 0 else 0.0
+
+
+def body_ahead(
+    obs: Observation, length: float, horizon: float = 60.0
+) -> tuple[float, float] | None:
+    """The nearest part of another car's body ahead of the ego on its own path
+    (cars of ``length`` m, front, middle and rear projected on the path): the
+    gap (m) from the ego's front to it and that car's speed along the path
+    (m/s, at least 0); None when nothing is ahead within ``horizon`` m."""
     me = obs.ego
     # every car's body on this path is the same for every ego on the path: once a step
     bodies = step_work(obs.scene).memo(
@@ -60,7 +78,7 @@ def follow_speed(
     # is in the memo already (a second projection per call was 4 % of a C8 run)
     s_me = bodies.front[me]
     if s_me != s_me:  # NaN (no position): nothing is ahead, as s > NaN never holds
-        return math.inf
+        return None
     # the nearest point on the path strictly ahead that is not the ego's own, ties
     # to the first car and point (what argmin over the (car, point) table gives)
     order = bodies.order
@@ -68,18 +86,12 @@ def follow_speed(
     while i < len(order) and order[i][1] // len(BODY_POINTS) == me:
         i += 1
     if i == len(order) or order[i][0] - s_me >= horizon:
-        return math.inf
+        return None
     s_jk, flat, path_heading = order[i]
     j = flat // len(BODY_POINTS)
-    gap = s_jk - s_me
     heading, speed = step_work(obs.scene).memo("heading and speed lists", lambda: _lists(obs))
     along = math.cos(heading[j] - path_heading)
-    vl = max(speed[j] * along, 0.0)
-    if step_ahead:
-        return safe_speed(gap - FOLLOW_GAP, vl, obs.step_length)
-    b, dt = FOLLOW_DECEL, obs.step_length
-    room = gap - FOLLOW_GAP - vl * dt
-    return math.sqrt(max(vl * vl + 2.0 * b * room, 0.0)) if room > 0 else 0.0
+    return s_jk - s_me, max(speed[j] * along, 0.0)
 
 
 def safe_speed(room: float, v_lead: float, dt: float) -> float:

@@ -112,6 +112,9 @@ def test_people_walking_away_or_elsewhere_do_not_hold_a_car():
     assert yield_speed(20.0, 10.0, LENGTH, PATH, far, DT) == math.inf
     behind = _people(walks, (1.8, 10.0), (0.0, 0.0))  # in the lane, behind the car
     assert yield_speed(20.0, 10.0, LENGTH, PATH, behind, DT) == math.inf
+    # beside the car's body, 1.3 m off its path, 0.3 m behind its front
+    beside = _people(walks, (0.5, 19.7), (0.0, 0.0))
+    assert yield_speed(20.0, 0.0, LENGTH, PATH, beside, DT) == math.inf
 
 
 def test_a_car_too_close_to_stop_goes_on_but_never_into_a_person():
@@ -142,3 +145,32 @@ def test_a_person_heading_onto_a_zebra_holds_a_car_one_walking_past_does_not():
     plain = _walks(False)
     up = _people(plain, (-5.6, 47.5), (0.9, 0.9))
     assert yield_speed(20.0, 10.0, LENGTH, PATH, up, DT) == math.inf
+
+
+def test_a_car_does_not_enter_a_crossing_it_cannot_clear():
+    walks = _walks()
+    z = _zone(walks)
+    room = z.s_in - STOP_GAP - 20.0
+    nobody = _people(walks, (-30.0, 20.0), (0.0, 0.0))  # someone far off
+    # a car stands 2 m beyond the crossing: no room for this car's body there
+    queued = z.s_out + 2.0 - 20.0
+    cap = yield_speed(20.0, 10.0, LENGTH, PATH, nobody, DT, queue=queued)
+    assert cap == safe_speed(room, 0.0, DT)
+    # room enough beyond it, or nobody queued: it goes
+    roomy = z.s_out + LENGTH + 1.5 - 20.0
+    assert yield_speed(20.0, 10.0, LENGTH, PATH, nobody, DT, queue=roomy) == math.inf
+    assert yield_speed(20.0, 10.0, LENGTH, PATH, nobody, DT) == math.inf
+
+
+def test_a_car_held_by_its_decision_waits_before_a_crossing_not_on_it():
+    walks = _walks()
+    z = _zone(walks)
+    nobody = _people(walks, (-30.0, 20.0), (0.0, 0.0))
+    s = z.s_in - STOP_GAP - 6.0  # 6 m before the crossing's stop point, at 5 m/s
+    held = yield_speed(s, 5.0, LENGTH, PATH, nobody, DT, held=True)
+    assert held == safe_speed(6.0, 0.0, DT)
+    assert yield_speed(s, 5.0, LENGTH, PATH, nobody, DT) == math.inf
+    # too close to stop before it even braking hard: the hold is the decision's own
+    assert (
+        yield_speed(z.s_in - STOP_GAP - 0.5, 8.0, LENGTH, PATH, nobody, DT, held=True) == math.inf
+    )
