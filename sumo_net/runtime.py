@@ -333,6 +333,8 @@ class StepLoop:
                 decide_time = self.step_once(ses, roster, codes, t)
             else:
                 decide_time = 0.0
+                # people walk while no vehicle is in: their counts and waits go on
+                self.watch_people(ses, roster, t, (np.zeros((0, 2)), np.zeros(0), np.zeros(0)))
                 self.idle(t)
             c2 = clock()
             self.recorder.time_step(c1 - c0, c2 - c1 - decide_time)

@@ -130,17 +130,11 @@ def animate(
     _draw_roads(ax, net)
     dots = ax.scatter([], [], s=18, zorder=4)
     rings = ax.scatter([], [], s=70, facecolor="none", edgecolor="red", lw=1.0, zorder=5)
-    walkers = ax.scatter([], [], s=6, color="green", zorder=6)
-    people = _people(run_dir)
+    walkers = _walkers(ax, run_dir)
     label = ax.set_title("")
 
     def draw(t):
-        walking = ""
-        if people is not None:  # their latest position (kept every half second)
-            k = int(np.searchsorted(people[0], t, side="right"))
-            xy = people[1][k - 1] if k else np.zeros((0, 2))
-            walkers.set_offsets(xy)
-            walking = f", {len(xy)} people (green)"
+        walking = walkers(t)
         d = by_time[t]
         dots.set_offsets(d[["x", "y"]].to_numpy())
         dots.set_color([COLOURS.get(str(c).split(":")[0], "k") for c in d.controller])
@@ -159,6 +153,24 @@ def animate(
         anim.save(target, writer=animation.PillowWriter(fps=fps))
     plt.close(fig)
     return target
+
+
+def _walkers(ax, run_dir: Path):
+    """A frame's people as green dots at their latest position (kept every
+    half second): ``draw(t)`` sets them and returns the title's words for
+    them ("" for a run without people)."""
+    people = _people(run_dir)
+    dots = ax.scatter([], [], s=6, color="green", zorder=6)
+
+    def draw(t: float) -> str:
+        if people is None:
+            return ""
+        k = int(np.searchsorted(people[0], t, side="right"))
+        xy = people[1][k - 1] if k else np.zeros((0, 2))
+        dots.set_offsets(xy)
+        return f", {len(xy)} people (green)"
+
+    return draw
 
 
 def _people(run_dir: Path) -> tuple[np.ndarray, list[np.ndarray]] | None:
