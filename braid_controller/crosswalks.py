@@ -37,13 +37,18 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .config import BraidConfig
+from .decision import Decision
 from .following import FOLLOW_DECEL, body_ahead, safe_speed
 from .geometry import PathGeometry
+from .observation import Observation
 
 #: Half the width (m) of the car's body swept along its path (a 1.8 m car).
 HALF_WIDTH = 0.9
-#: Room (m) a person keeps from the car's body before it counts as in the way.
+#: Room (m) a person keeps from the car's body before it counts as in the way,
+#: and a person's radius (m; SUMO's pedestrian type is 0.48 m wide).
 CLEARANCE = 0.5
+PERSON_RADIUS = 0.24
 #: A person within this (m) beyond a crossing's end, on its walking area, is at its kerb.
 KERB = 2.0
 #: A person off a zebra whose walk, held straight, takes them onto it within
@@ -210,7 +215,7 @@ def _in_the_way(
     if not ahead.any():
         return math.inf
     sa, pa = s[ahead], pts[ahead]
-    reach = HALF_WIDTH + CLEARANCE + 0.24  # + a person's radius
+    reach = HALF_WIDTH + CLEARANCE + PERSON_RADIUS
     # only people within reach of the stretch ahead (a town has many elsewhere)
     lo, hi = pa.min(axis=0) - reach, pa.max(axis=0) + reach
     pos = people.position
@@ -276,7 +281,7 @@ class YieldToPeople:
     speed that keeps every person safe and a zebra's priority (stateless; a
     scene without people leaves the command as it is)."""
 
-    def build(self, config) -> _YieldFilter:
+    def build(self, config: BraidConfig) -> _YieldFilter:
         return _YieldFilter(config.vehicle_length)
 
 
@@ -284,7 +289,7 @@ class _YieldFilter:
     def __init__(self, length: float) -> None:
         self.length = length
 
-    def __call__(self, obs, u: float, last) -> float:
+    def __call__(self, obs: Observation, u: float, last: Decision | None) -> float:
         people = obs.scene.people
         if people is None or not len(people.position):
             return u
