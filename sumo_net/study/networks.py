@@ -157,7 +157,9 @@ def check_demand_network(sc: Scenario) -> Network:
     return n
 
 
-def check_people(v: Validator, sc: Scenario, net_path, nodes) -> None:
+def check_people(
+    v: Validator, sc: Scenario, net_path: str | Path, nodes: tuple[str, ...] | None
+) -> None:
     """Every ``[[pedestrians]]`` table's crossing or sidewalk edges exist on
     the network at ``net_path`` (crossings of ``nodes``; None: any)."""
     from .pedestrian_demand import pedestrian_flows
