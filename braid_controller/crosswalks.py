@@ -220,13 +220,14 @@ def _in_the_way(
     lo, hi = pa.min(axis=0) - reach, pa.max(axis=0) + reach
     pos = people.position
     box = (pos[:, 0] >= lo[0]) & (pos[:, 0] <= hi[0]) & (pos[:, 1] >= lo[1]) & (pos[:, 1] <= hi[1])
-    best = math.inf
-    for p in pos[box]:
-        dd = np.hypot(pa[:, 0] - p[0], pa[:, 1] - p[1])
-        k = int(np.argmin(dd))
-        if dd[k] < reach and sa[k] > s_me:
-            best = min(best, float(sa[k]) - s_me)
-    return best
+    near = pos[box]
+    if not len(near):
+        return math.inf
+    # each person's nearest sample of the stretch (one table for all of them)
+    dd = np.hypot(pa[None, :, 0] - near[:, None, 0], pa[None, :, 1] - near[:, None, 1])
+    k = np.argmin(dd, axis=1)
+    hit = (dd[np.arange(len(near)), k] < reach) & (sa[k] > s_me)
+    return float(sa[k[hit]].min()) - s_me if hit.any() else math.inf
 
 
 def yield_speed(

@@ -79,10 +79,10 @@ class PeopleLog:
 def body_distance(
     point: np.ndarray, front: np.ndarray, heading: np.ndarray, length: np.ndarray, width: np.ndarray
 ) -> np.ndarray:
-    """Distance (m) from ``point`` (2,) to each vehicle's rectangle (0 inside):
-    ``front`` (n, 2) m, ``heading`` (n,) rad CCW from east, ``length`` / ``width``
-    (n,) m."""
-    d = point[None, :] - front
+    """Distance (m) from ``point`` (2,), or from each of ``point`` (n, 2), to
+    each vehicle's rectangle (0 inside): ``front`` (n, 2) m, ``heading`` (n,)
+    rad CCW from east, ``length`` / ``width`` (n,) m."""
+    d = np.asarray(point) - front
     c, s = np.cos(heading), np.sin(heading)
     along = d[:, 0] * c + d[:, 1] * s  # forward from the front bumper
     side = -d[:, 0] * s + d[:, 1] * c
@@ -145,30 +145,42 @@ class PeopleWatch:
             self.log.kerb_wait.setdefault(pid, 0.0)
 
     def _contacts(self, t: float, vehicles: tuple) -> None:
+        """Closest approaches and touches of the step, over every person and
+        vehicle pair whose front is within reach (one table for all pairs)."""
         vids, front, heading, speed, length, width = vehicles
         reach = NEAR + length  # a front within this of a person can bring the body near
-        near_any = np.zeros(len(vids), dtype=bool)
-        for k, pid in enumerate(self.ids):
-            p = self.position[k]
-            near = np.hypot(front[:, 0] - p[0], front[:, 1] - p[1]) < reach
-            if not near.any():
-                continue
-            near_any |= near
-            idx = np.flatnonzero(near)
-            dist = body_distance(p, front[idx], heading[idx], length[idx], width[idx])
-            gap = float(dist.min()) - PERSON_RADIUS
-            if gap < self.log.closest.get(pid, math.inf):
-                self.log.closest[pid] = max(gap, 0.0)
-            for i, d in zip(idx.tolist(), dist.tolist(), strict=True):
-                key = (vids[i], pid)
-                if d < PERSON_RADIUS:
-                    if key not in self._touching:
-                        self._touching.add(key)
-                        hit = PersonHit(vids[i], pid, t, float(p[0]), float(p[1]), float(speed[i]))
-                        self.log.hits.append(hit)
-                else:
-                    self._touching.discard(key)
-        self._encroachments(t, vehicles, np.flatnonzero(near_any))
+        pos = self.position
+        fronts = np.hypot(front[None, :, 0] - pos[:, None, 0], front[None, :, 1] - pos[:, None, 1])
+        pk, vi = np.nonzero(fronts < reach[None, :])  # by person, then vehicle
+        if len(pk):
+            dist = body_distance(pos[pk], front[vi], heading[vi], length[vi], width[vi])
+            starts = np.flatnonzero(np.r_[True, pk[1:] != pk[:-1]])
+            least = np.minimum.reduceat(dist, starts).tolist()
+            for k, d in zip(pk[starts].tolist(), least, strict=True):
+                pid = self.ids[k]
+                gap = d - PERSON_RADIUS
+                if gap < self.log.closest.get(pid, math.inf):
+                    self.log.closest[pid] = max(gap, 0.0)
+            self._touches(t, vehicles, pk, vi, dist)
+        self._encroachments(t, vehicles, np.unique(vi))
+
+    def _touches(self, t: float, vehicles: tuple, pk, vi, dist: np.ndarray) -> None:
+        """Log each pair (person ``pk``, vehicle ``vi``) whose body distance
+        ``dist`` is below a person's radius, once per contact."""
+        vids, speed = vehicles[0], vehicles[3]
+        touching = dist < PERSON_RADIUS
+        if not touching.any() and not self._touching:
+            return
+        for k, i, now in zip(pk.tolist(), vi.tolist(), touching.tolist(), strict=True):
+            key = (vids[i], self.ids[k])
+            if not now:
+                self._touching.discard(key)
+            elif key not in self._touching:
+                self._touching.add(key)
+                x, y = self.position[k]
+                self.log.hits.append(
+                    PersonHit(vids[i], key[1], t, float(x), float(y), float(speed[i]))
+                )
 
     def _encroachments(self, t: float, vehicles: tuple, idx: np.ndarray) -> None:
         """Post-encroachment times on a grid of PET_CELL: a person entering a
