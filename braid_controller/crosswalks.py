@@ -22,9 +22,10 @@ every step, whatever its decision said (:class:`YieldToPeople`):
   box's entry, and SUMO lays crossings inside the box), it waits before the
   crossing (a car stopped on a zebra blocks the people, and SUMO's people wait
   for it: it and they would wait for each other);
-- it never drives into a person in its way: anyone whose disc is within its
-  half width plus :data:`CLEARANCE` of its path ahead is a standing obstacle to
-  stop behind (the safe speed of :func:`braid_controller.following.safe_speed`).
+- it never drives into a person in its way: anyone walking whose disc is
+  within its half width plus :data:`CLEARANCE` of its path ahead (a person
+  standing: plus :data:`STILL_CLEARANCE`) is a standing obstacle to stop
+  behind (the safe speed of :func:`braid_controller.following.safe_speed`).
 
 Conventions: m, s, m/s; a crossing's axis ``t`` runs from its centre line's
 first point (0) to its last (``length``), its offset ``w`` to the left of that.
@@ -49,6 +50,8 @@ HALF_WIDTH = 0.9
 #: and a person's radius (m; SUMO's pedestrian type is 0.48 m wide).
 CLEARANCE = 0.5
 PERSON_RADIUS = 0.24
+#: The room (m) a standing person keeps from the body.
+STILL_CLEARANCE = 0.2
 #: A person within this (m) beyond a crossing's end, on its walking area, is at its kerb.
 KERB = 2.0
 #: A person off a zebra whose walk, held straight, takes them onto it within
@@ -223,10 +226,16 @@ def _in_the_way(
     near = pos[box]
     if not len(near):
         return math.inf
+    # a person standing beside the path, clear of the body, stays there: only
+    # one walking keeps the clearance (SUMO's people stand beside a car that
+    # blocks their crossing, waiting for it to go)
+    vel = people.velocity[box]
+    still = np.hypot(vel[:, 0], vel[:, 1]) < STANDING
+    limit = np.where(still, HALF_WIDTH + STILL_CLEARANCE + PERSON_RADIUS, reach)
     # each person's nearest sample of the stretch (one table for all of them)
     dd = np.hypot(pa[None, :, 0] - near[:, None, 0], pa[None, :, 1] - near[:, None, 1])
     k = np.argmin(dd, axis=1)
-    hit = (dd[np.arange(len(near)), k] < reach) & (sa[k] > s_me)
+    hit = (dd[np.arange(len(near)), k] < limit) & (sa[k] > s_me)
     return float(sa[k[hit]].min()) - s_me if hit.any() else math.inf
 
 

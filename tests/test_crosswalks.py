@@ -174,3 +174,13 @@ def test_a_car_held_by_its_decision_waits_before_a_crossing_not_on_it():
     assert (
         yield_speed(z.s_in - STOP_GAP - 0.5, 8.0, LENGTH, PATH, nobody, DT, held=True) == math.inf
     )
+
+
+def test_a_person_standing_beside_the_path_clear_of_the_body_does_not_hold_a_car():
+    walks = _walks()
+    # 1.4 m from the path, 10 m ahead: 0.26 m clear of the body and the disc
+    standing = _people(walks, (0.4, 30.0), (0.0, 0.0))
+    assert yield_speed(20.0, 5.0, LENGTH, PATH, standing, DT) == math.inf
+    # walking there, the same person keeps the car at a distance
+    walking = _people(walks, (0.4, 30.0), (0.0, 1.3))
+    assert yield_speed(20.0, 5.0, LENGTH, PATH, walking, DT) == safe_speed(10.0 - STOP_GAP, 0.0, DT)
