@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -91,6 +92,16 @@ class CrossingMap:
     width: float
     priority: bool
 
+    @cached_property
+    def axes(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+        """Its first point, unit axis, unit left normal ((2,) each) and length
+        (m), worked out once (read-only: every car's check of every step
+        reads them)."""
+        a, b = np.asarray(self.a, dtype=float), np.asarray(self.b, dtype=float)
+        length = float(np.hypot(*(b - a)))
+        u = (b - a) / length if length > 0 else np.array([1.0, 0.0])
+        return a, u, np.array([-u[1], u[0]]), length
+
 
 @dataclass(frozen=True)
 class Zone:
@@ -133,10 +144,7 @@ class Crosswalks:
 
 
 def _axes(c: CrossingMap) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
-    a, b = np.asarray(c.a, dtype=float), np.asarray(c.b, dtype=float)
-    length = float(np.hypot(*(b - a)))
-    u = (b - a) / length if length > 0 else np.array([1.0, 0.0])
-    return a, u, np.array([-u[1], u[0]]), length
+    return c.axes
 
 
 def _zone(k: int, c: CrossingMap, s: np.ndarray, pts: np.ndarray) -> Zone | None:

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import functools
 import json
 import logging
 import math
@@ -303,14 +304,18 @@ def _print_monitors(m: dict) -> None:
         )
 
 
+def _shown(m: dict, key: str, fmt: str = ".1f") -> str:
+    """Measure ``key`` of ``m`` formatted with ``fmt``; "n/a" when missing or NaN."""
+    v = m.get(key)
+    return "n/a" if v is None or (isinstance(v, float) and v != v) else format(v, fmt)
+
+
 def _print_people(m: dict) -> None:
     """The people's measures: delay and its LOS, kerb waits, vehicles touching them."""
     if "people_entered" not in m:
         return
 
-    def f(key: str, fmt: str = ".1f") -> str:
-        v = m.get(key)
-        return "n/a" if v is None or (isinstance(v, float) and v != v) else format(v, fmt)
+    f = functools.partial(_shown, m)
 
     print(
         f"  pedestrians            : {m['people_entered']} set out, {m['people_arrived']} "
@@ -347,9 +352,7 @@ def _print_queues(m: dict) -> None:
 
 
 def _print_measures(m: dict, row: dict | None = None) -> None:
-    def f(key: str, fmt: str = ".1f") -> str:
-        v = m.get(key)
-        return "n/a" if v is None or (isinstance(v, float) and v != v) else format(v, fmt)
+    f = functools.partial(_shown, m)
 
     print(
         f"  window                 : {f('window_start_s', '.0f')}-{f('window_end_s', '.0f')} s, "

@@ -9,6 +9,8 @@ import hashlib
 from dataclasses import dataclass
 from typing import Any
 
+from ..pedestrians import DEFAULT_WALKING_SPEED
+
 TURNS = ("left", "straight", "right")
 
 
@@ -154,7 +156,7 @@ class PedestrianEntry:
     arrivals: str = "poisson"
     begin: float = 0.0
     end: float | None = None
-    speed: tuple[float, float] = (1.07, 1.5)
+    speed: tuple[float, float] = DEFAULT_WALKING_SPEED
 
 
 @dataclass(frozen=True)

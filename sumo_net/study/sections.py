@@ -167,7 +167,7 @@ def _pedestrians(v: Validator, data: dict) -> tuple[PedestrianEntry, ...]:
         end = v.optional_number(rp, "end", f"{key}.end", lo=0, hi=86_400)
         if end is not None and end <= begin:
             raise v.fail(f"{key}.end", f"{end:g} s is not after begin {begin:g} s")
-        speed = _flow_speed(v, rp, key, hi=3.0)
+        speed = _flow_speed(v, rp, key, top=3.0)
         out.append(
             PedestrianEntry(
                 id=pid,
@@ -447,11 +447,10 @@ def _turns(v: Validator, rf: dict, key: str) -> tuple[tuple[str, float], ...]:
 
 
 def _flow_speed(
-    v: Validator, rf: dict, key: str, hi: float = 50.0
+    v: Validator, rf: dict, key: str, top: float = 50.0
 ) -> tuple[float, float] | None:
-    """A flow's desired speeds (lo, hi) m/s, each in (0, ``hi``]: one number or
-    a [low, high] range (None: the lanes' limits)."""
-    top = hi
+    """A flow's desired speeds (lo, hi) m/s, each in (0, ``top``]: one number
+    or a [low, high] range (None: the lanes' limits)."""
     if "speed" not in rf:
         return None
     sp = rf["speed"]
