@@ -20,6 +20,7 @@ from .belief import entropy
 from .budget import Budget, Plan
 from .config import BraidConfig
 from .factored import factored_belief, pair_beliefs
+from .people_strands import PersonStrands, people_factors
 from .rollouts import AgentOptions, PathAtlas, option_tables
 
 
@@ -54,14 +55,18 @@ def infer(
     atlas: PathAtlas | None = None,
     seed: Callable[[], Sequence[int]] = lambda: (0,),
     ego_risk: bool = False,
+    people: Callable[[np.ndarray, float], PersonStrands | None] | None = None,
 ) -> Inference:
     """The :class:`Inference` of ``agents`` (the ego at index ``ego``) with braids
     on the axis at ``angle`` (rad); ``atlas``: the junction's paths; ``seed()``:
     the stream a sampled decision draws from (reproducible per vehicle and
     decision; called only when the decision samples). ``ego_risk``: the mass
     counts only collisions between the ego and another vehicle (the entropy's
-    belief is the paper's either way: every pair's collisions weigh it)."""
-    if len(agents) == 1:
+    belief is the paper's either way: every pair's collisions weigh it).
+    ``people(times, angle)``: the strands of the people the ego models
+    (:mod:`braid_controller.people_strands`), each through its pair with the
+    ego; None: nobody (the vehicles' belief alone)."""
+    if len(agents) == 1 and people is None:
         return _alone(len(agents[ego].speeds))
     tab = option_tables(
         agents,
@@ -73,12 +78,22 @@ def infer(
         after_end=config.after_end,
         atlas=atlas,
     )
-    plan = budget.plan(tab)
+    if len(agents) == 1:
+        inf = _alone(len(agents[ego].speeds))
+    else:
+        inf = _vehicles(tab, budget.plan(tab), config, seed, ego_risk)
+    strands = people(tab.times, angle) if people is not None else None
+    return inf if strands is None else _with_people(inf, tab, strands, config)
+
+
+def _vehicles(tab, plan: Plan, config: BraidConfig, seed, ego_risk: bool) -> Inference:
+    """The vehicles' belief over option tables ``tab`` as ``plan`` says."""
     a, delta, clustering, form = config.a, config.delta, config.clustering, config.entropy
     if plan.method == "pair":
         # two strands: the pair tables are the exact belief (B_2 is the integers),
         # without sorting crossings into words
-        (bel,), classes, unclassified, count = pair_beliefs(tab, [1 - ego], a, delta, clustering)
+        rest = [1 - tab.ego]
+        (bel,), classes, unclassified, count = pair_beliefs(tab, rest, a, delta, clustering)
         h = tuple([entropy(bel[u], form) for u in range(tab.ego_speeds)])
         return Inference(h, bel.sum(axis=1), plan, count, classes, unclassified, bel)
     rng = None if plan.exact else np.random.default_rng(list(seed()))
@@ -96,6 +111,32 @@ def infer(
     bel = fb.core_belief if plan.exact else None
     mass = fb.ego_mass if ego_risk else fb.mass
     return Inference(fb.entropy, mass, plan, fb.rollouts, fb.classes, fb.unclassified, bel)
+
+
+def _with_people(inf: Inference, tab, strands: PersonStrands, config: BraidConfig) -> Inference:
+    """``inf`` with the people's pair factors: as the factored approximation
+    combines independent factors, the (normalised) entropies add and the
+    collision-free masses multiply; ``belief`` stays the vehicles'."""
+    if config.entropy != "normalized":
+        raise ValueError("people's strands need the normalized entropy (config.entropy)")
+    factors, classes, bad, pairs = people_factors(
+        tab, strands, config.a, config.delta, config.clustering
+    )
+    h = list(inf.entropy)
+    mass = np.array(inf.mass, dtype=float)
+    for f in factors:
+        for u in range(len(h)):
+            h[u] += entropy(f[u], "normalized")
+        mass = mass * f.sum(axis=1)
+    return Inference(
+        tuple(h),
+        mass,
+        inf.plan,
+        inf.rollouts + pairs,
+        inf.classes + classes,
+        inf.unclassified + bad,
+        inf.belief,
+    )
 
 
 def _alone(options: int) -> Inference:

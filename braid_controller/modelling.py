@@ -108,6 +108,11 @@ class Modelling:
         approach is predicted as slow as it will be driven). False in the
         paper's conditions and the history (their junctions' lanes share one
         limit, so it would change nothing there).
+    people_strands: the people near the crossings ahead of the ego are strands
+        of its braid inference too, with hypotheses of where they walk
+        (:mod:`braid_controller.people_strands`), each through its pair with
+        the ego. False in the paper's conditions and the history (they have
+        no people).
     """
 
     interaction: str = "always"
@@ -115,6 +120,7 @@ class Modelling:
     rollout_accel: float = 0.0
     risk_pairs: str = "all"
     rollout_limits: bool = True
+    people_strands: bool = False
 
     def __post_init__(self) -> None:
         if self.interaction not in INTERACTION_MODES:
@@ -123,6 +129,8 @@ class Modelling:
             raise ValueError("Modelling: rollout_accel must be >= 0 (m/s^2)")
         if self.risk_pairs not in ("all", "ego"):
             raise ValueError("Modelling: risk_pairs must be 'all' or 'ego'")
+        if not isinstance(self.people_strands, bool):
+            raise ValueError("Modelling: people_strands must be true or false")
 
     def select(
         self,

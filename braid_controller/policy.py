@@ -34,6 +34,7 @@ from .modelling import hypotheses
 from .objective import total_cost
 from .observation import Observation
 from .observers import ACTIVE, FilterStep
+from .people_strands import people_view
 from .recipes import PAPER, Recipe
 from .rollouts import AgentOptions
 from .schedule import Verdict
@@ -217,12 +218,16 @@ class BraidController:
         t0 = time.perf_counter()
         agents, k = self.modelled_agents(obs)
         angle = obs.movements[obs.own_movement].projection_angle + self.config.tilt
+        people = None
+        if self.recipe.modelling.people_strands:
+            people = people_view(obs, self.config.vehicle_length)
         inf = self._infer(
             agents,
             k,
             angle,
             atlas=step_work(obs.scene).atlas,
             seed=lambda: (zlib.crc32(obs.ego_id.encode()), self.counts.decisions),
+            people=people,
         )
         choice = self._record(inf, len(agents))
         ms = (time.perf_counter() - t0) * 1e3

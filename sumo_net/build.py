@@ -409,13 +409,17 @@ def build_grid(
     lanes: int = 1,
     lane_width: float = 3.6,
     junction_type: str = "priority",
+    crossings: bool = False,
 ) -> Path:
     """A grid of ``rows`` x ``columns`` junctions ``spacing`` m apart, each
     fringe junction with a road of ``approach_length`` m to a dead end, ``lanes``
     lanes each way, through SUMO's ``netgenerate --grid``. Junction ids are
     netgenerate's: column letter and row number (``A0``, ``B0``, ..., ``A1``);
     the fringe dead ends are ``left0``, ``bottom1``, ``right0``, ``top2``, ...
-    One row of two columns is a corridor of two junctions."""
+    One row of two columns is a corridor of two junctions. ``crossings``:
+    sidewalks on every road and a zebra across every arm of every junction
+    (as :func:`build_junction`'s, :data:`SIDEWALK_WIDTH` and
+    :data:`CROSSING_WIDTH` wide, corners of :data:`CROSSINGS_RADIUS`)."""
     for name, value, lo in (("rows", rows, 1), ("columns", columns, 1), ("lanes", lanes, 1)):
         if not (isinstance(value, int) and not isinstance(value, bool) and value >= lo):
             raise NetworkError(f"grid {name} must be an integer >= {lo}, got {value!r}")
@@ -436,6 +440,8 @@ def build_grid(
         "lane_width": float(lane_width),
         "junction_type": junction_type,
     }
+    if crossings:  # only then: the grids built before crossings keep their cache key
+        params["crossings"] = [SIDEWALK_WIDTH, CROSSING_WIDTH, CROSSINGS_RADIUS]
 
     def make(tmp: Path) -> Path:
         out = tmp / "out.net.xml"
@@ -449,13 +455,53 @@ def build_grid(
         if proc.returncode != 0:
             tail = (proc.stderr or proc.stdout).strip().splitlines()[-10:]
             raise NetworkError("netgenerate failed:\n  " + "\n  ".join(tail))
-        return out
+        return _zebras(tmp, out) if crossings else out
 
     return build_cached("grid", params, Path(out_dir) if out_dir else None, make)
 
 
+def _zebras(tmp: Path, net: Path) -> Path:
+    """``net`` with every crossing a zebra: netgenerate guesses crossings
+    without priority and has no option for it, so the net goes through
+    netconvert's plain files, its crossings get ``priority="1"`` and it is
+    built again (crossings at the grid's dead ends, which no car passes
+    through a junction to meet, are dropped)."""
+    run_netconvert(["-s", net.name, "--plain-output-prefix", "plain", "--no-warnings", "true"], tmp)
+    con_path = tmp / "plain.con.xml"
+    tree = ET.parse(con_path)
+    dead = {n.get("id") for n in ET.parse(tmp / "plain.nod.xml").getroot().iter("node")
+            if n.get("type") == "dead_end"}
+    root = tree.getroot()
+    for c in list(root.iter("crossing")):
+        if c.get("node") in dead:
+            root.remove(c)
+            continue
+        c.set("priority", "1")
+        c.attrib.pop("outlineShape", None)  # netconvert lays it out again
+    tree.write(con_path, encoding="utf-8", xml_declaration=True)
+    out = tmp / "zebras.net.xml"
+    run_netconvert(
+        [
+            "-n", "plain.nod.xml", "-e", "plain.edg.xml", "-x", con_path.name,
+            *_options(True), "-o", out.name,
+        ],
+        tmp,
+    )
+    return out
+
+
 def _grid_args(p: dict) -> list[str]:
     """netgenerate's options for a grid of :func:`build_grid`'s parameters."""
+    walks: list[str] = []
+    if "crossings" in p:  # sidewalks and crossings on every road (the roads' speed is 13.89)
+        sidewalk, crossing, radius = p["crossings"]
+        walks = [
+            "--sidewalks.guess", "--sidewalks.guess.max-speed", "100",
+            "--crossings.guess", "--crossings.guess.speed-threshold", "100",
+            "--default.sidewalk-width", repr(sidewalk),
+            "--default.crossing-width", repr(crossing),
+            "--default.junctions.radius", repr(radius),
+        ]
     return [
         "--grid",
         "--grid.x-number",
@@ -475,5 +521,6 @@ def _grid_args(p: dict) -> list[str]:
         "--default-junction-type",
         p["junction_type"],
         # the options netconvert gets for our single junctions
-        *_NETCONVERT_OPTIONS,
+        *_options("crossings" in p),
+        *walks,
     ]

@@ -11,6 +11,7 @@ import pandas as pd
 import pytest
 
 from sumo_net import build_four_way, load_junction
+from sumo_net.build import build_grid
 from sumo_net.crosswalks import read_crossings
 from sumo_net.study import cli
 from sumo_net.study.networks import check_network
@@ -101,6 +102,16 @@ def test_crossings_are_built_only_on_built_junctions(tmp_path, paper_net):
     with pytest.raises(ScenarioError) as err:
         load_scenario(_file(tmp_path, text))
     assert err.value.key == "network.crossings"
+
+
+def test_a_built_grid_gets_zebras_across_every_arm_of_every_junction(tmp_path):
+    net = build_grid(tmp_path, rows=1, columns=2, crossings=True)
+    cs = read_crossings(net)
+    # four arms at each of A0 and B0; none at the fringe's dead ends
+    assert sorted(c.id for c in cs) == [f":{n}_c{k}" for n in ("A0", "B0") for k in range(4)]
+    assert all(c.priority for c in cs) and {c.width for c in cs} == {3.0}
+    # without crossings: the grid of before (no sidewalk, no crossing)
+    assert read_crossings(build_grid(tmp_path, rows=1, columns=2)) == ()
 
 
 def test_pedestrian_level_of_service_follows_the_hcm_bounds():

@@ -109,6 +109,7 @@ def _build_network(sc: Scenario, junction_type: str | None) -> Network:
             lanes=net.lanes,
             lane_width=net.lane_width,
             junction_type=junction_type or net.junction_type,
+            crossings=net.crossings,
         )
         return load_network(path, vclass=vclass)
     if net.kind in ("four_way", "junction"):  # random trips on a built junction

@@ -258,12 +258,12 @@ def _network(v: Validator, data: dict) -> NetworkSpec:
 
 
 def _crossings(v: Validator, net: dict, kind: str) -> bool:
-    """network.crossings: sidewalks and zebras on a built junction."""
+    """network.crossings: sidewalks and zebras on a built junction or grid."""
     on = v.boolean(net, "crossings", "network.crossings", False)
-    if on and kind not in ("four_way", "junction"):
+    if on and kind not in ("four_way", "junction", "grid"):
         raise v.fail(
             "network.crossings",
-            "builds zebras on kind = 'four_way' or 'junction'; a network file "
+            "builds zebras on kind = 'four_way', 'junction' or 'grid'; a network file "
             "keeps the crossings it has (netconvert --crossings.guess makes some)",
         )
     return on
