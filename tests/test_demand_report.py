@@ -66,3 +66,28 @@ def test_one_shot_rows_leave_out_flows_and_networks():
         }
     )
     assert list(one_shot_rows(df).scenario) == ["S1"]
+
+
+def test_levels_of_a_pedestrian_study_are_their_people_and_get_a_table_and_figure(tmp_path):
+    from sumo_net.study.people_report import people_figures, people_markdown, people_rows
+
+    rows = []
+    for walk, delay in ((100, 4.6), (200, 4.8), (400, 6.0)):
+        for seed in (1, 2):
+            r = _row(f"zebra_{walk}", "braid", 300, seed, 30.0 + walk / 10)
+            r.update(ped_demand_h_per_flow=float(walk), ped_delay_mean_s=delay + seed / 10)
+            r.update(kerb_wait_max_s=1.0, ped_collisions=0, ped_collisions_sumo=seed - 1)
+            rows.append(r)
+    rows.append(_row("turning_300", "braid", 300, 1, 9.0))  # no people: not in their table
+    table = demand_summary(pd.DataFrame(rows))
+    # one vehicle level, three people levels: three rows, not one mixing them
+    zebra = table[table.family == "zebra"]
+    assert list(zebra.ped_demand_h_per_flow) == [100.0, 200.0, 400.0]
+    assert list(zebra.runs) == [2, 2, 2]
+    assert zebra.ped_delay_mean_s.tolist() == pytest.approx([4.75, 4.95, 6.15])
+    people = people_rows(table)
+    assert set(people.family) == {"zebra"}
+    md = people_markdown(people)
+    assert md.count("| zebra | braid |") == 3 and "| 400 | 300 |" in md
+    (fig,) = people_figures(people, tmp_path)
+    assert fig.name == "people_zebra.png" and fig.stat().st_size > 1000

@@ -44,6 +44,15 @@ DEMAND_MEANS = (
     "ssm_pet_per_1000",
     "stand_max_s",
     "starved_vehicles",
+    # the people's, where a scenario has pedestrians (NaN in rows without)
+    "ped_delay_mean_s",
+    "ped_wait_mean_s",
+    "kerb_wait_max_s",
+    "kerb_waits_over_10s",
+    "ped_collisions",
+    "ped_collisions_sumo",
+    "ped_close_calls",
+    "ped_pet_conflicts",
 )
 
 #: Per-approach and per-movement columns of a run's row (``*`` an approach
@@ -88,12 +97,17 @@ def demand_summary(df: pd.DataFrame) -> pd.DataFrame:
         return pd.DataFrame()
     ok["family"] = ok["scenario"].astype(str).map(family)
     ok["demand"] = ok["demand_veh_h_per_approach"].astype(float).round(0)
+    # levels of a pedestrian study differ in people, not vehicles (NaN: no people)
+    people = ok["ped_demand_h_per_flow"] if "ped_demand_h_per_flow" in ok else np.nan
+    ok["people"] = pd.Series(people, index=ok.index, dtype=float).round(0)
     queues = [c for c in ok.columns if c.startswith("queue_max.")]
     ok["queue_max"] = ok[queues].max(axis=1) if queues else np.nan
     detail = [c for c in ok.columns if any(re.fullmatch(p, c) for p in DETAIL_PATTERNS)]
     rows = []
-    for (fam, cond, level), g in ok.groupby(["family", "condition", "demand"], sort=False):
+    keys = ["family", "condition", "demand", "people"]
+    for (fam, cond, level, walk), g in ok.groupby(keys, sort=False, dropna=False):
         r = {"family": fam, "condition": cond, "demand_veh_h_per_approach": level, "runs": len(g)}
+        r["ped_demand_h_per_flow"] = walk
         for c in (*DEMAND_MEANS, *detail):
             r[c], r[f"{c}.ci95"] = interval(g[c]) if c in g else (math.nan, math.nan)
         r["los"] = level_of_service(r["delay_mean_s"])
@@ -108,7 +122,8 @@ def demand_summary(df: pd.DataFrame) -> pd.DataFrame:
     out = pd.DataFrame(rows)
     order = {c: k for k, c in enumerate(conditions.names())}
     out["order"] = out["condition"].map(order).fillna(len(order))
-    out = out.sort_values(["family", "order", "demand_veh_h_per_approach"]).drop(columns="order")
+    by = ["family", "order", "demand_veh_h_per_approach", "ped_demand_h_per_flow"]
+    out = out.sort_values(by).drop(columns="order")
     return out.reset_index(drop=True)
 
 

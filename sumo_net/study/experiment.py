@@ -48,7 +48,7 @@ from .conditions import Condition, VehicleContext, condition, version_of
 from .measures import RunRecord, measures, queue_table, read_ssm, read_tripinfo
 from .network_measures import junction_table, network_measures
 from .networks import is_network, junction_of, network_of
-from .pedestrian_demand import people_routes
+from .pedestrian_demand import people_demand, people_routes
 from .pedestrian_measures import hits_table, read_personinfo, track_table
 from .scenario import Experiment
 from .scenario_types import Setup, VehicleTypeSpec
@@ -418,6 +418,7 @@ def _run(
     m = measures(record)
     out.row.update(_row_of(exp, res, j, cols))
     out.row.update(m)
+    out.row.update(people_demand(setup))
     out.measures = m
     if exp.scenario.trajectories:  # stored beside the row by the sweep (outputs.trajectories)
         out.trajectories = res.load_trajectories()
@@ -481,6 +482,7 @@ def _run_network(
     per = m.pop("junctions")
     out.row.update(_row_of(exp, res, n, cols))
     out.row.update(m)
+    out.row.update(people_demand(setup))
     out.measures = {**m, "junctions": per}
     if exp.scenario.trajectories:
         out.trajectories = res.load_trajectories()

@@ -68,3 +68,15 @@ def people_routes(
     if not walkers:
         return []
     return [write_people(work / "people.rou.xml", walkers)]
+
+
+def people_demand(setup: Setup) -> dict:
+    """The row's pedestrian demand: ``ped_demand_h_per_flow``, people per hour
+    of one ``[[pedestrians]]`` flow (the mean over the scenario's flows; one
+    flow per crossing in the shipped scenarios), so that a study of pedestrian
+    rates has its x axis; empty without pedestrians (rows of before)."""
+    if not setup.pedestrians:
+        return {}
+    return {
+        "ped_demand_h_per_flow": sum(p.rate for p in setup.pedestrians) / len(setup.pedestrians)
+    }

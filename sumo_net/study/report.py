@@ -11,6 +11,7 @@ import pandas as pd
 from . import conditions
 from .demand_report import demand_figures, demand_markdown, demand_summary
 from .network_report import network_markdown, network_rows, network_summary
+from .people_report import people_figures, people_markdown, people_rows
 from .store import load_rows, write_atomic
 
 
@@ -256,7 +257,8 @@ def write_report(out: Path) -> dict:
     scenarios): summary.csv, summary.md, claims.md (when the paper's straight
     or inattentive scenarios are there) and bars_<scenario>.png. Runs with
     demand flows: demand.csv, demand.md and the figures of
-    :func:`demand_report.demand_figures`. Networks of junctions: networks.csv
+    :func:`demand_report.demand_figures`; with people walking, people.md and
+    the figures of :func:`people_report.people_figures`. Networks of junctions: networks.csv
     and networks.md."""
     out = Path(out)
     df = load_rows(out)
@@ -281,6 +283,12 @@ def write_report(out: Path) -> dict:
         files += _written(out / "demand.md", dmd)
         md += "\nDemand study:\n\n" + dmd
         figs += demand_figures(demand, out)
+        people = people_rows(demand)
+        if not people.empty:
+            pmd = people_markdown(people)
+            files += _written(out / "people.md", pmd)
+            md += "\nPeople at crossings:\n\n" + pmd
+            figs += people_figures(people, out)
     networks = network_summary(df)
     if not networks.empty:
         nmd = network_markdown(networks)
