@@ -140,7 +140,7 @@ def _saturation(g: pd.DataFrame) -> dict:
     return {"saturated_runs": saturated, "los_control_worst": worst, "worst_approach": where}
 
 
-def _cell(r: dict, col: str, fmt: str = ".1f") -> str:
+def mean_cell(r: dict, col: str, fmt: str = ".1f") -> str:
     """A mean with its 95 % interval when there is one; n/a when unknown."""
     m, h = r.get(col, math.nan), r.get(f"{col}.ci95", math.nan)
     if m != m:
@@ -168,11 +168,11 @@ def demand_markdown(summary: pd.DataFrame) -> str:
             worst += f" ({r['worst_approach']})"
         lines.append(
             f"| {r['family']} | {r['condition']} | {r['demand_veh_h_per_approach']:.0f} | "
-            f"{r['runs']} | {_cell(r, 'throughput_veh_h', '.0f')} | "
-            f"{_cell(r, 'control_delay_mean_s')} | {_cell(r, 'control_delay_p95_s')} | "
+            f"{r['runs']} | {mean_cell(r, 'throughput_veh_h', '.0f')} | "
+            f"{mean_cell(r, 'control_delay_mean_s')} | {mean_cell(r, 'control_delay_p95_s')} | "
             f"{r['los_control'] or 'n/a'} | {worst} | {r.get('saturated_runs', 0)} of "
             f"{r['runs']} | {f(r['delay_mean_s'])} ({f(r['delay_p95_s'])}) | "
-            f"{f(r['queue_max'])} | {_cell(r, 'stand_max_s', '.0f')} | "
+            f"{f(r['queue_max'])} | {mean_cell(r, 'stand_max_s', '.0f')} | "
             f"{f(r['starved_vehicles'])} | "
             f"{f(r['in_network_end'])} ({f(r['waiting_to_enter_end'])}) | "
             f"{f(r['collisions_per_1000.junction'])}, "
@@ -183,7 +183,7 @@ def demand_markdown(summary: pd.DataFrame) -> str:
     return "\n".join(lines) + "\n\nMeans ± 95 % interval over the runs (seeds).\n"
 
 
-def _pyplot():
+def pyplot():
     import matplotlib
 
     matplotlib.use("Agg")
@@ -192,13 +192,13 @@ def _pyplot():
     return plt
 
 
-def _save(fig, path: Path, title: str = "") -> Path:
+def save_figure(fig, path: Path, title: str = "") -> Path:
     """Lay out, write and close one figure."""
     if title:
         fig.suptitle(title)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
-    _pyplot().close(fig)
+    pyplot().close(fig)
     return path
 
 
@@ -221,7 +221,7 @@ def _curve(
     )
 
 
-def _style(cond: str) -> str:
+def line_style(cond: str) -> str:
     return "--" if conditions.kind_of(cond) == "sumo" else "-"
 
 
@@ -242,7 +242,7 @@ def demand_figures(summary: pd.DataFrame, out: Path) -> list[Path]:
 
 
 def _overview_figure(summary: pd.DataFrame, path: Path) -> Path:
-    plt = _pyplot()
+    plt = pyplot()
     panels = (
         ("control_delay_mean_s", "control delay, every vehicle due (s/veh)"),
         ("throughput_veh_h", "throughput (veh/h)"),
@@ -252,11 +252,11 @@ def _overview_figure(summary: pd.DataFrame, path: Path) -> Path:
     fig, axes = plt.subplots(1, len(panels), figsize=(4 * len(panels), 3.4))
     for ax, (col, label) in zip(axes, panels, strict=True):
         for cond, g in summary.groupby("condition", sort=False):
-            _curve(ax, g, col, cond, _style(cond))
+            _curve(ax, g, col, cond, line_style(cond))
         ax.set_xlabel("demand (veh/h per approach)")
         ax.set_ylabel(label)
     axes[0].legend(fontsize=7)
-    return _save(fig, path, f"{summary.family.iloc[0]}: means and 95 % intervals over seeds")
+    return save_figure(fig, path, f"{summary.family.iloc[0]}: means and 95 % intervals over seeds")
 
 
 def _approaches(summary: pd.DataFrame) -> list[str]:
@@ -270,7 +270,7 @@ def _approaches(summary: pd.DataFrame) -> list[str]:
 
 
 def _approach_figure(summary: pd.DataFrame, path: Path) -> Path:
-    plt = _pyplot()
+    plt = pyplot()
     rows = (
         ("approach.{}.throughput_veh_h", "served (veh/h)"),
         ("approach.{}.control_delay_mean_s", "control delay (s/veh)"),
@@ -293,29 +293,31 @@ def _approach_figure(summary: pd.DataFrame, path: Path) -> Path:
                 ax.legend(fontsize=7)
             if i == len(rows) - 1:
                 ax.set_xlabel("demand (veh/h per approach)")
-    return _save(fig, path, f"{summary.family.iloc[0]}: per approach (95 % intervals over seeds)")
+    title = f"{summary.family.iloc[0]}: per approach (95 % intervals over seeds)"
+    return save_figure(fig, path, title)
 
 
 def _movement_figure(summary: pd.DataFrame, path: Path) -> Path:
-    plt = _pyplot()
+    plt = pyplot()
     moves = [
         m for m in TURNS if f"turn.{m}.control_delay_mean_s" in summary
     ]
     fig, axes = plt.subplots(1, len(moves), figsize=(4 * len(moves), 3.4), squeeze=False)
     for ax, m in zip(axes[0], moves, strict=True):
         for cond, g in summary.groupby("condition", sort=False):
-            _curve(ax, g, f"turn.{m}.control_delay_mean_s", cond, _style(cond))
+            _curve(ax, g, f"turn.{m}.control_delay_mean_s", cond, line_style(cond))
         ax.set_title(m)
         ax.set_xlabel("demand (veh/h per approach)")
         ax.set_ylabel("control delay (s/veh)")
     axes[0][0].legend(fontsize=7)
-    return _save(fig, path, f"{summary.family.iloc[0]}: per movement (95 % intervals over seeds)")
+    title = f"{summary.family.iloc[0]}: per movement (95 % intervals over seeds)"
+    return save_figure(fig, path, title)
 
 
 def queue_figure(queues: pd.DataFrame, path: Path, title: str = "") -> Path:
     """One run's queue on each approach over time (``queues``: the run's
     queues table, a ``time`` column in s and one column per approach edge)."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(7, 3.4))
     for edge in (c for c in queues.columns if c != "time"):
         ax.step(queues.time, queues[edge], where="pre", label=edge)
@@ -323,4 +325,4 @@ def queue_figure(queues: pd.DataFrame, path: Path, title: str = "") -> Path:
     ax.set_ylabel("queued vehicles (most in each bin)")
     ax.set_title(title, fontsize=9)
     ax.legend(fontsize=7)
-    return _save(fig, path)
+    return save_figure(fig, path)

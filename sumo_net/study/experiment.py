@@ -417,8 +417,7 @@ def _run(
     )
     m = measures(record)
     out.row.update(_row_of(exp, res, j, cols))
-    out.row.update(m)
-    out.row.update(people_demand(setup))
+    out.row.update({**m, **people_demand(setup)})
     out.measures = m
     if exp.scenario.trajectories:  # stored beside the row by the sweep (outputs.trajectories)
         out.trajectories = res.load_trajectories()
@@ -481,8 +480,7 @@ def _run_network(
     m = network_measures(record)
     per = m.pop("junctions")
     out.row.update(_row_of(exp, res, n, cols))
-    out.row.update(m)
-    out.row.update(people_demand(setup))
+    out.row.update({**m, **people_demand(setup)})
     out.measures = {**m, "junctions": per}
     if exp.scenario.trajectories:
         out.trajectories = res.load_trajectories()

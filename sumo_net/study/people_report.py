@@ -16,7 +16,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from .demand_report import _cell, _pyplot, _save, _style
+from .demand_report import line_style, mean_cell, pyplot, save_figure
 from .stats import value_cell
 
 
@@ -42,8 +42,8 @@ def people_markdown(rows: pd.DataFrame) -> str:
         lines.append(
             f"| {r['family']} | {r['condition']} | {r['ped_demand_h_per_flow']:.0f} | "
             f"{r['demand_veh_h_per_approach']:.0f} | {r['runs']} | "
-            f"{_cell(r, 'control_delay_mean_s')} | {_cell(r, 'ped_delay_mean_s', '.2f')} | "
-            f"{_cell(r, 'ped_wait_mean_s', '.2f')} | {_cell(r, 'kerb_wait_max_s')} | "
+            f"{mean_cell(r, 'control_delay_mean_s')} | {mean_cell(r, 'ped_delay_mean_s', '.2f')} | "
+            f"{mean_cell(r, 'ped_wait_mean_s', '.2f')} | {mean_cell(r, 'kerb_wait_max_s')} | "
             f"{f(r['kerb_waits_over_10s'])} | {f(r['ped_collisions'])} | "
             f"{f(r['ped_collisions_sumo'])} | {f(r['ped_close_calls'])} | "
             f"{f(r['ped_pet_conflicts'])} |"
@@ -64,7 +64,7 @@ def people_figures(rows: pd.DataFrame, out: Path) -> list[Path]:
     """Per layout (family) with people: ``people_<family>.png``, the
     :data:`PANELS` against people per hour per flow, one line per condition
     (SUMO's models dashed), 95 % intervals over the runs as error bars."""
-    plt = _pyplot()
+    plt = pyplot()
     paths = []
     for fam, g in rows.groupby("family", sort=True):
         fig, axes = plt.subplots(1, len(PANELS), figsize=(4 * len(PANELS), 3.4))
@@ -76,7 +76,7 @@ def people_figures(rows: pd.DataFrame, out: Path) -> list[Path]:
                     c.ped_demand_h_per_flow,
                     c[col],
                     yerr=None if err is None else err.fillna(0),
-                    fmt=_style(cond),
+                    fmt=line_style(cond),
                     marker="o",
                     capsize=3,
                     label=cond,
@@ -85,5 +85,5 @@ def people_figures(rows: pd.DataFrame, out: Path) -> list[Path]:
             ax.set_ylabel(label)
         axes[0].legend(fontsize=7)
         title = f"{fam}: people and vehicles, means and 95 % intervals over seeds"
-        paths.append(_save(fig, Path(out) / f"people_{fam}.png", title))
+        paths.append(save_figure(fig, Path(out) / f"people_{fam}.png", title))
     return paths
