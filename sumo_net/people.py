@@ -33,6 +33,8 @@ PET_WINDOW = 5.0
 #: Points of a vehicle's body, as (fraction of its length back from the front,
 #: fraction of its width to the left of the centre): where it covers cells.
 _BODY = [(a, b) for a in (0.0, 0.25, 0.5, 0.75, 1.0) for b in (-0.5, -0.17, 0.17, 0.5)]
+_BODY_A = np.array([a for a, _ in _BODY])[None, :]
+_BODY_B = np.array([b for _, b in _BODY])[None, :]
 #: Every this many s of run time the people's positions are kept (``people.csv``
 #: of ``run``, what ``animate`` draws): an hour of 100 people is 720,000 rows.
 TRACK_EVERY = 0.5
@@ -188,19 +190,27 @@ class PeopleWatch:
         covering a cell a person left that recently (the vehicles near people)."""
         vids, front, heading, _, length, width = vehicles
         mine: dict[tuple[int, int], str] = {}
-        for i in idx.tolist():
-            c, s_ = math.cos(heading[i]), math.sin(heading[i])
-            for a, b in _BODY:
-                x = front[i, 0] - a * length[i] * c - b * width[i] * s_
-                y = front[i, 1] - a * length[i] * s_ + b * width[i] * c
-                mine[(int(x // PET_CELL), int(y // PET_CELL))] = vids[i]
+        if len(idx):
+            # every body point of every vehicle near people in one table, in the
+            # order (vehicle, point) a loop would visit them (a later write wins)
+            rows = idx.tolist()
+            c = np.array([math.cos(heading[i]) for i in rows])[:, None]
+            s_ = np.array([math.sin(heading[i]) for i in rows])[:, None]
+            lng, wid = length[idx][:, None], width[idx][:, None]
+            x = front[idx, 0][:, None] - _BODY_A * lng * c - _BODY_B * wid * s_
+            y = front[idx, 1][:, None] - _BODY_A * lng * s_ + _BODY_B * wid * c
+            cx = np.floor_divide(x, PET_CELL).astype(np.int64).ravel().tolist()
+            cy = np.floor_divide(y, PET_CELL).astype(np.int64).ravel().tolist()
+            owners = [vids[i] for i in rows for _ in range(len(_BODY))]
+            mine = dict(zip(zip(cx, cy, strict=True), owners, strict=True))
         for cell, vid in mine.items():
             seen = self._cell_person.get(cell)
             if seen is not None and 0.0 < t - seen[0] <= PET_WINDOW:
                 self._encroached(seen[1], t - seen[0])
             self._cell_vehicle[cell] = (t, vid)
-        for k, pid in enumerate(self.ids):
-            cell = (int(self.position[k, 0] // PET_CELL), int(self.position[k, 1] // PET_CELL))
+        cells = np.floor_divide(self.position, PET_CELL).astype(np.int64).tolist()
+        for (i, j), pid in zip(cells, self.ids, strict=True):
+            cell = (i, j)
             seen = self._cell_vehicle.get(cell)
             if seen is not None and cell not in mine and 0.0 < t - seen[0] <= PET_WINDOW:
                 self._encroached(pid, t - seen[0])
