@@ -183,7 +183,6 @@ def _blocking(c: CrossingMap, z: Zone, people: People) -> tuple[bool, bool]:
     d = people.position - a
     t, w = d @ u, d @ n
     vt = people.velocity @ u
-    speed = np.hypot(people.velocity[:, 0], people.velocity[:, 1])
     near = (np.abs(w) <= 0.5 * c.width + CLEARANCE) & (t >= -KERB) & (t <= length + KERB)
     if not near.any():
         return False, c.priority and _stepping_on(c, t, w, people)
@@ -193,10 +192,14 @@ def _blocking(c: CrossingMap, z: Zone, people: People) -> tuple[bool, bool]:
     on_crossing = bool((on & ~away).any())
     kerb = near & ~on
     stepping = ((t < 0.0) & (vt > STANDING)) | ((t > length) & (vt < -STANDING))
-    waiting = speed < STANDING
     if not c.priority:
         return on_crossing, bool((kerb & stepping).any())
-    at_kerb = bool((kerb & (stepping | waiting)).any())
+    # at a zebra's kerb anyone but a person walking away from it holds the car:
+    # standing, stepping on, or walking past its end (SUMO's people turn onto a
+    # zebra from the sidewalk without slowing, and a straight-line look sees
+    # the turn only when the car can no longer stop)
+    leaving = ((t < 0.0) & (vt < -STANDING)) | ((t > length) & (vt > STANDING))
+    at_kerb = bool((kerb & ~leaving).any())
     return on_crossing, at_kerb or _stepping_on(c, t, w, people)
 
 

@@ -104,6 +104,20 @@ def test_a_person_waiting_at_a_kerb_holds_cars_at_a_zebra_only():
     assert held == safe_speed(room, 0.0, DT)
 
 
+def test_a_person_walking_past_a_zebras_kerb_holds_a_car_that_can_still_stop():
+    # on the sidewalk across the crossing's west end, walking along the road (+y):
+    # they may turn onto the zebra there without slowing (SUMO's people do)
+    walks = _walks()
+    room = _zone(walks).s_in - STOP_GAP - 20.0
+    passing = _people(walks, (-4.6, 49.0), (0.0, 1.3))
+    assert yield_speed(20.0, 10.0, LENGTH, PATH, passing, DT) == safe_speed(room, 0.0, DT)
+    # a car too close to stop gently for them goes on (it would stop on the zebra)
+    assert yield_speed(44.0, 10.0, LENGTH, PATH, passing, DT) == math.inf
+    # at a crossing without priority the same walk does not hold it
+    plain = _people(_walks(False), (-4.6, 49.0), (0.0, 1.3))
+    assert yield_speed(20.0, 10.0, LENGTH, PATH, plain, DT) == math.inf
+
+
 def test_people_walking_away_or_elsewhere_do_not_hold_a_car():
     walks = _walks()
     away = _people(walks, (-4.6, 50.0), (-1.3, 0.0))  # leaving the kerb
