@@ -17,7 +17,8 @@ every step, whatever its decision said (:class:`YieldToPeople`):
   crossing) goes on across it rather than stopping on it;
 - it does not enter a crossing it cannot clear, nor wait on one: while the
   car ahead on its path, if it braked now, would stand with its body less
-  than the car's length plus :data:`CLEAR_ROOM` beyond the crossing, or while
+  than the car's length plus :data:`CLEAR_ROOM` beyond the crossing, while it
+  would have to stop for a next crossing that close beyond it, or while
   the rest of its decision holds it (the order of passage's hold line is the
   box's entry, and SUMO lays crossings inside the box), it waits before the
   crossing (a car stopped on a zebra blocks the people, and SUMO's people wait
@@ -271,7 +272,15 @@ def yield_speed(
     entry, and SUMO lays crossings inside the box)."""
     cap = math.inf
     walks = people.walks
-    for z in walks.zones(path):
+    zones = walks.zones(path)
+    found: dict[int, tuple[bool, bool]] = {}
+
+    def blocking(k: int) -> tuple[bool, bool]:
+        if k not in found:
+            found[k] = _blocking(walks.crossings[zones[k].crossing], zones[k], people)
+        return found[k]
+
+    for i, z in enumerate(zones):
         if s_me - length > z.s_out:
             continue  # the whole body is past this crossing
         # stop STOP_GAP before the zone; past that point, at the zone's edge (the
@@ -285,7 +294,15 @@ def yield_speed(
         if blocked and v_me * v_me <= 2.0 * BRAKE * (room + 0.5):
             cap = min(cap, safe_speed(room, 0.0, dt))  # it could not clear it
             continue
-        on, kerb = _blocking(walks.crossings[z.crossing], z, people)
+        on, kerb = blocking(i)
+        # a crossing so soon after this one that a car stopping for it would stand
+        # on this one (a right turn between two zebras at a tight corner) holds
+        # the car before this one too: it would not clear it
+        for j in range(i + 1, len(zones)):
+            if zones[j].s_in - STOP_GAP - z.s_out >= length + CLEAR_ROOM:
+                break
+            on_j, kerb_j = blocking(j)
+            on, kerb = on or on_j, kerb or kerb_j
         stop = v_me * v_me / (2.0 * BRAKE) <= room + 0.5
         gentle = v_me * v_me / (2.0 * KERB_DECEL) <= room + 0.5
         if (on and stop) or (kerb and gentle):

@@ -118,6 +118,28 @@ def test_a_person_walking_past_a_zebras_kerb_holds_a_car_that_can_still_stop():
     assert yield_speed(20.0, 10.0, LENGTH, PATH, plain, DT) == math.inf
 
 
+def test_a_car_waits_before_a_zebra_when_it_would_stand_on_it_for_the_next():
+    # two zebras along the path; a person on the second, in the car's band
+    def walks(y2):
+        return Crosswalks(
+            (
+                CrossingMap("a", (-3.6, 50.0), (3.6, 50.0), 3.0, True),
+                CrossingMap("b", (-3.6, y2), (3.6, y2), 3.0, True),
+            )
+        )
+
+    near, far = walks(57.0), walks(75.0)
+    first, second = near.zones(PATH)
+    on_second = ((1.8, 57.0), (1.3, 0.0))
+    # stopping for the second would leave its body on the first: it stops before the first
+    got = yield_speed(20.0, 10.0, LENGTH, PATH, _people(near, *on_second), DT)
+    assert got == safe_speed(first.s_in - STOP_GAP - 20.0, 0.0, DT)
+    # with room between them it drives on to the second and stops there
+    _, later = far.zones(PATH)
+    got = yield_speed(20.0, 10.0, LENGTH, PATH, _people(far, (1.8, 75.0), (1.3, 0.0)), DT)
+    assert got == safe_speed(later.s_in - STOP_GAP - 20.0, 0.0, DT)
+
+
 def test_people_walking_away_or_elsewhere_do_not_hold_a_car():
     walks = _walks()
     away = _people(walks, (-4.6, 50.0), (-1.3, 0.0))  # leaving the kerb
