@@ -125,7 +125,6 @@ class Crosswalks:
     crossings: tuple[CrossingMap, ...]
     _zones: dict[int, tuple[Zone, ...]] = field(default_factory=dict, repr=False)
     _samples: dict[int, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict, repr=False)
-    _chords: dict[tuple, tuple[np.ndarray, ...]] = field(default_factory=dict, repr=False)
 
     def samples(self, path: PathGeometry) -> tuple[np.ndarray, np.ndarray]:
         """Arc lengths (k,) and points (k, 2) every :data:`_STEP` m along a path."""
@@ -133,18 +132,6 @@ class Crosswalks:
         if got is None:
             s = np.arange(0.0, path.length + _STEP, _STEP)
             got = self._samples[path.index] = (s, np.asarray(path.point_at(s), dtype=float))
-        return got
-
-    def chords(self, path: PathGeometry, length: float) -> tuple[np.ndarray, ...]:
-        """Arc lengths (k,) of the front every :data:`_STEP` m along a path and
-        the body's front and rear points ((k, 2) each) there: a chord of
-        ``length`` m on the path (kept per path and length)."""
-        key = (path.index, length)
-        got = self._chords.get(key)
-        if got is None:
-            s, pts = self.samples(path)
-            rear = np.asarray(path.point_at(np.maximum(s - length, 0.0)), dtype=float)
-            got = self._chords[key] = (s, pts, rear)
         return got
 
     def zones(self, path: PathGeometry) -> tuple[Zone, ...]:
@@ -261,48 +248,7 @@ def _in_the_way(
     dd = np.hypot(pa[None, :, 0] - near[:, None, 0], pa[None, :, 1] - near[:, None, 1])
     k = np.argmin(dd, axis=1)
     hit = (dd[np.arange(len(near)), k] < limit) & (sa[k] > s_me)
-    gap = float(sa[k[hit]].min()) - s_me if hit.any() else math.inf
-    if not hit.all():
-        gap = min(gap, _swept_into(s_me, length, path, walks, near[~hit], limit[~hit]))
-    return gap
-
-
-def _swept_into(
-    s_me: float,
-    length: float,
-    path: PathGeometry,
-    walks: Crosswalks,
-    near: np.ndarray,
-    limit: np.ndarray,
-) -> float:
-    """Distance (m) along the path the front can go before the body, as a
-    chord from front to rear on the path (how SUMO places a car), comes
-    within ``limit`` (m, per person) of one of the people ``near`` (m, 2)
-    closer than it is now (inf: never within :data:`LOOK_AHEAD`). In a turn
-    the chord cuts inside the path (by length^2 / 8R at its middle, 0.5 m on
-    a 6 m radius): a person standing on the corner beside the path, clear of
-    it, is in the body's way all the same. People the body passes no closer
-    than now (beside it on a straight) do not count."""
-    s, front, rear = walks.chords(path, length)
-    ahead = (s > s_me) & (s < s_me + LOOK_AHEAD)
-    if not ahead.any():
-        return math.inf
-    now = _segment_distance(near, path.point_at(s_me), path.point_at(s_me - length))
-    d = _segment_distance(near[:, None, :], front[ahead][None], rear[ahead][None])
-    hit = (d < limit[:, None]) & (d < now[:, None] - 0.05)
-    if not hit.any():
-        return math.inf
-    first = np.argmax(hit, axis=1)[hit.any(axis=1)]
-    return float(s[ahead][first].min()) - s_me
-
-
-def _segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Distance (m) of points ``p`` to segments ``a``-``b`` (broadcast, (..., 2))."""
-    ab = b - a
-    den = np.maximum((ab * ab).sum(axis=-1), 1e-12)
-    t = np.clip(((p - a) * ab).sum(axis=-1) / den, 0.0, 1.0)
-    foot = a + t[..., None] * ab
-    return np.hypot(p[..., 0] - foot[..., 0], p[..., 1] - foot[..., 1])
+    return float(sa[k[hit]].min()) - s_me if hit.any() else math.inf
 
 
 def yield_speed(

@@ -140,40 +140,6 @@ def test_a_car_waits_before_a_zebra_when_it_would_stand_on_it_for_the_next():
     assert got == safe_speed(later.s_in - STOP_GAP - 20.0, 0.0, DT)
 
 
-def _right_turn() -> Line:
-    """20 m north along x = 0, a right turn of radius 6 m, then east: a path
-    whose body chord cuts inside the turn."""
-    from braid_controller.geometry import Polyline
-
-    th = np.linspace(0.0, np.pi / 2, 60)
-    arc = np.column_stack([6.0 - 6.0 * np.cos(th), 20.0 + 6.0 * np.sin(th)])
-    pts = np.vstack([[0.0, 0.0], arc, [[30.0, 26.0]]])
-    path = Line(0, (0.0, 0.0), (0.0, 1.0))
-    path.polyline = Polyline(pts)
-    return path
-
-
-def test_a_turning_car_stops_for_a_person_its_body_would_sweep_inside_the_turn():
-    path = _right_turn()
-    walks = Crosswalks(())
-    apex = np.array([6.0 - 6.0 * np.cos(np.pi / 4), 20.0 + 6.0 * np.sin(np.pi / 4)])
-    inward = (np.array([6.0, 20.0]) - apex) / 6.0
-    s0 = 15.0  # the front 5 m before the turn
-    # standing 1.5 m inside the apex: clear of the path by more than the body's
-    # half width and the room kept, but the chord from front to rear cuts there
-    inside = People((apex + 1.5 * inward)[None], np.zeros((1, 2)), walks)
-    far_off = yield_speed(s0, 5.0, LENGTH, path, inside, DT)
-    assert far_off < math.inf  # an obstacle ahead on its way
-    # and close to it, in the turn, the car is held to a crawl
-    assert yield_speed(s0 + 9.0, 2.0, LENGTH, path, inside, DT) < 1.0
-    # 1.5 m outside it: the body passes clear
-    outside = People((apex - 1.5 * inward)[None], np.zeros((1, 2)), walks)
-    assert yield_speed(s0, 5.0, LENGTH, path, outside, DT) == math.inf
-    # beside a car on a straight, clear of its body: the car passes no closer
-    beside = People(np.array([[1.3, 10.0]]), np.zeros((1, 2)), walks)
-    assert yield_speed(10.0, 5.0, LENGTH, path, beside, DT) == math.inf
-
-
 def test_people_walking_away_or_elsewhere_do_not_hold_a_car():
     walks = _walks()
     away = _people(walks, (-4.6, 50.0), (-1.3, 0.0))  # leaving the kerb
