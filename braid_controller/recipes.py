@@ -171,7 +171,10 @@ PAPER_CONDITIONS: dict[str, Recipe] = {
 #: (``PassOrder.wait_after``, ``platoon``); version 4 is version 3 without the
 #: batches (``platoon`` off: no capacity gained, turning delay tripled);
 #: version 5 is version 4 that also yields to people on and at crossings
-#: (:mod:`braid_controller.crosswalks`; without people it decides as version 4).
+#: (:mod:`braid_controller.crosswalks`; without people it decides as version 4);
+#: version 6 is version 5 that also waits for anyone at a zebra's kerb not
+#: walking away from it and before a zebra it would stand on while stopping
+#: for the next (without people it decides as version 4).
 BRAID = Recipe(
     "the braid driver recommended for real traffic: braid inference deciding when "
     "its situation changes, an order of passage every car derives from what it "
@@ -193,5 +196,5 @@ BRAID = Recipe(
         SpeedLimits(),
         Dynamics(accel_limit=2.6, brake_limit=9.0),
     ),
-    version="braid-5",
+    version="braid-6",
 )
