@@ -90,15 +90,23 @@ def relevance_order(tab: OptionTables, reach: float = DEFAULT_REACH) -> list[int
     e = tab.rows(tab.ego)
     ego_c = tab.C[e]  # (K_ego, T)
     T = ego_c.shape[1]
-    key = []
-    for j in range(len(tab.sizes)):
-        if j == tab.ego:
-            continue
-        d = np.abs(ego_c[:, None, :] - tab.C[tab.rows(j)][None])  # (K_ego, K_j, T)
-        close = (d < reach).reshape(-1, T)
-        first = int(np.argmax(close, axis=1)[close.any(axis=1)].min()) if close.any() else T
-        key.append((first, float(d.min()), j))
-    return [j for *_, j in sorted(key)]
+    others = [j for j in range(len(tab.sizes)) if j != tab.ego]
+    if not others:
+        return []
+    # every other vehicle's rows in one table (a loop per vehicle cost ~0.6 ms a
+    # decision in standing queues); min and argmax are exact, so the keys are
+    # what the loop gave
+    starts = tab.row_starts
+    rows = np.concatenate([np.arange(starts[j], starts[j + 1]) for j in others])
+    d = np.abs(ego_c[:, None, :] - tab.C[rows][None])  # (K_ego, rows, T)
+    close = d < reach
+    first = np.where(close.any(axis=2), np.argmax(close, axis=2), T).min(axis=0)
+    least = d.min(axis=(0, 2))
+    at = np.concatenate(([0], np.cumsum([tab.sizes[j] for j in others])[:-1]))
+    firsts = np.minimum.reduceat(first, at).tolist()
+    leasts = np.minimum.reduceat(least, at).tolist()
+    key = sorted(zip(firsts, leasts, others, strict=True))
+    return [j for *_, j in key]
 
 
 def sampled_core(order: Sequence[int], ego: int, limit: int = SAMPLED_VEHICLES) -> list[int]:

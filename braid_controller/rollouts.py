@@ -20,6 +20,7 @@ centres (half a vehicle length behind the front along the path).
 
 from __future__ import annotations
 
+import bisect
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
@@ -99,6 +100,32 @@ def link_followers(
     The gap kept is a vehicle length plus :data:`FOLLOW_GAP`, or today's gap if
     that is smaller (so that no rollout starts with a jump)."""
     lane = [ag.paths[0][0].from_lane for ag in agents]
+    s0 = [ag.s0 for ag in agents]
+    if any(s != s for s in s0):  # NaN: no order on the lane (never in practice)
+        return _linked_slowly(agents, lane, vehicle_length, changes)
+    # per lane, (s0, index) sorted: the leader of j is the first entry beyond
+    # s0[j], the nearest ahead (lowest index among equal s0, as min() gave) --
+    # a scan of every agent for every agent was quadratic in standing queues
+    by_lane: dict[str, list[tuple[float, int]]] = {}
+    for j, ln in enumerate(lane):
+        by_lane.setdefault(ln, []).append((s0[j], j))
+    for entries in by_lane.values():
+        entries.sort()
+    out = []
+    for j, ag in enumerate(agents):
+        entries = by_lane[lane[j]]
+        k = bisect.bisect_right(entries, (s0[j], math.inf))
+        if k == len(entries):
+            out.append(_relinked(ag, None, 0.0, changes))
+            continue
+        i = entries[k][1]
+        gap = min(vehicle_length + FOLLOW_GAP, s0[i] - ag.s0)
+        out.append(_relinked(ag, i, gap, changes))
+    return out
+
+
+def _linked_slowly(agents, lane, vehicle_length: float, changes: dict) -> list[AgentOptions]:
+    """:func:`link_followers` by scanning every agent for every agent."""
     out = []
     for j, ag in enumerate(agents):
         ahead = [i for i, other in enumerate(agents) if lane[i] == lane[j] and other.s0 > ag.s0]
@@ -109,6 +136,24 @@ def link_followers(
         gap = min(vehicle_length + FOLLOW_GAP, agents[i].s0 - ag.s0)
         out.append(replace(ag, leader=i, gap=gap, **changes))
     return out
+
+
+def _relinked(ag: AgentOptions, leader: int | None, gap: float, changes: dict) -> AgentOptions:
+    """``ag`` following ``leader`` at ``gap`` m with ``changes``: the
+    constructor directly where the changes are the modelling's own (accel,
+    limited), ``dataclasses.replace`` (ten times slower) otherwise."""
+    if changes.keys() <= {"accel", "limited"}:
+        return AgentOptions(
+            ag.paths,
+            ag.speeds,
+            ag.s0,
+            leader,
+            gap,
+            ag.v0,
+            changes.get("accel", ag.accel),
+            changes.get("limited", ag.limited),
+        )
+    return replace(ag, leader=leader, gap=gap, **changes)
 
 
 def follow_leaders(
