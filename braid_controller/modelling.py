@@ -25,6 +25,7 @@ from .budget import Budget
 from .interaction import conflict_zones, interaction_set
 from .observation import EXECUTION, Observation
 from .rollouts import AgentOptions, link_followers, option_count
+from .step_work import step_work
 
 INTERACTION_MODES = ("never", "above_budget", "always")
 
@@ -47,23 +48,25 @@ def hypotheses(
     other roads: no approach lane, arc length NaN) are left out."""
     k = obs.ego
     ego_at = 0
-    known = obs.known()
     truth = obs.true_movement if true_paths else None
     p = p_high
     out = []
+    # every car's path hypotheses as the others see it, once per step for all egos
+    seen = step_work(obs.scene).memo("path hypotheses", lambda: _path_hypotheses(obs))
+    s_list = step_work(obs.scene).memo("arc lengths", lambda: obs.scene.s.tolist())
+    own = ((obs.movements[obs.own_movement], 1.0),)
     for j in range(obs.n):
-        s0 = float(obs.s[j])
-        if j != k and (not math.isfinite(s0) or not obs.movements_from(obs.approach[j])):
+        if j != k and seen[j] is None:
             continue
+        s0 = s_list[j]
         if j == k:
             ego_at = len(out)
         if truth is not None and truth[j] >= 0:
             paths = ((obs.movements[int(truth[j])], 1.0),)
-        elif known[j] >= 0:
-            paths = ((obs.movements[int(known[j])], 1.0),)
+        elif j == k:
+            paths = own
         else:
-            cands = obs.movements_from(obs.approach[j])
-            paths = tuple((obs.movements[m], 1.0 / len(cands)) for m in cands)
+            paths = seen[j]
         if j == k:
             opts = ((speeds[0], 1.0 - p), (speeds[1], p))
         elif obs.zone[j] >= EXECUTION:
@@ -73,6 +76,24 @@ def hypotheses(
             opts = ((v_low_ratio * vh, 1.0 - p), (vh, p))
         out.append(AgentOptions(paths, opts, s0, v0=float(obs.speed[j])))
     return out, ego_at
+
+
+def _path_hypotheses(obs: Observation) -> list:
+    """Per vehicle of the scene, its path hypotheses as any other car sees
+    it (its movement once revealed, else every movement from its approach
+    lane with probability 1/m), or None for a vehicle with no movement
+    through the junction (no arc length, or none from its lane)."""
+    out: list = []
+    known = obs.scene.known_movement.tolist()
+    for j, s0 in enumerate(obs.scene.s.tolist()):
+        cands = obs.movements_from(obs.approach[j])
+        if not math.isfinite(s0) or not cands:
+            out.append(None)
+        elif known[j] >= 0:
+            out.append(((obs.movements[known[j]], 1.0),))
+        else:
+            out.append(tuple((obs.movements[m], 1.0 / len(cands)) for m in cands))
+    return out
 
 
 @dataclass(frozen=True)
