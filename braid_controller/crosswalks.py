@@ -6,8 +6,9 @@ message, no intent: where they walk is read from how they move). What it does,
 every step, whatever its decision said (:class:`YieldToPeople`):
 
 - at a crossing with priority (a zebra) it stops before the crossing while a
-  person is on it, or at its kerb standing or stepping towards it, or walking
-  so that they are on it within :data:`STEP_ON` s, and has not yet passed the
+  person is on it, or at its kerb and not walking away from it (standing,
+  stepping on, walking past its end), or walking so that they are on it
+  within :data:`STEP_ON` s, and has not yet passed the
   band the car's body sweeps across it; once the person is
   beyond that band and walking away, the car goes on behind them;
 - at a crossing without priority it stops for a person on it (or stepping onto
