@@ -89,5 +89,6 @@ def test_levels_of_a_pedestrian_study_are_their_people_and_get_a_table_and_figur
     assert set(people.family) == {"zebra"}
     md = people_markdown(people)
     assert md.count("| zebra | braid |") == 3 and "| 400 | 300 |" in md
+    assert "| zebra (200 people/h per flow) | braid |" in demand_markdown(table)
     (fig,) = people_figures(people, tmp_path)
     assert fig.name == "people_zebra.png" and fig.stat().st_size > 1000

@@ -166,8 +166,12 @@ def demand_markdown(summary: pd.DataFrame) -> str:
         worst = r.get("los_control_worst") or "n/a"
         if r.get("worst_approach"):
             worst += f" ({r['worst_approach']})"
+        layout = r["family"]
+        walk = r.get("ped_demand_h_per_flow", math.nan)
+        if walk == walk:  # a pedestrian study's level (people.md has their measures)
+            layout += f" ({walk:.0f} people/h per flow)"
         lines.append(
-            f"| {r['family']} | {r['condition']} | {r['demand_veh_h_per_approach']:.0f} | "
+            f"| {layout} | {r['condition']} | {r['demand_veh_h_per_approach']:.0f} | "
             f"{r['runs']} | {mean_cell(r, 'throughput_veh_h', '.0f')} | "
             f"{mean_cell(r, 'control_delay_mean_s')} | {mean_cell(r, 'control_delay_p95_s')} | "
             f"{r['los_control'] or 'n/a'} | {worst} | {r.get('saturated_runs', 0)} of "

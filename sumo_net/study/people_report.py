@@ -29,13 +29,13 @@ def people_rows(summary: pd.DataFrame) -> pd.DataFrame:
 
 def people_markdown(rows: pd.DataFrame) -> str:
     """One row per layout, condition, people and vehicle level: the means ±
-    their 95 % interval over the runs."""
+    their 95 % interval over the runs (counts: per run)."""
     f = value_cell
     lines = [
         "| layout | condition | people/h per flow | veh/h per approach | runs | "
         "control delay s | pedestrian delay s | wait s | longest kerb wait s | "
-        "kerb waits > 10 s | people touched (ours) | touched (SUMO's count) | "
-        "closer than 0.5 m | PET < 2 s |",
+        "kerb waits > 10 s per run | people touched per run (ours) | "
+        "touched per run (SUMO's count) | closer than 0.5 m per run | PET < 2 s per run |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows.to_dict("records"):
@@ -56,7 +56,7 @@ PANELS = (
     ("control_delay_mean_s", "vehicle control delay (s/veh)"),
     ("ped_delay_mean_s", "pedestrian delay (s)"),
     ("kerb_wait_max_s", "longest wait at a kerb (s)"),
-    ("ped_collisions", "people touched by a vehicle"),
+    ("ped_collisions", "people touched by a vehicle, per run"),
 )
 
 
