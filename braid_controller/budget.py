@@ -96,8 +96,7 @@ def relevance_order(tab: OptionTables, reach: float = DEFAULT_REACH) -> list[int
     # every other vehicle's rows in one table (a loop per vehicle cost ~0.6 ms a
     # decision in standing queues); min and argmax are exact, so the keys are
     # what the loop gave
-    starts = tab.row_starts
-    rows = np.concatenate([np.arange(starts[j], starts[j + 1]) for j in others])
+    rows = np.r_[0 : e.start, e.stop : tab.row_starts[-1]]  # the others', in index order
     d = np.abs(ego_c[:, None, :] - tab.C[rows][None])  # (K_ego, rows, T)
     close = d < reach
     first = np.where(close.any(axis=2), np.argmax(close, axis=2), T).min(axis=0)

@@ -178,6 +178,19 @@ class People:
     walks: Crosswalks
 
 
+def people_seen(obs: Observation) -> tuple[People, PathGeometry, float] | None:
+    """The step's people, the ego's path and its front's arc length on it
+    (m), or None when nobody is in the scene or the ego has no place on its
+    path (NaN): what every check of the people by a car starts from."""
+    people = obs.scene.people
+    if people is None or not len(people.position):
+        return None
+    s_me = float(obs.s[obs.ego])
+    if s_me != s_me:
+        return None
+    return people, obs.movements[obs.own_movement], s_me
+
+
 def _blocking(c: CrossingMap, z: Zone, people: People) -> tuple[bool, bool]:
     """(anyone on the crossing who has not passed the band, anyone at its kerb
     the car must wait for)."""
@@ -329,13 +342,10 @@ class _YieldFilter:
         self.length = length
 
     def __call__(self, obs: Observation, u: float, last: Decision | None) -> float:
-        people = obs.scene.people
-        if people is None or not len(people.position):
+        seen = people_seen(obs)
+        if seen is None:
             return u
-        s_me = float(obs.s[obs.ego])
-        if s_me != s_me:
-            return u
-        path = obs.movements[obs.own_movement]
+        people, path, s_me = seen
         ahead = body_ahead(obs, self.length, LOOK_AHEAD)
         # where the car ahead's body would stand if it braked now
         queue = math.inf if ahead is None else ahead[0] + ahead[1] ** 2 / (2.0 * FOLLOW_DECEL)

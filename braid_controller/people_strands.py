@@ -35,7 +35,7 @@ from functools import partial
 
 import numpy as np
 
-from .crosswalks import STANDING, CrossingMap, People
+from .crosswalks import STANDING, CrossingMap, People, people_seen
 from .factored import pair_beliefs
 from .geometry import PathGeometry
 from .observation import Observation
@@ -230,11 +230,8 @@ def people_view(obs: Observation, length: float) -> Callable | None:
     """What a decision needs to make the people's strands (called with the
     rollouts' ``times`` s and the projection ``angle`` rad), or None when
     the scene has nobody in it; ``length``: the car's body (m)."""
-    people = obs.scene.people
-    if people is None or not len(people.position):
+    seen = people_seen(obs)
+    if seen is None:
         return None
-    s_me = float(obs.s[obs.ego])
-    if s_me != s_me:
-        return None
-    path = obs.movements[obs.own_movement]
+    people, path, s_me = seen
     return partial(person_strands, people, path, s_me, length)
