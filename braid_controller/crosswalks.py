@@ -327,6 +327,15 @@ def yield_speed(
     return cap
 
 
+def held_by_people(s: float, path: PathGeometry, people: People, length: float, dt: float) -> bool:
+    """Whether a car standing with its front at arc length ``s`` (m) on
+    ``path`` stands there for people: the rules above, whatever the car ahead
+    and its decision, hold it (a speed below :data:`QUEUED`) where it stands
+    (its front within about 0.2 m of where it stops for a crossing, ``dt`` s
+    steps). Every car can tell this of every other from what it sees."""
+    return yield_speed(s, 0.0, length, path, people, dt) < QUEUED
+
+
 @dataclass(frozen=True)
 class YieldToPeople:
     """The command filter of :func:`yield_speed`: the command is at most the

@@ -42,6 +42,12 @@ risk to fall served conflicting movements one car at a time):
   its lane's paths miss the ego's) is not passed behind before it reveals its
   path: the ego only stays able to stop. A yielding car brakes at no more than
   ``commit_decel``, or it would look committed while it means to stop.
+* **Held by people** (``people_held``). A head of queue standing before the box
+  because people at a crossing on its path hold it there
+  (:func:`~braid_controller.crosswalks.held_by_people`, every path it may
+  take) leaves the order while they do: the others do not wait for a car that
+  cannot go (a car kept at its zebra held every crossing stream at the box
+  entry). It comes back, with the time it has waited, once they let it go.
 
 The braid decision still picks the ego's speed option (the recipe's modelling,
 objective and hold schedule, before the box); this filter only caps it, as the following
@@ -59,6 +65,7 @@ from dataclasses import dataclass
 from . import kernel, pass_order_kernel
 from .config import BraidConfig
 from .crossings import crossings
+from .crosswalks import held_by_people
 from .decision import Decision
 from .following import FOLLOW_DECEL
 from .geometry import movements_from
@@ -152,6 +159,10 @@ class PassOrder:
     #: traffic (turning_600: 18.2 s, 6.4 s without): a turning queue's batch
     #: kept crossing streams waiting (EXPERIMENTS.md, braid-4)
     platoon: float = math.inf
+    #: a head of queue that people hold before the box leaves the order while
+    #: they do (see the module). Off, a car kept at its zebra held every
+    #: crossing stream at the box entry (zebra_400: 408 veh/h served, on)
+    people_held: bool = True
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.order_gap) and self.order_gap >= 0.0):
@@ -181,7 +192,9 @@ class OrderKeys:
     waiting and its batch count, see :class:`PassOrder`), ``cands[j]`` (the
     movements car j can be on; empty: no path through this junction)."""
 
-    def __init__(self, scene: Scene, params: PassOrder | None = None) -> None:
+    def __init__(
+        self, scene: Scene, params: PassOrder | None = None, length: float | None = None
+    ) -> None:
         n = len(scene.ids)
         known = scene.known_movement
         # lists of floats, not arrays: every ego's filter reads them car by car
@@ -231,6 +244,8 @@ class OrderKeys:
             heads.append((lane, queue[0][1], -queue[0][0]))
         if params is not None:
             self._batch_and_wait(scene, params, heads, box_last)
+            if params.people_held and length is not None:
+                self._people_hold(scene, [h for _, h, _ in heads], length)
         self.ids = scene.ids
         self._arrays: tuple | None = None
 
@@ -263,6 +278,19 @@ class OrderKeys:
                 if over > 0.0:
                     self.time[h] -= params.wait_weight * over
 
+    def _people_hold(self, scene: Scene, heads: list[int], length: float) -> None:
+        """Heads of queue standing where people hold them on every path they
+        may take leave the order (an infinite time key) while they do."""
+        people = scene.people
+        if people is None or not len(people.position):
+            return
+        for h in heads:
+            if self.speed[h] >= STANDING_SPEED or not math.isfinite(self.time[h]):
+                continue
+            paths = [scene.movements[m] for m in self.cands[h]]
+            if all(held_by_people(self.s[h], p, people, length, scene.step_length) for p in paths):
+                self.time[h] = math.inf
+
     def earlier(self, j: int, k: int) -> bool:
         """Whether car j comes before car k in the order."""
         rj, rk = self.rank[j], self.rank[k]
@@ -274,10 +302,14 @@ class OrderKeys:
         return tj < tk
 
 
-def order_keys(scene: Scene, params: PassOrder | None = None) -> OrderKeys:
-    """The :class:`OrderKeys` of ``scene`` (under ``params``' waiting and
-    batches), computed once per step."""
-    return step_work(scene).memo(("pass order", params), lambda: OrderKeys(scene, params))
+def order_keys(
+    scene: Scene, params: PassOrder | None = None, length: float | None = None
+) -> OrderKeys:
+    """The :class:`OrderKeys` of ``scene`` (under ``params``' waiting, batches
+    and people, cars ``length`` m long), computed once per step."""
+    return step_work(scene).memo(
+        ("pass order", params, length), lambda: OrderKeys(scene, params, length)
+    )
 
 
 class _PassOrderFilter:
@@ -313,7 +345,7 @@ class _PassOrderFilter:
     def __call__(self, obs: Observation, u: float, last: Decision | None) -> float:
         k = obs.ego
         mine = obs.movements[obs.own_movement]
-        keys = order_keys(obs.scene, self.params)
+        keys = order_keys(obs.scene, self.params, self.length)
         s_me = keys.s[k]
         if not math.isfinite(s_me) or s_me >= mine.exit_s:
             return u

@@ -4,10 +4,13 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 from scenes import Line, obs_for
 
 from braid_controller.config import BraidConfig
+from braid_controller.crosswalks import STOP_GAP as PEOPLE_STOP_GAP
+from braid_controller.crosswalks import CrossingMap, Crosswalks, People
 from braid_controller.observation import EXECUTION, NEGOTIATION
 from braid_controller.pass_order import STOP_MARGIN, OrderKeys, PassOrder
 
@@ -359,3 +362,22 @@ def test_a_queue_moving_up_behind_its_lane_in_the_box_goes_as_a_batch():
     assert plain.earlier(0, 2)  # by the time to the entry alone: 2.0 s before 2.3 s
     o.scene.speed[2] = 0.0  # a standing head is no batch: it waits its turn
     assert OrderKeys(o.scene, batches).earlier(0, 2)
+
+
+def test_a_car_that_people_hold_at_its_zebra_does_not_hold_the_others():
+    # a zebra across EAST 2.5-5.5 m before its box entry; E stands at its stop
+    # point, earlier in the order than the slow ego (N)
+    walks = Crosswalks((CrossingMap("z", (-4.5, -5.0), (-4.5, 5.0), 3.0, True),))
+    stop = walks.zones(EAST)[0].s_in - PEOPLE_STOP_GAP
+    o = scene([50.0, stop], [1.0, 0.0], known=[0, -1])
+    # one person walking across E's lane, one past it and walking away
+    across = People(np.array([[-4.5, -0.5]]), np.array([[0.0, 1.3]]), walks)
+    past = People(np.array([[-4.5, 4.0]]), np.array([[0.0, 1.3]]), walks)
+    ego = PassOrder().build(BraidConfig())
+    for people, held in ((None, False), (past, False), (across, True)):
+        o.scene.people, o.scene.work = people, None
+        assert math.isinf(OrderKeys(o.scene, PassOrder(), LEN).time[1]) == held
+        # held, E is out of the order and the ego goes; free, the ego waits for it
+        assert (ego(o, 8.0, None) == 8.0) == held
+    # without the setting (the history's drivers) a held car keeps its place
+    assert math.isfinite(OrderKeys(o.scene, PassOrder(people_held=False), LEN).time[1])

@@ -34,6 +34,7 @@ _ORDER_C8 = dict(
     hard_decel=float("inf"),
     wait_weight=0.0,
     platoon=float("inf"),
+    people_held=False,
 )
 
 #: C9's schedule, kept by C10 and C11: C8's without deciding near the line.
@@ -47,6 +48,7 @@ _ORDER_C10 = dict(
     hard_decel=float("inf"),
     wait_weight=0.0,
     platoon=float("inf"),
+    people_held=False,
 )
 #: C10's following cap and speed changes, kept by C11 and C12.
 _BOUNDED = (FollowCap(follow_bounded=True), Dynamics(accel_limit=2.6, brake_limit=9.0))
