@@ -161,7 +161,9 @@ class PassOrder:
     platoon: float = math.inf
     #: a head of queue that people hold before the box leaves the order while
     #: they do (see the module). Off, a car kept at its zebra held every
-    #: crossing stream at the box entry (zebra_400: 408 veh/h served, on)
+    #: crossing stream at the box entry (zebra_400, 3 seeds: 420 veh/h served
+    #: and 205.5 s control delay off, 664 veh/h and 138.4 s on; EXPERIMENTS.md,
+    #: braid-7)
     people_held: bool = True
 
     def __post_init__(self) -> None:
