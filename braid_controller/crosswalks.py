@@ -57,6 +57,19 @@ PERSON_RADIUS = 0.24
 STILL_CLEARANCE = 0.2
 #: A person within this (m) beyond a crossing's end, on its walking area, is at its kerb.
 KERB = 2.0
+#: Out to this (m) beyond a zebra's end, a person walking along the sidewalk
+#: towards the zebra's axis holds a car as one at the kerb: SUMO's people walk
+#: in stripes across the whole sidewalk (3 m on the built junctions; netconvert
+#: guesses 2 m) and turn onto the zebra from the outer stripe without slowing.
+KERB_TURN = 3.0
+#: Such a walker holds a car moving off if they reach the zebra's band
+#: (its width plus :data:`CLEARANCE` each side) within this (s): a car moving
+#: off passes :data:`QUEUED` in about 0.4 s and then can no longer wait.
+TURN_LOOK = 1.0
+#: A car's front standing up to this (m) past the zone's edge, where it stops
+#: for a crossing once past its stop point (SUMO's steps leave it a few cm
+#: beyond), still stands before the crossing.
+OVERSHOOT = 0.3
 #: A person off a zebra whose walk, held straight, takes them onto it within
 #: this (s) is about to step on: a car waits for them as for one at the kerb
 #: (SUMO's people step onto a zebra without looking, so a car that waits only
@@ -191,16 +204,18 @@ def people_seen(obs: Observation) -> tuple[People, PathGeometry, float] | None:
     return people, obs.movements[obs.own_movement], s_me
 
 
-def _blocking(c: CrossingMap, z: Zone, people: People) -> tuple[bool, bool]:
+def _blocking(c: CrossingMap, z: Zone, people: People) -> tuple[bool, bool, bool]:
     """(anyone on the crossing who has not passed the band, anyone at its kerb
-    the car must wait for)."""
+    the car must wait for, anyone beyond the kerb who may turn onto the zebra:
+    a car about to move off waits for them too)."""
     a, u, n, length = _axes(c)
     d = people.position - a
     t, w = d @ u, d @ n
     vt = people.velocity @ u
     near = (np.abs(w) <= 0.5 * c.width + CLEARANCE) & (t >= -KERB) & (t <= length + KERB)
     if not near.any():
-        return False, c.priority and _stepping_on(c, t, w, people)
+        turning = c.priority and _turning(c, t, w, people)
+        return False, c.priority and _stepping_on(c, t, w, people), turning
     on = near & (t >= 0.0) & (t <= length)
     away = ((t > z.t_hi + PASSED) & (vt > STANDING)) | ((t < z.t_lo - PASSED) & (vt < -STANDING))
     # a walk on a crossing that has passed the band (or has not reached it, walking away)
@@ -208,14 +223,26 @@ def _blocking(c: CrossingMap, z: Zone, people: People) -> tuple[bool, bool]:
     kerb = near & ~on
     stepping = ((t < 0.0) & (vt > STANDING)) | ((t > length) & (vt < -STANDING))
     if not c.priority:
-        return on_crossing, bool((kerb & stepping).any())
+        return on_crossing, bool((kerb & stepping).any()), False
     # at a zebra's kerb anyone but a person walking away from it holds the car:
     # standing, stepping on, or walking past its end (SUMO's people turn onto a
     # zebra from the sidewalk without slowing, and a straight-line look sees
     # the turn only when the car can no longer stop)
     leaving = ((t < 0.0) & (vt < -STANDING)) | ((t > length) & (vt > STANDING))
     at_kerb = bool((kerb & ~leaving).any())
-    return on_crossing, at_kerb or _stepping_on(c, t, w, people)
+    return on_crossing, at_kerb or _stepping_on(c, t, w, people), _turning(c, t, w, people)
+
+
+def _turning(c: CrossingMap, t: np.ndarray, w: np.ndarray, people: People) -> bool:
+    """Anyone off a zebra, within :data:`KERB_TURN` beyond an end, walking
+    along the sidewalk towards its axis and in (or within :data:`TURN_LOOK` s
+    of) its band: a turn onto the zebra may still come."""
+    _, _, n, length = _axes(c)
+    vw = people.velocity @ n
+    ends = ((t >= -KERB_TURN) & (t < 0.0)) | ((t > length) & (t <= length + KERB_TURN))
+    towards = (w * vw < 0.0) & (np.abs(vw) > STANDING)
+    band = np.abs(w) - np.abs(vw) * TURN_LOOK <= 0.5 * c.width + CLEARANCE
+    return bool((ends & towards & band).any())
 
 
 def _stepping_on(c: CrossingMap, t: np.ndarray, w: np.ndarray, people: People) -> bool:
@@ -265,6 +292,19 @@ def _in_the_way(
     return float(sa[k[hit]].min()) - s_me if hit.any() else math.inf
 
 
+def _room(s_me: float, z: Zone) -> float | None:
+    """Room (m) the front at ``s_me`` has to stop before zone ``z`` (None: it is
+    at the crossing). It stops STOP_GAP before the zone; past that point, at
+    the zone's edge (the strip widened by half the car's width): a car only
+    creeping past its stop point can still stop short of the strip. A front
+    standing a few cm past either still stands before the crossing (room 0)."""
+    if s_me <= z.s_in - STOP_GAP + 0.5:
+        return max(z.s_in - STOP_GAP - s_me, 0.0)
+    if s_me <= z.s_in + OVERSHOOT:
+        return max(z.s_in - s_me, 0.0)
+    return None
+
+
 def yield_speed(
     s_me: float,
     v_me: float,
@@ -287,9 +327,9 @@ def yield_speed(
     cap = math.inf
     walks = people.walks
     zones = walks.zones(path)
-    found: dict[int, tuple[bool, bool]] = {}
+    found: dict[int, tuple[bool, bool, bool]] = {}
 
-    def blocking(k: int) -> tuple[bool, bool]:
+    def blocking(k: int) -> tuple[bool, bool, bool]:
         if k not in found:
             found[k] = _blocking(walks.crossings[zones[k].crossing], zones[k], people)
         return found[k]
@@ -297,28 +337,27 @@ def yield_speed(
     for i, z in enumerate(zones):
         if s_me - length > z.s_out:
             continue  # the whole body is past this crossing
-        # stop STOP_GAP before the zone; past that point, at the zone's edge (the
-        # strip widened by half the car's width): a car only creeping past its
-        # stop point can still stop short of the strip
-        stop_at = z.s_in - STOP_GAP if s_me <= z.s_in - STOP_GAP + 0.5 else z.s_in
-        room = stop_at - s_me
-        if room < 0.0:
+        room = _room(s_me, z)
+        if room is None:
             continue  # its front is at the crossing: clear it
         blocked = held or s_me + queue < z.s_out + length + CLEAR_ROOM
         if blocked and v_me * v_me <= 2.0 * BRAKE * (room + 0.5):
             cap = min(cap, safe_speed(room, 0.0, dt))  # it could not clear it
             continue
-        on, kerb = blocking(i)
+        on, kerb, turn = blocking(i)
         # a crossing so soon after this one that a car stopping for it would stand
         # on this one (a right turn between two zebras at a tight corner) holds
         # the car before this one too: it would not clear it
         for j in range(i + 1, len(zones)):
             if zones[j].s_in - STOP_GAP - z.s_out >= length + CLEAR_ROOM:
                 break
-            on_j, kerb_j = blocking(j)
-            on, kerb = on or on_j, kerb or kerb_j
+            on_j, kerb_j, turn_j = blocking(j)
+            on, kerb, turn = on or on_j, kerb or kerb_j, turn or turn_j
         stop = v_me * v_me / (2.0 * BRAKE) <= room + 0.5
         gentle = v_me * v_me / (2.0 * KERB_DECEL) <= room + 0.5
+        # a car moving off (below QUEUED) is on the zebra before a walker
+        # turning the corner can see it slow: it waits for them
+        kerb = kerb or (turn and v_me < QUEUED)
         if (on and stop) or (kerb and gentle):
             cap = min(cap, safe_speed(room, 0.0, dt))
     gap = _in_the_way(s_me, length, path, walks, people)

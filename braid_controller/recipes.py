@@ -196,5 +196,5 @@ BRAID = Recipe(
         SpeedLimits(),
         Dynamics(accel_limit=2.6, brake_limit=9.0),
     ),
-    version="braid-7",
+    version="braid-8",
 )

@@ -220,3 +220,39 @@ def test_a_person_standing_beside_the_path_clear_of_the_body_does_not_hold_a_car
     # walking there, the same person keeps the car at a distance
     walking = _people(walks, (0.4, 30.0), (0.0, 1.3))
     assert yield_speed(20.0, 5.0, LENGTH, PATH, walking, DT) == safe_speed(10.0 - STOP_GAP, 0.0, DT)
+
+
+def test_a_car_standing_a_few_cm_past_its_stop_point_still_waits():
+    # SUMO's steps leave a stopped car a few cm beyond where it meant to stop
+    walks = _walks()
+    stop = _zone(walks).s_in - STOP_GAP
+    kerb = _people(walks, (-4.6, 50.0), (0.0, 0.0))
+    for s in (stop + 0.05, stop + 0.4):
+        assert yield_speed(s, 0.0, LENGTH, PATH, kerb, DT) == safe_speed(0.0, 0.0, DT), s
+    # creeping on to the zone's edge, the same: it stops at the edge
+    edge = _zone(walks).s_in
+    assert yield_speed(edge + 0.05, 0.0, LENGTH, PATH, kerb, DT) == safe_speed(0.0, 0.0, DT)
+    # a front well into the zone clears the crossing
+    assert yield_speed(edge + 1.0, 0.0, LENGTH, PATH, kerb, DT) == math.inf
+
+
+def test_a_car_moving_off_waits_for_someone_walking_to_the_zebras_corner():
+    # on the sidewalk 2.7 m beyond the zebra's west end (outside its 2 m kerb),
+    # walking along it (+y) towards the zebra's axis: SUMO's people turn onto the
+    # zebra from there without slowing
+    walks = _walks()
+    stop = _zone(walks).s_in - STOP_GAP
+    corner = _people(walks, (-6.3, 47.5), (0.0, 1.3))
+    assert yield_speed(stop, 0.0, LENGTH, PATH, corner, DT) == safe_speed(0.0, 0.0, DT)
+    # a car driving at speed is not held by them (it is across before they turn)
+    assert yield_speed(20.0, 10.0, LENGTH, PATH, corner, DT) == math.inf
+    # walking away from the axis, still far from its band, beyond 3 m of the
+    # end, or at a crossing without priority: the car goes
+    for pos, vel, priority in (
+        ((-6.3, 47.5), (0.0, -1.3), True),
+        ((-6.3, 45.0), (0.0, 1.3), True),
+        ((-7.0, 47.5), (0.0, 1.3), True),
+        ((-6.3, 47.5), (0.0, 1.3), False),
+    ):
+        w = _walks(priority)
+        assert yield_speed(stop, 0.0, LENGTH, PATH, _people(w, pos, vel), DT) == math.inf
