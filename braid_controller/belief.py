@@ -14,10 +14,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import kernel
 from .braids import CrossingWords, crossing_words_projected
 from .braids.dynnikov import loop_coordinates
 from .braids.garside import normal_form
 from .braids.product import stacked_crossing_words
+from .braids.rows import row_groups
 
 
 def collision_probability(d_min: np.ndarray, a: float, delta: float) -> np.ndarray:
@@ -97,6 +99,11 @@ _MEMO_MAX = 20_000
 #: Up to this many distinct words a decision uses the memo (A/B against 64 on
 #: tools/bench_scale.py and bench_decision.py: 512 was as fast or faster at every k).
 SMALL = 512
+#: The same bound under the compiled kernel, whose coordinates and grouping of
+#: a few hundred words cost less than their dict lookups (words of a C2 flow at
+#: 600 veh/h per approach: 0.3x the memo's time; the paper's three-car scenes,
+#: 10 words a decision: the memo as fast or faster up to about 32).
+SMALL_COMPILED = 32
 
 
 def _braid_of_words(gens: np.ndarray, lengths: np.ndarray, n: int) -> np.ndarray:
@@ -108,7 +115,7 @@ def _braid_of_words(gens: np.ndarray, lengths: np.ndarray, n: int) -> np.ndarray
     W = len(gens)
     if W == 0:
         return np.zeros(0, dtype=np.intp)
-    if W > SMALL or n > 127:
+    if W > (SMALL_COMPILED if kernel.compiled() else SMALL) or n > 127:
         return _braid_of_many_words(gens, lengths, n)
     # a word's letters are +-1..n-1, never 0: its int8 row without the zero
     # padding is the word itself, and one C call makes every row a bytes key
@@ -139,7 +146,7 @@ def _braid_of_many_words(gens: np.ndarray, lengths: np.ndarray, n: int) -> np.nd
     """:func:`_braid_of_words` for many words: no per-word Python, no memo (a big
     scene's words rarely repeat across decisions)."""
     coords, overflow = loop_coordinates(gens, lengths, n)
-    first, inverse = _groups(coords)
+    first, inverse = row_groups(coords)
     if overflow.any():
         keys = [
             ("nf", normal_form(tuple(gens[u, : lengths[u]].tolist()), n))
@@ -152,20 +159,6 @@ def _braid_of_many_words(gens: np.ndarray, lengths: np.ndarray, n: int) -> np.nd
     rank = np.empty(len(first), dtype=np.intp)
     rank[np.argsort(first, kind="stable")] = np.arange(len(first))
     return rank[inverse]
-
-
-def _groups(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Equal rows of ``rows`` (W, C): ``first`` (G,) the first row of each
-    group and ``inverse`` (W,) each row's group, groups in the rows' sorted
-    order. What np.unique(axis=0, return_index, return_inverse) gives up to
-    the groups' numbering (the callers number them by first appearance), at a
-    fraction of its cost (it sorts a structured view of the rows)."""
-    srt = np.lexsort(rows.T[::-1])
-    sr = rows[srt]
-    new = np.concatenate(([True], np.any(sr[1:] != sr[:-1], axis=1)))
-    inverse = np.empty(len(rows), dtype=np.intp)
-    inverse[srt] = np.cumsum(new) - 1
-    return srt[new], inverse  # lexsort is stable: a group's first is its least index
 
 
 def entropy(mass: np.ndarray, form: str = "normalized") -> float:

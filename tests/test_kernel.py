@@ -309,3 +309,24 @@ def test_compiled_dynnikov_coordinates_equal_the_reference():
         assert np.array_equal(ca, cb) and np.array_equal(oa, ob)
         if L >= 120:
             assert oa.any()  # the overflow path was taken
+
+
+def test_compiled_row_groups_equal_the_reference():
+    from braid_controller.braids.rows import row_groups
+
+    rng = np.random.default_rng(11)
+    for trial in range(200):
+        W, C = int(rng.integers(1, 400)), int(rng.integers(1, 25))
+        # few distinct values and trailing zeros: many equal rows and long
+        # common prefixes, as zero-padded words have
+        rows = rng.integers(-3, 4, size=(W, C))
+        rows[:, int(rng.integers(0, C + 1)) :] = 0
+        if trial % 3 == 0:
+            rows = rows[rng.integers(0, W, size=W)]  # repeats
+        out = []
+        for kind in kernel.KERNELS:
+            with kernel.using(kind):
+                out.append(row_groups(rows))
+        (f_a, i_a), (f_b, i_b) = out
+        assert f_a.dtype == f_b.dtype and i_a.dtype == i_b.dtype
+        assert np.array_equal(f_a, f_b) and np.array_equal(i_a, i_b), trial

@@ -278,3 +278,57 @@ def sorted_words(ev, cg: np.ndarray, rank: np.ndarray, pa: np.ndarray, pb: np.nd
     )
     gens, fallback = _permute(rank.shape[1], dirs, lefts, rights, counts)
     return tcs, dirs, lefts, rights, counts, gens, fallback
+
+
+@numba.njit(cache=True, nogil=True)
+def _row_less(rows, i, j):
+    """Whether row i of ``rows`` comes before row j (lexicographic, signed)."""
+    for c in range(rows.shape[1]):
+        a, b = rows[i, c], rows[j, c]
+        if a != b:
+            return a < b
+    return False
+
+
+@numba.njit(cache=True, nogil=True)
+def _row_groups(rows):
+    """:func:`~.rows.row_groups`: a stable bottom-up merge sort of the row
+    indices, then one pass cutting where a row changes."""
+    W = rows.shape[0]
+    idx = np.arange(W)
+    tmp = np.empty(W, np.int64)
+    width = 1
+    while width < W:
+        for lo in range(0, W, 2 * width):
+            mid, hi = min(lo + width, W), min(lo + 2 * width, W)
+            i, j, k = lo, mid, lo
+            while i < mid and j < hi:
+                # the left run wins ties: equal rows keep their index order
+                if _row_less(rows, idx[j], idx[i]):
+                    tmp[k] = idx[j]
+                    j += 1
+                else:
+                    tmp[k] = idx[i]
+                    i += 1
+                k += 1
+            tmp[k : k + mid - i] = idx[i:mid]
+            k += mid - i
+            tmp[k : k + hi - j] = idx[j:hi]
+        idx, tmp = tmp, idx
+        width *= 2
+    inverse = np.empty(W, np.int64)
+    first = np.empty(W, np.int64)
+    g = -1
+    for k in range(W):
+        r = idx[k]
+        if k == 0 or _row_less(rows, idx[k - 1], r):
+            g += 1
+            first[g] = r
+        inverse[r] = g
+    return first[: g + 1], inverse
+
+
+def row_groups(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Compiled :func:`~.rows.row_groups` (intp arrays, as the reference's)."""
+    first, inverse = _row_groups(np.ascontiguousarray(rows, dtype=np.int64))
+    return first.astype(np.intp, copy=False), inverse.astype(np.intp, copy=False)

@@ -31,6 +31,7 @@ from .errors import (
     InconsistentCrossingError,
 )
 from .group import Braid
+from .rows import row_groups
 
 
 def _as_batch(xy: object, batched: bool) -> np.ndarray:
@@ -121,20 +122,14 @@ class CrossingWords:
 
     def distinct(self) -> tuple[np.ndarray, np.ndarray]:
         """Distinct words: ``first`` (U,) a rollout holding each distinct word and
-        ``group`` (R,) which of them each rollout has. Sorting the zero-padded rows
-        and cutting where a row changes costs a few numpy calls (np.unique with
-        axis=0 costs ~80 us even on a dozen rows). Rollouts with an error have
-        the empty row and fall in its group."""
+        ``group`` (R,) which of them each rollout has, distinct words in the
+        zero-padded rows' lexicographic order (:func:`~.rows.row_groups`).
+        Rollouts with an error have the empty row and fall in its group."""
         gens = self.gens
         R = len(gens)
         if gens.shape[1] == 0 or R == 0:
             return np.zeros(min(R, 1), dtype=np.intp), np.zeros(R, dtype=np.intp)
-        srt = np.lexsort(gens.T[::-1])
-        sg = gens[srt]
-        new = np.concatenate(([True], np.any(sg[1:] != sg[:-1], axis=1)))
-        group = np.empty(R, dtype=np.intp)
-        group[srt] = np.cumsum(new) - 1
-        return srt[new], group
+        return row_groups(gens)
 
     @property
     def failed(self) -> np.ndarray:
