@@ -128,3 +128,44 @@ def pair_minima(C: np.ndarray, ga: np.ndarray, gb: np.ndarray) -> np.ndarray:
     """Per combo c, the least distance (m) between option rows ``ga[c]`` and
     ``gb[c]`` of ``C`` over the horizon (:func:`~.rollouts.segment_min`)."""
     return np.abs(_closest(np.ascontiguousarray(C), ga, gb)).min(axis=1)
+
+
+@numba.njit(cache=True, nogil=True)
+def _choose(cdf, start, u, out, cols):
+    """Column ``cols[a]`` of ``out`` (m, n): for each uniform draw ``u[a, i]``
+    the first index of agent a's cumulative probabilities (``cdf[start[a]:
+    start[a + 1]]``) above it, as numpy's ``searchsorted(side="right")``."""
+    for a in range(cols.shape[0]):
+        lo0, hi0 = start[a], start[a + 1]
+        for i in range(u.shape[1]):
+            v = u[a, i]
+            lo, hi = lo0, hi0
+            while lo < hi:
+                mid = (lo + hi) >> 1
+                if cdf[mid] <= v:
+                    lo = mid + 1
+                else:
+                    hi = mid
+            out[i, cols[a]] = lo - lo0
+
+
+def choose(w_rows: list, cols: list, m: int, rng: np.random.Generator, out: np.ndarray) -> bool:
+    """``rng.choice(k, size=m, p=w / w.sum())`` for each agent in ``cols`` in
+    turn, into those columns of ``out`` (m, n): the same cumulative
+    probabilities, the same m uniform draws per agent from ``rng`` in the same
+    order, the same search, without choice's per-call checks. False (nothing
+    drawn) when some probabilities are not finite and non-negative: choice
+    itself must then raise."""
+    cdfs = []
+    for j in cols:
+        p = w_rows[j] / w_rows[j].sum()
+        if not (np.isfinite(p).all() and (p >= 0.0).all()):
+            return False
+        cdf = p.cumsum()
+        cdf /= cdf[-1]
+        cdfs.append(cdf)
+    start = np.zeros(len(cols) + 1, np.int64)
+    start[1:] = np.cumsum([len(c) for c in cdfs])
+    u = rng.random(m * len(cols)).reshape(len(cols), m)
+    _choose(np.concatenate(cdfs), start, u, out, np.asarray(cols, np.int64))
+    return True

@@ -525,10 +525,11 @@ def sample_options(
     m = max(draws // k_ego, 1)
     others = np.empty((m, len(sizes)), dtype=np.intp)
     others[:, ego] = 0
-    for j, k in enumerate(sizes):
-        if j != ego:
+    cols = [j for j in range(len(sizes)) if j != ego]
+    if not (kernel.compiled() and cols and rollout_kernel.choose(w_rows, cols, m, rng, others)):
+        for j in cols:
             p = w_rows[j] / w_rows[j].sum()
-            others[:, j] = rng.choice(k, size=m, p=p)
+            others[:, j] = rng.choice(sizes[j], size=m, p=p)
     drawn, count = _unique_rows(others, sizes)
     option = np.repeat(drawn[None], k_ego, axis=0).reshape(-1, len(sizes))
     option[:, ego] = np.repeat(np.arange(k_ego), len(drawn))

@@ -330,3 +330,26 @@ def test_compiled_row_groups_equal_the_reference():
         (f_a, i_a), (f_b, i_b) = out
         assert f_a.dtype == f_b.dtype and i_a.dtype == i_b.dtype
         assert np.array_equal(f_a, f_b) and np.array_equal(i_a, i_b), trial
+
+
+def test_compiled_option_draws_equal_numpys_choice():
+    from braid_controller.rollouts import sample_options
+
+    rng = np.random.default_rng(5)
+    for trial in range(200):
+        n = int(rng.integers(2, 9))
+        sizes = [int(k) for k in rng.integers(1, 7, size=n)]
+        w_rows = [rng.random(k) ** 3 for k in sizes]  # uneven, some near 0
+        if trial % 7 == 0:
+            w_rows[0][:] = 0.0
+            w_rows[0][-1] = 1.0
+        ego, draws, seed = int(rng.integers(0, n)), int(rng.integers(1, 3000)), int(trial)
+        out, after = [], []
+        for kind in kernel.KERNELS:
+            g = np.random.default_rng(seed)
+            with kernel.using(kind):
+                out.append(sample_options(sizes, ego, w_rows, draws, g))
+            after.append(g.random())  # the stream left where choice leaves it
+        (o_a, w_a), (o_b, w_b) = out
+        assert np.array_equal(o_a, o_b) and w_a.tobytes() == w_b.tobytes(), trial
+        assert after[0] == after[1]
