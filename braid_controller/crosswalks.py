@@ -18,7 +18,9 @@ every step, whatever its decision said (:class:`YieldToPeople`):
   crossing) goes on across it rather than stopping on it;
 - it does not enter a crossing it cannot clear, nor wait on one: while the
   car ahead on its path, if it braked now, would stand with its body less
-  than the car's length plus :data:`CLEAR_ROOM` beyond the crossing, while it
+  than the car's length plus :data:`CLEAR_ROOM` beyond the crossing (and the
+  standstill gap the car keeps behind it,
+  :data:`~braid_controller.rollouts.FOLLOW_GAP`), while it
   would have to stop for a next crossing that close beyond it, or while
   the rest of its decision holds it (the order of passage's hold line is the
   box's entry, and SUMO lays crossings inside the box), it waits before the
@@ -36,6 +38,7 @@ first point (0) to its last (``length``), its offset ``w`` to the left of that.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import cached_property
 
@@ -46,6 +49,7 @@ from .decision import Decision
 from .following import FOLLOW_DECEL, body_ahead, safe_speed
 from .geometry import PathGeometry
 from .observation import Observation
+from .rollouts import FOLLOW_GAP
 
 #: Half the width (m) of the car's body swept along its path (a 1.8 m car).
 HALF_WIDTH = 0.9
@@ -62,10 +66,15 @@ KERB = 2.0
 #: in stripes across the whole sidewalk (3 m on the built junctions; netconvert
 #: guesses 2 m) and turn onto the zebra from the outer stripe without slowing.
 KERB_TURN = 3.0
-#: Such a walker holds a car moving off if they reach the zebra's band
-#: (its width plus :data:`CLEARANCE` each side) within this (s): a car moving
+#: Such a walker holds a car moving off if they are within the zebra's width
+#: (plus :data:`CLEARANCE` each side) or will be within this (s): a car moving
 #: off passes :data:`QUEUED` in about 0.4 s and then can no longer wait.
 TURN_LOOK = 1.0
+#: ... and if they are within this (m), along the zebra, of the stretch the
+#: car's body sweeps: one turning at the far end gets there after a car moving
+#: off has cleared the zebra (a 3 m zebra and its length in about 2.5 s;
+#: people walk 1.3 m/s).
+TURN_REACH = 4.0
 #: A car's front standing up to this (m) past the zone's edge, where it stops
 #: for a crossing once past its stop point (SUMO's steps leave it a few cm
 #: beyond), still stands before the crossing.
@@ -214,7 +223,7 @@ def _blocking(c: CrossingMap, z: Zone, people: People) -> tuple[bool, bool, bool
     vt = people.velocity @ u
     near = (np.abs(w) <= 0.5 * c.width + CLEARANCE) & (t >= -KERB) & (t <= length + KERB)
     if not near.any():
-        turning = c.priority and _turning(c, t, w, people)
+        turning = c.priority and _turning(c, z, t, w, people)
         return False, c.priority and _stepping_on(c, t, w, people), turning
     on = near & (t >= 0.0) & (t <= length)
     away = ((t > z.t_hi + PASSED) & (vt > STANDING)) | ((t < z.t_lo - PASSED) & (vt < -STANDING))
@@ -230,16 +239,21 @@ def _blocking(c: CrossingMap, z: Zone, people: People) -> tuple[bool, bool, bool
     # the turn only when the car can no longer stop)
     leaving = ((t < 0.0) & (vt < -STANDING)) | ((t > length) & (vt > STANDING))
     at_kerb = bool((kerb & ~leaving).any())
-    return on_crossing, at_kerb or _stepping_on(c, t, w, people), _turning(c, t, w, people)
+    return on_crossing, at_kerb or _stepping_on(c, t, w, people), _turning(c, z, t, w, people)
 
 
-def _turning(c: CrossingMap, t: np.ndarray, w: np.ndarray, people: People) -> bool:
-    """Anyone off a zebra, within :data:`KERB_TURN` beyond an end, walking
-    along the sidewalk towards its axis and in (or within :data:`TURN_LOOK` s
-    of) its band: a turn onto the zebra may still come."""
-    _, _, n, length = _axes(c)
-    vw = people.velocity @ n
-    ends = ((t >= -KERB_TURN) & (t < 0.0)) | ((t > length) & (t <= length + KERB_TURN))
+def _turning(c: CrossingMap, z: Zone, t: np.ndarray, w: np.ndarray, people: People) -> bool:
+    """Anyone off a zebra, within :data:`KERB_TURN` beyond an end and
+    :data:`TURN_REACH` of the car's band ``z``, walking along the sidewalk
+    towards the zebra's axis and in (or within :data:`TURN_LOOK` s of) its
+    width, and not walking away from the zebra (off it just now): a turn onto
+    the zebra may still come."""
+    _, u, n, length = _axes(c)
+    vt, vw = people.velocity @ u, people.velocity @ n
+    before, beyond = (t >= -KERB_TURN) & (t < 0.0), (t > length) & (t <= length + KERB_TURN)
+    ends = (before & (vt >= -STANDING) & (z.t_lo - t <= TURN_REACH)) | (
+        beyond & (vt <= STANDING) & (t - z.t_hi <= TURN_REACH)
+    )
     towards = (w * vw < 0.0) & (np.abs(vw) > STANDING)
     band = np.abs(w) - np.abs(vw) * TURN_LOOK <= 0.5 * c.width + CLEARANCE
     return bool((ends & towards & band).any())
@@ -305,6 +319,21 @@ def _room(s_me: float, z: Zone) -> float | None:
     return None
 
 
+def _chained(i: int, zones: list[Zone], blocking: Callable, length: float) -> tuple:
+    """What holds a car at crossing ``i`` (on, kerb, turning; see
+    :func:`_blocking`), with every crossing so soon after it that a car stopping
+    for that one would stand on this one (a right turn between two zebras at a
+    tight corner): those hold the car before this one too, as it would not
+    clear it."""
+    on, kerb, turn = blocking(i)
+    for j in range(i + 1, len(zones)):
+        if zones[j].s_in - STOP_GAP - zones[i].s_out >= length + CLEAR_ROOM:
+            break
+        on_j, kerb_j, turn_j = blocking(j)
+        on, kerb, turn = on or on_j, kerb or kerb_j, turn or turn_j
+    return on, kerb, turn
+
+
 def yield_speed(
     s_me: float,
     v_me: float,
@@ -340,19 +369,12 @@ def yield_speed(
         room = _room(s_me, z)
         if room is None:
             continue  # its front is at the crossing: clear it
-        blocked = held or s_me + queue < z.s_out + length + CLEAR_ROOM
+        # behind the car ahead it stands FOLLOW_GAP off its rear (how it follows)
+        blocked = held or s_me + queue - FOLLOW_GAP < z.s_out + length + CLEAR_ROOM
         if blocked and v_me * v_me <= 2.0 * BRAKE * (room + 0.5):
             cap = min(cap, safe_speed(room, 0.0, dt))  # it could not clear it
             continue
-        on, kerb, turn = blocking(i)
-        # a crossing so soon after this one that a car stopping for it would stand
-        # on this one (a right turn between two zebras at a tight corner) holds
-        # the car before this one too: it would not clear it
-        for j in range(i + 1, len(zones)):
-            if zones[j].s_in - STOP_GAP - z.s_out >= length + CLEAR_ROOM:
-                break
-            on_j, kerb_j, turn_j = blocking(j)
-            on, kerb, turn = on or on_j, kerb or kerb_j, turn or turn_j
+        on, kerb, turn = _chained(i, zones, blocking, length)
         stop = v_me * v_me / (2.0 * BRAKE) <= room + 0.5
         gentle = v_me * v_me / (2.0 * KERB_DECEL) <= room + 0.5
         # a car moving off (below QUEUED) is on the zebra before a walker
@@ -398,6 +420,14 @@ class _YieldFilter:
         # where the car ahead's body would stand if it braked now
         queue = math.inf if ahead is None else ahead[0] + ahead[1] ** 2 / (2.0 * FOLLOW_DECEL)
         v_me = float(obs.speed[obs.ego])
-        dt = obs.step_length
-        v = yield_speed(s_me, v_me, self.length, path, people, dt, queue=queue, held=u < QUEUED)
+        v = yield_speed(
+            s_me,
+            v_me,
+            self.length,
+            path,
+            people,
+            obs.step_length,
+            queue=queue,
+            held=u < QUEUED,
+        )
         return u if v >= u else v

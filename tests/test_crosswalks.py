@@ -17,6 +17,7 @@ from braid_controller.crosswalks import (
     yield_speed,
 )
 from braid_controller.following import safe_speed
+from braid_controller.rollouts import FOLLOW_GAP
 
 DT = 0.1
 LENGTH = 4.7
@@ -192,8 +193,13 @@ def test_a_car_does_not_enter_a_crossing_it_cannot_clear():
     queued = z.s_out + 2.0 - 20.0
     cap = yield_speed(20.0, 10.0, LENGTH, PATH, nobody, DT, queue=queued)
     assert cap == safe_speed(room, 0.0, DT)
+    # room for its body and 1 m beyond the crossing, but not for the standstill
+    # gap it keeps behind the car ahead: it would stop with its rear on the crossing
+    tight = z.s_out + LENGTH + 1.5 - 20.0
+    cap = yield_speed(20.0, 10.0, LENGTH, PATH, nobody, DT, queue=tight)
+    assert cap == safe_speed(room, 0.0, DT)
     # room enough beyond it, or nobody queued: it goes
-    roomy = z.s_out + LENGTH + 1.5 - 20.0
+    roomy = z.s_out + LENGTH + 1.0 + FOLLOW_GAP + 0.5 - 20.0
     assert yield_speed(20.0, 10.0, LENGTH, PATH, nobody, DT, queue=roomy) == math.inf
     assert yield_speed(20.0, 10.0, LENGTH, PATH, nobody, DT) == math.inf
 
@@ -237,22 +243,25 @@ def test_a_car_standing_a_few_cm_past_its_stop_point_still_waits():
 
 
 def test_a_car_moving_off_waits_for_someone_walking_to_the_zebras_corner():
-    # on the sidewalk 2.7 m beyond the zebra's west end (outside its 2 m kerb),
-    # walking along it (+y) towards the zebra's axis: SUMO's people turn onto the
-    # zebra from there without slowing
+    # on the sidewalk 2.7 m beyond the zebra's east end (outside its 2 m kerb),
+    # the end by the car's lane, walking along it (+y) towards the zebra's axis:
+    # SUMO's people turn onto the zebra from there without slowing
     walks = _walks()
     stop = _zone(walks).s_in - STOP_GAP
-    corner = _people(walks, (-6.3, 47.5), (0.0, 1.3))
+    corner = _people(walks, (6.3, 47.5), (0.0, 1.3))
     assert yield_speed(stop, 0.0, LENGTH, PATH, corner, DT) == safe_speed(0.0, 0.0, DT)
     # a car driving at speed is not held by them (it is across before they turn)
     assert yield_speed(20.0, 10.0, LENGTH, PATH, corner, DT) == math.inf
-    # walking away from the axis, still far from its band, beyond 3 m of the
-    # end, or at a crossing without priority: the car goes
+    # walking away from the axis, still far from it, beyond 3 m of the end, at
+    # the far end (they reach the car's lane after it has gone), walking away
+    # from the zebra, or at a crossing without priority: the car goes
     for pos, vel, priority in (
-        ((-6.3, 47.5), (0.0, -1.3), True),
-        ((-6.3, 45.0), (0.0, 1.3), True),
-        ((-7.0, 47.5), (0.0, 1.3), True),
-        ((-6.3, 47.5), (0.0, 1.3), False),
+        ((6.3, 47.5), (0.0, -1.3), True),
+        ((6.3, 45.0), (0.0, 1.3), True),
+        ((7.0, 47.5), (0.0, 1.3), True),
+        ((-6.3, 47.5), (0.0, 1.3), True),
+        ((5.0, 48.5), (1.0, 0.8), True),
+        ((6.3, 47.5), (0.0, 1.3), False),
     ):
         w = _walks(priority)
-        assert yield_speed(stop, 0.0, LENGTH, PATH, _people(w, pos, vel), DT) == math.inf
+        assert yield_speed(stop, 0.0, LENGTH, PATH, _people(w, pos, vel), DT) == math.inf, pos
