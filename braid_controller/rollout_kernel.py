@@ -15,6 +15,19 @@ import numpy as np
 
 
 @numba.njit(cache=True, nogil=True)
+def _right(a, lo, hi, v):
+    """numpy's ``searchsorted(side="right")`` within ``a[lo:hi]`` (sorted): the
+    first index there whose value is above ``v`` (``hi`` if none)."""
+    while lo < hi:
+        mid = (lo + hi) >> 1
+        if a[mid] <= v:
+            lo = mid + 1
+        else:
+            hi = mid
+    return lo
+
+
+@numba.njit(cache=True, nogil=True)
 def _points(atlas, path, s, extend):
     """Points (Q, T, 2) of atlas paths ``path`` (Q,) at arc lengths ``s`` (Q, T)
     (``atlas``: the PathAtlas's arrays, ``bounds`` (2, paths) each path's first
@@ -29,13 +42,7 @@ def _points(atlas, path, s, extend):
         for t in range(T):
             v = s[q, t]
             g = min(max(v, 0.0), L) + b
-            lo, hi = 0, N  # numpy's searchsorted(side="right"): first cum > g
-            while lo < hi:
-                mid = (lo + hi) >> 1
-                if cum[mid] <= g:
-                    lo = mid + 1
-                else:
-                    hi = mid
+            lo = _right(cum, 0, N, g)
             idx = min(max(lo - 1, bounds[0, p]), bounds[1, p])
             f = g - cum[idx]
             x = points[idx, 0] + f * dirs[idx, 0]
@@ -138,15 +145,7 @@ def _choose(cdf, start, u, out, cols):
     for a in range(cols.shape[0]):
         lo0, hi0 = start[a], start[a + 1]
         for i in range(u.shape[1]):
-            v = u[a, i]
-            lo, hi = lo0, hi0
-            while lo < hi:
-                mid = (lo + hi) >> 1
-                if cdf[mid] <= v:
-                    lo = mid + 1
-                else:
-                    hi = mid
-            out[i, cols[a]] = lo - lo0
+            out[i, cols[a]] = _right(cdf, lo0, hi0, u[a, i]) - lo0
 
 
 def choose(w_rows: list, cols: list, m: int, rng: np.random.Generator, out: np.ndarray) -> bool:
