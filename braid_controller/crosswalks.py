@@ -220,10 +220,10 @@ def _blocking(c: CrossingMap, z: Zone, people: People) -> tuple[bool, bool, bool
     a, u, n, length = _axes(c)
     d = people.position - a
     t, w = d @ u, d @ n
-    vt = people.velocity @ u
+    vt, vw = people.velocity @ u, people.velocity @ n
     near = (np.abs(w) <= 0.5 * c.width + CLEARANCE) & (t >= -KERB) & (t <= length + KERB)
     if not near.any():
-        turning = c.priority and _turning(c, z, t, w, people)
+        turning = c.priority and _turning(c, z, (t, w), (vt, vw))
         return False, c.priority and _stepping_on(c, t, w, people), turning
     on = near & (t >= 0.0) & (t <= length)
     away = ((t > z.t_hi + PASSED) & (vt > STANDING)) | ((t < z.t_lo - PASSED) & (vt < -STANDING))
@@ -239,17 +239,19 @@ def _blocking(c: CrossingMap, z: Zone, people: People) -> tuple[bool, bool, bool
     # the turn only when the car can no longer stop)
     leaving = ((t < 0.0) & (vt < -STANDING)) | ((t > length) & (vt > STANDING))
     at_kerb = bool((kerb & ~leaving).any())
-    return on_crossing, at_kerb or _stepping_on(c, t, w, people), _turning(c, z, t, w, people)
+    turning = _turning(c, z, (t, w), (vt, vw))
+    return on_crossing, at_kerb or _stepping_on(c, t, w, people), turning
 
 
-def _turning(c: CrossingMap, z: Zone, t: np.ndarray, w: np.ndarray, people: People) -> bool:
+def _turning(c: CrossingMap, z: Zone, at: tuple, vel: tuple) -> bool:
     """Anyone off a zebra, within :data:`KERB_TURN` beyond an end and
     :data:`TURN_REACH` of the car's band ``z``, walking along the sidewalk
     towards the zebra's axis and in (or within :data:`TURN_LOOK` s of) its
     width, and not walking away from the zebra (off it just now): a turn onto
-    the zebra may still come."""
-    _, u, n, length = _axes(c)
-    vt, vw = people.velocity @ u, people.velocity @ n
+    the zebra may still come. ``at``: everyone's axis coordinates (t, w) (m),
+    ``vel``: their velocities along them (m/s), as :func:`_blocking` has them."""
+    (t, w), (vt, vw) = at, vel
+    length = _axes(c)[3]
     before, beyond = (t >= -KERB_TURN) & (t < 0.0), (t > length) & (t <= length + KERB_TURN)
     ends = (before & (vt >= -STANDING) & (z.t_lo - t <= TURN_REACH)) | (
         beyond & (vt <= STANDING) & (t - z.t_hi <= TURN_REACH)
