@@ -146,6 +146,7 @@ def _sweep(out, *extra):
     )
 
 
+@pytest.mark.slow
 def test_sweep_resume_jobs_and_report(tmp_path, capsys):
     full, part = tmp_path / "full", tmp_path / "part"
     assert _sweep(full, "--jobs", "2") == 0

@@ -111,6 +111,7 @@ def test_verdicts_say_what_was_found_and_where():
     assert list(table.condition) == ["braid", "SUMO-priority", "braid", "SUMO-priority"]
 
 
+@pytest.mark.slow
 def test_evaluate_runs_a_suite_beside_the_baselines_and_resumes(tmp_path, capsys):
     p = _suite(tmp_path, TINY)
     out = tmp_path / "ev"
