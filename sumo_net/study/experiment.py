@@ -83,6 +83,10 @@ class Outcome:
     result: RunResult | None = None
     junction: Junction | None = None
     tables: dict[str, pd.DataFrame] = field(default_factory=dict)
+    #: the run's collisions and, with people, every vehicle touching a person,
+    #: one row each (few: a sweep stores them beside the row, whatever
+    #: ``keep_result``)
+    events: dict[str, pd.DataFrame] = field(default_factory=dict)
     measures: dict = field(default_factory=dict)
     #: vehicle id -> what drove it ("braid:<condition>" or "sumo:<model>")
     drivers: dict[str, str] = field(default_factory=dict)
@@ -418,7 +422,7 @@ def _run(
     m = measures(record)
     out.row.update(_row_of(exp, res, j, cols))
     out.row.update({**m, **people_demand(setup)})
-    out.measures = m
+    out.measures, out.events = m, _events(res, labels)
     if exp.scenario.trajectories:  # stored beside the row by the sweep (outputs.trajectories)
         out.trajectories = res.load_trajectories()
     if keep_result:
@@ -481,7 +485,7 @@ def _run_network(
     per = m.pop("junctions")
     out.row.update(_row_of(exp, res, n, cols))
     out.row.update({**m, **people_demand(setup)})
-    out.measures = {**m, "junctions": per}
+    out.measures, out.events = {**m, "junctions": per}, _events(res, factory.labels)
     if exp.scenario.trajectories:
         out.trajectories = res.load_trajectories()
     if keep_result:
@@ -633,33 +637,46 @@ def _row_of(exp: Experiment, res: RunResult, j: Junction | Network, cols: dict) 
     return row
 
 
+def _events(res: RunResult, labels: dict) -> dict[str, pd.DataFrame]:
+    """The run's collisions (ours and SUMO's, with the controller that drove
+    each side) and, with people, every vehicle touching a person: what a
+    collision or a touch can be looked up by in the trajectories without
+    running again."""
+    hits = res.collisions_frame()
+    events = {
+        "collisions": hits.assign(
+            a_controller=_controllers(hits.a, labels), b_controller=_controllers(hits.b, labels)
+        )
+    }
+    if res.people is not None:  # every vehicle touching a person, ours and SUMO's
+        events["people_hits"] = hits_table(res.people)
+    return events
+
+
 def _tables(
     res: RunResult, tripinfo: pd.DataFrame, conflicts, labels: dict, stats: list[dict]
 ) -> dict:
     """The per-vehicle tables ``run`` writes: tripinfo, SSM conflicts and
-    collisions with the controller that drove each vehicle, and every braid
-    decision."""
-    def controller(ids: pd.Series) -> pd.Series:
-        return ids.map(labels).fillna("sumo:driver")
-
-    # collisions beside the counts, so that one can be looked up in the
-    # trajectories without running again
-    hits = res.collisions_frame()
-    tables = {
-        "tripinfo": tripinfo.assign(controller=controller(tripinfo.id)),
-        "collisions": hits.assign(a_controller=controller(hits.a), b_controller=controller(hits.b)),
-    }
+    collisions with the controller that drove each vehicle, people's touches
+    and tracks, and every braid decision."""
+    tables = {"tripinfo": tripinfo.assign(controller=_controllers(tripinfo.id, labels))}
+    tables.update(_events(res, labels))
     decisions = decision_table(stats)
     if len(decisions):
         tables["decisions"] = decisions
-    if res.people is not None:  # every vehicle touching a person, ours and SUMO's
-        tables["people_hits"] = hits_table(res.people)
+    if res.people is not None:
         tables["people"] = track_table(res.people)
     if conflicts is not None:
         tables["ssm"] = conflicts.assign(
-            ego_controller=controller(conflicts.ego), foe_controller=controller(conflicts.foe)
+            ego_controller=_controllers(conflicts.ego, labels),
+            foe_controller=_controllers(conflicts.foe, labels),
         )
     return tables
+
+
+def _controllers(ids: pd.Series, labels: dict) -> pd.Series:
+    """What drove each vehicle of ``ids`` (SUMO's driver where we did not)."""
+    return ids.map(labels).fillna("sumo:driver")
 
 
 def _label(cond: Condition, driver) -> str:

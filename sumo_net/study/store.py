@@ -1,7 +1,10 @@
 """The results store of sweeps: one JSON row per experiment and condition,
 written atomically, and their consolidation into ``results.csv``.
 
-Layout (``out``): ``rows/<scenario>/<condition>/<index>.json``, with
+Layout (``out``): ``rows/<scenario>/<condition>/<index>.json``; a run's
+collisions and people touched, when it had any,
+``events/<scenario>/<condition>/<index>.<table>.csv`` (consolidated into
+``collisions.csv`` and ``people_hits.csv`` beside ``results.csv``); with
 ``outputs.trajectories`` also ``trajectories/<scenario>/<condition>/<index>.csv.gz``.
 A file is written to a temporary name and renamed, so a sweep killed at any point
 leaves only complete files.
@@ -22,6 +25,8 @@ from .experiment import Outcome
 log = logging.getLogger(__name__)
 #: what every stored row holds (a file without them is not a row)
 ROW_KEYS = ("scenario", "condition", "index")
+#: the event tables a sweep keeps per run and consolidates (Outcome.events)
+EVENT_TABLES = ("collisions", "people_hits")
 
 
 def row_path(out: Path, scenario: str, condition: str, index: int) -> Path:
@@ -77,10 +82,23 @@ def row_state(path: Path, fingerprint: str) -> str:
     return "failed" if row.get("error") else "done"
 
 
+def _event_paths(out: Path, scenario: str, condition: str, index: int) -> list[Path]:
+    folder = out / "events" / scenario / condition
+    return [folder / f"{index:06d}.{name}.csv" for name in EVENT_TABLES]
+
+
 def store_outcome(out: Path, outcome: Outcome) -> None:
-    """Store one finished experiment: its trajectories first (when it has them),
-    then the row, so that a stored row always has its trajectories."""
+    """Store one finished experiment: its trajectories and events first (when
+    it has them; an earlier run's events of the same row are removed), then
+    the row, so that a stored row always has its trajectories and events."""
     row = outcome.row
+    paths = _event_paths(out, row["scenario"], row["condition"], row["index"])
+    for name, path in zip(EVENT_TABLES, paths, strict=True):
+        table = outcome.events.get(name)
+        if table is not None and len(table):
+            write_atomic(path, table.to_csv(index=False))
+        else:
+            path.unlink(missing_ok=True)
     if outcome.trajectories is not None:
         name = f"{row['index']:06d}.csv.gz"
         path = out / "trajectories" / row["scenario"] / row["condition"] / name
@@ -105,10 +123,32 @@ def load_rows(out: Path) -> pd.DataFrame:
 
 
 def consolidate(out: Path) -> Path | None:
-    """Rebuild ``results.csv`` from the rows, atomically."""
+    """Rebuild ``results.csv`` from the rows, and ``collisions.csv`` and
+    ``people_hits.csv`` from the stored events of those rows (each event with
+    its row's scenario, condition and index; no file when no run had any),
+    atomically."""
     df = load_rows(out)
     if df.empty:
         return None
     path = Path(out) / "results.csv"
     write_atomic(path, df.to_csv(index=False))
+    keys = list(df[list(ROW_KEYS)].itertuples(index=False, name=None))
+    for i, name in enumerate(EVENT_TABLES):
+        _gather(Path(out) / f"{name}.csv", [(k, _event_paths(Path(out), *k)[i]) for k in keys])
     return path
+
+
+def _gather(target: Path, sources: list[tuple[tuple, Path]]) -> None:
+    """One table at ``target`` of the event files among ``sources`` ((row
+    keys, path)) that exist, each row led by its run's keys; none: no file."""
+    found = [(k, f) for k, f in sources if f.is_file()]
+    if not found:
+        target.unlink(missing_ok=True)
+        return
+    parts = []
+    for k, f in found:
+        part = pd.read_csv(f)
+        for key, value in zip(ROW_KEYS, k, strict=True):
+            part.insert(ROW_KEYS.index(key), key, value)
+        parts.append(part)
+    write_atomic(target, pd.concat(parts, ignore_index=True).to_csv(index=False))
