@@ -26,6 +26,11 @@ every step, whatever its decision said (:class:`YieldToPeople`):
   box's entry, and SUMO lays crossings inside the box), it waits before the
   crossing (a car stopped on a zebra blocks the people, and SUMO's people wait
   for it: it and they would wait for each other);
+- a car that stands in the box before a zebra, held only by people standing
+  still at its kerb, takes their wait as letting it go after
+  :data:`WAVE_AFTER` s (SUMO's people wait for a car already in the junction:
+  each would wait for the other) and goes on across that zebra while they
+  stand (anyone who moves holds it again);
 - it never drives into a person in its way: anyone walking whose disc is
   within its half width plus :data:`CLEARANCE` of its path ahead (a person
   standing: plus :data:`STILL_CLEARANCE`) is a standing obstacle to stop
@@ -99,6 +104,12 @@ STANDING = 0.2
 #: crossing behind the car ahead, besides its own length.
 QUEUED = 1.0
 CLEAR_ROOM = 1.0
+#: A car standing in the box before a zebra whose only hold is someone
+#: standing still at its kerb, for this long (s) while the car stands too,
+#: takes the wait as theirs and goes: SUMO's people wait at a kerb for a car
+#: already in the junction, and a car that waits for them there waits for
+#: each other (a person stood 15.5 s at RiLSA1's kerb so).
+WAVE_AFTER = 2.0
 #: How far ahead (m) people in the car's way are looked for.
 LOOK_AHEAD = 40.0
 #: Path sample spacing (m) for where a path meets a crossing.
@@ -213,10 +224,22 @@ def people_seen(obs: Observation) -> tuple[People, PathGeometry, float] | None:
     return people, obs.movements[obs.own_movement], s_me
 
 
-def _blocking(c: CrossingMap, z: Zone, people: People) -> tuple[bool, bool, bool]:
+@dataclass
+class Waved:
+    """One car's memory of the people who wait for it: how long (s) it has
+    stood in the box held only by people standing still at a zebra's kerb
+    (``mutual``), and the zebras (ids) at which it took their wait as letting it
+    go (it goes on across those while they stand)."""
+
+    mutual: float = 0.0
+    crossings: set[str] = field(default_factory=set)
+
+
+def _blocking(c: CrossingMap, z: Zone, people: People) -> tuple[bool, bool, bool, bool]:
     """(anyone on the crossing who has not passed the band, anyone at its kerb
-    the car must wait for, anyone beyond the kerb who may turn onto the zebra:
-    a car about to move off waits for them too)."""
+    the car must wait for who moves, anyone beyond the kerb who may turn onto
+    the zebra: a car about to move off waits for them too, anyone standing
+    still at a zebra's kerb: the car waits for them unless they wait for it)."""
     a, u, n, length = _axes(c)
     d = people.position - a
     t, w = d @ u, d @ n
@@ -224,7 +247,7 @@ def _blocking(c: CrossingMap, z: Zone, people: People) -> tuple[bool, bool, bool
     near = (np.abs(w) <= 0.5 * c.width + CLEARANCE) & (t >= -KERB) & (t <= length + KERB)
     if not near.any():
         turning = c.priority and _turning(c, z, (t, w), (vt, vw))
-        return False, c.priority and _stepping_on(c, t, w, people), turning
+        return False, c.priority and _stepping_on(c, t, w, people), turning, False
     on = near & (t >= 0.0) & (t <= length)
     away = ((t > z.t_hi + PASSED) & (vt > STANDING)) | ((t < z.t_lo - PASSED) & (vt < -STANDING))
     # a walk on a crossing that has passed the band (or has not reached it, walking away)
@@ -232,15 +255,17 @@ def _blocking(c: CrossingMap, z: Zone, people: People) -> tuple[bool, bool, bool
     kerb = near & ~on
     stepping = ((t < 0.0) & (vt > STANDING)) | ((t > length) & (vt < -STANDING))
     if not c.priority:
-        return on_crossing, bool((kerb & stepping).any()), False
+        return on_crossing, bool((kerb & stepping).any()), False, False
     # at a zebra's kerb anyone but a person walking away from it holds the car:
     # standing, stepping on, or walking past its end (SUMO's people turn onto a
     # zebra from the sidewalk without slowing, and a straight-line look sees
     # the turn only when the car can no longer stop)
     leaving = ((t < 0.0) & (vt < -STANDING)) | ((t > length) & (vt > STANDING))
-    at_kerb = bool((kerb & ~leaving).any())
+    still = np.hypot(vt, vw) < STANDING
+    at_kerb = bool((kerb & ~leaving & ~still).any())
     turning = _turning(c, z, (t, w), (vt, vw))
-    return on_crossing, at_kerb or _stepping_on(c, t, w, people), turning
+    standing = bool((kerb & still).any())
+    return on_crossing, at_kerb or _stepping_on(c, t, w, people), turning, standing
 
 
 def _turning(c: CrossingMap, z: Zone, at: tuple, vel: tuple) -> bool:
@@ -322,18 +347,35 @@ def _room(s_me: float, z: Zone) -> float | None:
 
 
 def _chained(i: int, zones: list[Zone], blocking: Callable, length: float) -> tuple:
-    """What holds a car at crossing ``i`` (on, kerb, turning; see
-    :func:`_blocking`), with every crossing so soon after it that a car stopping
-    for that one would stand on this one (a right turn between two zebras at a
-    tight corner): those hold the car before this one too, as it would not
-    clear it."""
-    on, kerb, turn = blocking(i)
+    """What holds a car at crossing ``i`` (on, kerb, turning, standing at the
+    kerb; see :func:`_blocking`), with every crossing so soon after it that a
+    car stopping for that one would stand on this one (a right turn between
+    two zebras at a tight corner): those hold the car before this one too, as
+    it would not clear it; and the zones (indices) whose people stand still."""
+    on, kerb, turn, still = blocking(i)
+    standing = [i] if still else []
     for j in range(i + 1, len(zones)):
         if zones[j].s_in - STOP_GAP - zones[i].s_out >= length + CLEAR_ROOM:
             break
-        on_j, kerb_j, turn_j = blocking(j)
+        on_j, kerb_j, turn_j, still_j = blocking(j)
         on, kerb, turn = on or on_j, kerb or kerb_j, turn or turn_j
-    return on, kerb, turn
+        standing += [j] if still_j else []
+    return on, kerb, turn, standing
+
+
+def _waited(wave: Waved | None, ids: set[str], v_me: float, dt: float) -> None:
+    """Count the step in ``wave`` (:class:`Waved`): the car stands in the box
+    held only by people standing still at the kerbs of zebras ``ids``; after
+    :data:`WAVE_AFTER` s of that, those zebras no longer hold it."""
+    if wave is None:
+        return
+    if not ids or v_me >= STANDING:
+        wave.mutual = 0.0
+        return
+    wave.mutual += dt
+    if wave.mutual >= WAVE_AFTER - 1e-9:
+        wave.crossings |= ids
+        wave.mutual = 0.0
 
 
 def yield_speed(
@@ -346,6 +388,7 @@ def yield_speed(
     *,
     queue: float = math.inf,
     held: bool = False,
+    wave: Waved | None = None,
 ) -> float:
     """The highest speed (m/s) at which a car at arc length ``s_me`` (m, front
     bumper) on ``path``, driving ``v_me`` m/s, keeps the rules above (inf: no
@@ -354,15 +397,19 @@ def yield_speed(
     that car braked now (inf: none); ``held``: whether the rest of its decision
     holds it (commands it below :data:`QUEUED`): it then waits before the next
     crossing rather than on it (the order of passage holds cars at the box's
-    entry, and SUMO lays crossings inside the box)."""
+    entry, and SUMO lays crossings inside the box); ``wave``: the car's
+    :class:`Waved` (None: people standing at a kerb always hold it), updated."""
     cap = math.inf
     walks = people.walks
     zones = walks.zones(path)
-    found: dict[int, tuple[bool, bool, bool]] = {}
+    found: dict[int, tuple[bool, bool, bool, bool]] = {}
+    waiting: set[str] = set()
 
-    def blocking(k: int) -> tuple[bool, bool, bool]:
-        if k not in found:
-            found[k] = _blocking(walks.crossings[zones[k].crossing], zones[k], people)
+    def blocking(k: int) -> tuple[bool, bool, bool, bool]:
+        if k not in found:  # people standing at a kerb who wait for the car do not hold it
+            c = walks.crossings[zones[k].crossing]
+            on, kerb, turn, still = _blocking(c, zones[k], people)
+            found[k] = on, kerb, turn, still and not (wave and c.id in wave.crossings)
         return found[k]
 
     for i, z in enumerate(zones):
@@ -376,14 +423,17 @@ def yield_speed(
         if blocked and v_me * v_me <= 2.0 * BRAKE * (room + 0.5):
             cap = min(cap, safe_speed(room, 0.0, dt))  # it could not clear it
             continue
-        on, kerb, turn = _chained(i, zones, blocking, length)
+        on, kerb, turn, standing = _chained(i, zones, blocking, length)
         stop = v_me * v_me / (2.0 * BRAKE) <= room + 0.5
         gentle = v_me * v_me / (2.0 * KERB_DECEL) <= room + 0.5
         # a car moving off (below QUEUED) is on the zebra before a walker
         # turning the corner can see it slow: it waits for them
         kerb = kerb or (turn and v_me < QUEUED)
-        if (on and stop) or (kerb and gentle):
+        if (on and stop) or ((kerb or standing) and gentle):
             cap = min(cap, safe_speed(room, 0.0, dt))
+        if standing and not (on or kerb) and s_me > path.entry_s:
+            waiting |= {walks.crossings[zones[j].crossing].id for j in standing}
+    _waited(wave, waiting, v_me, dt)
     gap = _in_the_way(s_me, length, path, walks, people)
     if gap < math.inf:
         cap = min(cap, safe_speed(gap - STOP_GAP, 0.0, dt))
@@ -402,8 +452,9 @@ def held_by_people(s: float, path: PathGeometry, people: People, length: float, 
 @dataclass(frozen=True)
 class YieldToPeople:
     """The command filter of :func:`yield_speed`: the command is at most the
-    speed that keeps every person safe and a zebra's priority (stateless; a
-    scene without people leaves the command as it is)."""
+    speed that keeps every person safe and a zebra's priority (a scene without
+    people leaves the command as it is). Its one state per car is the
+    :class:`Waved` of the people who wait for it."""
 
     def build(self, config: BraidConfig) -> _YieldFilter:
         return _YieldFilter(config.vehicle_length)
@@ -412,10 +463,12 @@ class YieldToPeople:
 class _YieldFilter:
     def __init__(self, length: float) -> None:
         self.length = length
+        self.wave = Waved()
 
     def __call__(self, obs: Observation, u: float, last: Decision | None) -> float:
         seen = people_seen(obs)
         if seen is None:
+            self.wave.mutual = 0.0
             return u
         people, path, s_me = seen
         ahead = body_ahead(obs, self.length, LOOK_AHEAD)
@@ -431,5 +484,6 @@ class _YieldFilter:
             obs.step_length,
             queue=queue,
             held=u < QUEUED,
+            wave=self.wave,
         )
         return u if v >= u else v

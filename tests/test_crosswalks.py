@@ -10,10 +10,13 @@ import numpy as np
 from scenes import Line
 
 from braid_controller.crosswalks import (
+    QUEUED,
     STOP_GAP,
+    WAVE_AFTER,
     CrossingMap,
     Crosswalks,
     People,
+    Waved,
     yield_speed,
 )
 from braid_controller.following import safe_speed
@@ -265,3 +268,39 @@ def test_a_car_moving_off_waits_for_someone_walking_to_the_zebras_corner():
     ):
         w = _walks(priority)
         assert yield_speed(stop, 0.0, LENGTH, PATH, _people(w, pos, vel), DT) == math.inf, pos
+
+
+def test_a_car_in_the_box_goes_once_a_person_standing_at_the_kerb_waits_for_it():
+    """SUMO's people wait at a zebra's kerb for a car already in the junction:
+    a car standing in the box before that zebra, held only by someone standing
+    still at its kerb, goes after WAVE_AFTER s; anyone who moves holds it."""
+    walks = _walks()
+    stand = _zone(walks).s_in - STOP_GAP  # its stop point, past the box's entry (45 m)
+    kerb = ((-4.6, 50.0), (0.0, 0.0))
+
+    def standing(path, person, wave, seconds):
+        caps = []
+        for _ in range(round(seconds / DT)):
+            caps.append(
+                yield_speed(stand, 0.0, LENGTH, path, _people(walks, *person), DT, wave=wave)
+            )
+        return caps
+
+    wave = Waved()
+    caps = standing(PATH, kerb, wave, WAVE_AFTER)
+    assert max(caps) < QUEUED  # it waits for them first
+    assert standing(PATH, kerb, wave, 0.2) == [math.inf, math.inf]  # then takes their wait
+    assert wave.crossings == {"c"}
+    # someone moving at the kerb holds it even then (walking along it, towards the zebra)
+    walking = ((-4.6, 50.0), (0.0, 1.0))
+    assert max(standing(PATH, walking, wave, 0.2)) < QUEUED
+    # without the memory, or before the box's entry, a standing person holds it for good
+    assert max(standing(PATH, kerb, None, 2 * WAVE_AFTER)) < QUEUED
+    before = Line(0, (1.8, 0.0), (0.0, 1.0), length=100.0, entry=48.0)
+    late = Waved()
+    assert max(standing(before, kerb, late, 2 * WAVE_AFTER)) < QUEUED and not late.crossings
+    # a car that does not stand (creeping) keeps waiting; its count starts again
+    creep = Waved()
+    for _ in range(round(2 * WAVE_AFTER / DT)):
+        yield_speed(stand - 0.3, 0.5, LENGTH, PATH, _people(walks, *kerb), DT, wave=creep)
+    assert creep.mutual == 0.0 and not creep.crossings
