@@ -174,7 +174,12 @@ PAPER_CONDITIONS: dict[str, Recipe] = {
 #: (:mod:`braid_controller.crosswalks`; without people it decides as version 4);
 #: version 6 is version 5 that also waits for anyone at a zebra's kerb not
 #: walking away from it and before a zebra it would stand on while stopping
-#: for the next (without people it decides as version 4).
+#: for the next (without people it decides as version 4); version 7 takes a
+#: car that people hold at its zebra out of the order of passage; version 8
+#: adds the corner-turn wait of a car moving off, the overshoot and the
+#: standstill gap at zebras; version 9 lets a car standing in the box go on
+#: once the only people holding it have stood still at the kerb for 2 s (they
+#: wait for it). Versions 7-9 decide as version 4 without people.
 BRAID = Recipe(
     "the braid driver recommended for real traffic: braid inference deciding when "
     "its situation changes, an order of passage every car derives from what it "
@@ -196,5 +201,5 @@ BRAID = Recipe(
         SpeedLimits(),
         Dynamics(accel_limit=2.6, brake_limit=9.0),
     ),
-    version="braid-8",
+    version="braid-9",
 )
