@@ -333,15 +333,18 @@ def _in_the_way(
     return float(sa[k[hit]].min()) - s_me if hit.any() else math.inf
 
 
-def _room(s_me: float, z: Zone) -> float | None:
+def _room(s_me: float, z: Zone, slow: bool) -> float | None:
     """Room (m) the front at ``s_me`` has to stop before zone ``z`` (None: it is
     at the crossing). It stops STOP_GAP before the zone; past that point, at
     the zone's edge (the strip widened by half the car's width): a car only
     creeping past its stop point can still stop short of the strip. A front
-    standing a few cm past either still stands before the crossing (room 0)."""
+    standing a few cm past either still stands before the crossing (room 0),
+    and a ``slow`` car's (below :data:`QUEUED`) up to :data:`HALF_WIDTH` past
+    the zone's edge: short of the strip itself where the path meets it square
+    (the order of passage stops cars at the box's entry, which can lie there)."""
     if s_me <= z.s_in - STOP_GAP + 0.5:
         return max(z.s_in - STOP_GAP - s_me, 0.0)
-    if s_me <= z.s_in + OVERSHOOT:
+    if s_me <= z.s_in + (HALF_WIDTH if slow else OVERSHOOT):
         return max(z.s_in - s_me, 0.0)
     return None
 
@@ -415,7 +418,7 @@ def yield_speed(
     for i, z in enumerate(zones):
         if s_me - length > z.s_out:
             continue  # the whole body is past this crossing
-        room = _room(s_me, z)
+        room = _room(s_me, z, v_me < QUEUED)
         if room is None:
             continue  # its front is at the crossing: clear it
         # behind the car ahead it stands FOLLOW_GAP off its rear (how it follows)

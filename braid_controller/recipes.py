@@ -179,7 +179,9 @@ PAPER_CONDITIONS: dict[str, Recipe] = {
 #: adds the corner-turn wait of a car moving off, the overshoot and the
 #: standstill gap at zebras; version 9 lets a car standing in the box go on
 #: once the only people holding it have stood still at the kerb for 2 s (they
-#: wait for it). Versions 7-9 decide as version 4 without people.
+#: wait for it); version 10 counts a slow car standing short of a zebra's
+#: strip (up to half its width past the zone's edge, where the box's entry can
+#: lie) as before the crossing. Versions 7-10 decide as version 4 without people.
 BRAID = Recipe(
     "the braid driver recommended for real traffic: braid inference deciding when "
     "its situation changes, an order of passage every car derives from what it "
@@ -201,5 +203,5 @@ BRAID = Recipe(
         SpeedLimits(),
         Dynamics(accel_limit=2.6, brake_limit=9.0),
     ),
-    version="braid-9",
+    version="braid-10",
 )

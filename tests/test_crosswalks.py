@@ -245,6 +245,20 @@ def test_a_car_standing_a_few_cm_past_its_stop_point_still_waits():
     assert yield_speed(edge + 1.0, 0.0, LENGTH, PATH, kerb, DT) == math.inf
 
 
+def test_a_car_standing_short_of_the_strip_still_stands_before_the_crossing():
+    """The order of passage stops cars at the box's entry, which can lie past
+    the zone's edge (the strip widened by half the car's width): a car standing
+    there, short of the strip, still waits for people; one driving through at
+    the same place is at the crossing and clears it."""
+    walks = _walks()
+    edge = _zone(walks).s_in
+    kerb = _people(walks, (-4.6, 50.0), (0.0, 0.0))
+    for s in (edge + 0.36, edge + 0.85):  # the strip begins 0.9 m past the edge here
+        assert yield_speed(s, 0.0, LENGTH, PATH, kerb, DT) == safe_speed(0.0, 0.0, DT), s
+        assert yield_speed(s, 0.9, LENGTH, PATH, kerb, DT) == safe_speed(0.0, 0.0, DT), s
+        assert yield_speed(s, 3.0, LENGTH, PATH, kerb, DT) == math.inf, s
+
+
 def test_a_car_moving_off_waits_for_someone_walking_to_the_zebras_corner():
     # on the sidewalk 2.7 m beyond the zebra's east end (outside its 2 m kerb),
     # the end by the car's lane, walking along it (+y) towards the zebra's axis:
