@@ -392,6 +392,7 @@ def yield_speed(
     queue: float = math.inf,
     held: bool = False,
     wave: Waved | None = None,
+    limit: float = math.inf,
 ) -> float:
     """The highest speed (m/s) at which a car at arc length ``s_me`` (m, front
     bumper) on ``path``, driving ``v_me`` m/s, keeps the rules above (inf: no
@@ -401,7 +402,10 @@ def yield_speed(
     holds it (commands it below :data:`QUEUED`): it then waits before the next
     crossing rather than on it (the order of passage holds cars at the box's
     entry, and SUMO lays crossings inside the box); ``wave``: the car's
-    :class:`Waved` (None: people standing at a kerb always hold it), updated."""
+    :class:`Waved` (None: people standing at a kerb always hold it), updated;
+    ``limit``: the speed the caller caps (m/s): a stop that would allow at
+    least this much is not worked out (the answer is then inf, not that stop's
+    speed; whatever binds below ``limit`` is the same)."""
     cap = math.inf
     walks = people.walks
     zones = walks.zones(path)
@@ -419,12 +423,12 @@ def yield_speed(
         if s_me - length > z.s_out:
             continue  # the whole body is past this crossing
         room = _room(s_me, z, v_me < QUEUED)
-        if room is None:
-            continue  # its front is at the crossing: clear it
+        if room is None or (bound := safe_speed(room, 0.0, dt)) >= limit:
+            continue  # its front is at the crossing (clear it), or it is far yet
         # behind the car ahead it stands FOLLOW_GAP off its rear (how it follows)
         blocked = held or s_me + queue - FOLLOW_GAP < z.s_out + length + CLEAR_ROOM
         if blocked and v_me * v_me <= 2.0 * BRAKE * (room + 0.5):
-            cap = min(cap, safe_speed(room, 0.0, dt))  # it could not clear it
+            cap = min(cap, bound)  # it could not clear it
             continue
         on, kerb, turn, standing = _chained(i, zones, blocking, length)
         stop = v_me * v_me / (2.0 * BRAKE) <= room + 0.5
@@ -433,14 +437,32 @@ def yield_speed(
         # turning the corner can see it slow: it waits for them
         kerb = kerb or (turn and v_me < QUEUED)
         if (on and stop) or ((kerb or standing) and gentle):
-            cap = min(cap, safe_speed(room, 0.0, dt))
-        if standing and not (on or kerb) and s_me > path.entry_s:
+            cap = min(cap, bound)
+        # waiting for each other: standing at its stop point, held there by them only
+        if standing and not (on or kerb) and bound < QUEUED and s_me > path.entry_s:
             waiting |= {walks.crossings[zones[j].crossing].id for j in standing}
     _waited(wave, waiting, v_me, dt)
-    gap = _in_the_way(s_me, length, path, walks, people)
-    if gap < math.inf:
-        cap = min(cap, safe_speed(gap - STOP_GAP, 0.0, dt))
-    return cap
+    return min(cap, _way_cap(s_me, length, path, people, dt=dt, limit=limit))
+
+
+def _way_cap(
+    s_me: float, length: float, path: PathGeometry, people: People, *, dt: float, limit: float
+) -> float:
+    """The speed (m/s) that stops the car before the first person in its way
+    (:func:`_in_the_way`; inf: nobody), or inf when nobody is near enough for
+    that speed to be below ``limit``: a person at distance d from the front is
+    at least d minus their reach along the path from it."""
+    if not len(people.position):
+        return math.inf
+    s, pts = people.walks.samples(path)
+    k = min(max(int(s_me / _STEP), 0), len(s) - 1)  # a sample within _STEP of the front
+    d = people.position - pts[k]
+    near = math.sqrt(float(np.min(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1])))
+    reach = HALF_WIDTH + CLEARANCE + PERSON_RADIUS
+    if safe_speed(near - _STEP - reach - STOP_GAP, 0.0, dt) >= limit:
+        return math.inf
+    gap = _in_the_way(s_me, length, path, people.walks, people)
+    return safe_speed(gap - STOP_GAP, 0.0, dt) if gap < math.inf else math.inf
 
 
 def held_by_people(s: float, path: PathGeometry, people: People, length: float, dt: float) -> bool:
@@ -449,7 +471,7 @@ def held_by_people(s: float, path: PathGeometry, people: People, length: float, 
     and its decision, hold it (a speed below :data:`QUEUED`) where it stands
     (its front within about 0.2 m of where it stops for a crossing, ``dt`` s
     steps). Every car can tell this of every other from what it sees."""
-    return yield_speed(s, 0.0, length, path, people, dt) < QUEUED
+    return yield_speed(s, 0.0, length, path, people, dt, limit=QUEUED) < QUEUED
 
 
 @dataclass(frozen=True)
@@ -488,5 +510,6 @@ class _YieldFilter:
             queue=queue,
             held=u < QUEUED,
             wave=self.wave,
+            limit=u,
         )
         return u if v >= u else v
