@@ -395,17 +395,15 @@ def yield_speed(
     limit: float = math.inf,
 ) -> float:
     """The highest speed (m/s) at which a car at arc length ``s_me`` (m, front
-    bumper) on ``path``, driving ``v_me`` m/s, keeps the rules above (inf: no
-    person constrains it); ``length``: its body (m); ``queue``: how far (m)
-    ahead of its front the body of the car ahead on its path would begin if
-    that car braked now (inf: none); ``held``: whether the rest of its decision
-    holds it (commands it below :data:`QUEUED`): it then waits before the next
-    crossing rather than on it (the order of passage holds cars at the box's
-    entry, and SUMO lays crossings inside the box); ``wave``: the car's
-    :class:`Waved` (None: people standing at a kerb always hold it), updated;
-    ``limit``: the speed the caller caps (m/s): a stop that would allow at
-    least this much is not worked out (the answer is then inf, not that stop's
-    speed; whatever binds below ``limit`` is the same)."""
+    bumper) on ``path``, driving ``v_me`` m/s, keeps the rules above (inf: none
+    binds); ``length``: its body (m); ``queue``: how far (m) ahead of its front
+    the body of the car ahead would begin if it braked now (inf: none); ``held``:
+    whether the rest of its decision holds it (below :data:`QUEUED`): it then
+    waits before the next crossing, not on it (the order of passage holds cars
+    at the box's entry, and SUMO lays crossings inside the box); ``wave``: the
+    car's :class:`Waved` (None: people standing at a kerb always hold it),
+    updated; ``limit``: a stop allowing at least this (m/s) is not worked out
+    (inf instead: whatever binds below ``limit`` is the same)."""
     cap = math.inf
     walks = people.walks
     zones = walks.zones(path)
