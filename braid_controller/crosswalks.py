@@ -472,6 +472,22 @@ def held_by_people(s: float, path: PathGeometry, people: People, length: float, 
     return yield_speed(s, 0.0, length, path, people, dt, limit=QUEUED) < QUEUED
 
 
+def crossing_states(obs: Observation) -> list[tuple[CrossingMap, Zone, tuple]]:
+    """Each crossing the ego's path meets, where (its :class:`Zone`), and what
+    its people do there: (on it, at its kerb and moving, turning its corner,
+    standing at its kerb), the flags :func:`yield_speed` starts from (empty:
+    nobody in the scene). For reading a run (``tools/watch_cars.py``)."""
+    seen = people_seen(obs)
+    if seen is None:
+        return []
+    people, path, _ = seen
+    walks = people.walks
+    return [
+        (walks.crossings[z.crossing], z, _blocking(walks.crossings[z.crossing], z, people))
+        for z in walks.zones(path)
+    ]
+
+
 @dataclass(frozen=True)
 class YieldToPeople:
     """The command filter of :func:`yield_speed`: the command is at most the
