@@ -311,9 +311,14 @@ def _row_groups(rows):
                     tmp[k] = idx[i]
                     i += 1
                 k += 1
-            tmp[k : k + mid - i] = idx[i:mid]
-            k += mid - i
-            tmp[k : k + hi - j] = idx[j:hi]
+            # the runs' rests copied element by element: a slice assignment
+            # compiles numba's shape-mismatch message (3 s of a cold start)
+            for r in range(i, mid):
+                tmp[k] = idx[r]
+                k += 1
+            for r in range(j, hi):
+                tmp[k] = idx[r]
+                k += 1
         idx, tmp = tmp, idx
         width *= 2
     inverse = np.empty(W, np.int64)
