@@ -114,6 +114,40 @@ def test_a_built_grid_gets_zebras_across_every_arm_of_every_junction(tmp_path):
     assert read_crossings(build_grid(tmp_path, rows=1, columns=2)) == ()
 
 
+def test_a_sweep_sets_a_pedestrian_flow_or_every_one_and_refuses_other_fields(tmp_path):
+    sweep = '[sweep]\n"pedestrians.xS.rate" = [100.0, 300.0]\n"pedestrians.*.scale" = [0.5, 2.0]\n'
+    sc = load_scenario(_file(tmp_path, ZEBRAS + sweep))
+    assert sc.size == 4
+    rates = [{p.id: p.rate for p in sc.experiment(i).setup.pedestrians} for i in range(4)]
+    # row-major: xS's rate first, then every rate (xS's swept one included) scaled
+    assert rates == [
+        {"xS": 50.0, "xW": 300.0},
+        {"xS": 200.0, "xW": 1200.0},
+        {"xS": 150.0, "xW": 300.0},
+        {"xS": 600.0, "xW": 1200.0},
+    ]
+    every = load_scenario(_file(tmp_path, ZEBRAS + '[sweep]\n"pedestrians.*.end" = [40.0]\n'))
+    assert {p.end for p in every.experiment(0).setup.pedestrians} == {40.0}
+    for field, fragment in [
+        ("pedestrians.xQ.rate", "with id in ['xS', 'xW']"),
+        ("pedestrians.xS.scale", "'pedestrians.<id>.rate|begin|end'"),
+        ("pedestrians.xS.speed", "'pedestrians.*.scale'"),
+    ]:
+        with pytest.raises(ScenarioError) as err:
+            load_scenario(_file(tmp_path, ZEBRAS + f'[sweep]\n"{field}" = [1.0]\n'))
+        assert err.value.key == f"sweep.{field!r}" and fragment in str(err.value)
+    # a value is checked like the field it replaces
+    with pytest.raises(ScenarioError) as err:
+        load_scenario(_file(tmp_path, ZEBRAS + '[sweep]\n"pedestrians.*.rate" = [-5.0]\n'))
+    assert err.value.key == "sweep.'pedestrians.*.rate'[0]" and "pedestrians[0].rate" in str(
+        err.value
+    )
+    no_people = ZEBRAS[: ZEBRAS.index("[[pedestrians]]")] + ZEBRAS[ZEBRAS.index("[controller]") :]
+    with pytest.raises(ScenarioError) as err:
+        load_scenario(_file(tmp_path, no_people + '[sweep]\n"pedestrians.*.rate" = [5.0]\n'))
+    assert "with id in []" in str(err.value)
+
+
 def test_pedestrian_level_of_service_follows_the_hcm_bounds():
     assert [pedestrian_los(x) for x in (0, 5, 5.1, 10, 20, 30, 45, 46)] == list("AABBCDEF")
     assert pedestrian_los(float("nan")) == ""

@@ -23,7 +23,8 @@ MAX_EXPERIMENTS = 100_000
 _SWEEP_HELP = (
     "sweep fields are 'vehicles.<id>.speed|start|to', 'flows.<id>.rate|begin|end', "
     "'flows.*.rate|begin|end', 'flows.*.scale' (every flow's rate times the value), "
-    "'flows.<id>.turns.<name>', 'controller.share' or 'controller.params.<name>'"
+    "'flows.<id>.turns.<name>', 'pedestrians.<id>.rate|begin|end', "
+    "'pedestrians.*.rate|begin|end|scale', 'controller.share' or 'controller.params.<name>'"
 )
 
 
@@ -33,48 +34,85 @@ def sweep_of(v: Validator, data: dict, base: Setup) -> tuple:
     raw_sweep = data.get("sweep", {})
     if not isinstance(raw_sweep, dict):
         raise v.fail("sweep", "must be a table of field = values")
-    ids = [x.id for x in base.vehicles]
-    flows = {f.id: f for f in base.flows}
     for key, spec in raw_sweep.items():
         full = f"sweep.{key!r}" if "." in key else f"sweep.{key}"
         parts = key.split(".")
-        if parts[0] == "vehicles":
-            if len(parts) != 3 or parts[1] not in ids or parts[2] not in ("speed", "start", "to"):
-                raise v.fail(
-                    full,
-                    "a vehicle field must be 'vehicles.<id>.speed', 'vehicles.<id>.start' "
-                    f"or 'vehicles.<id>.to' (its exit edge) with id in {ids}",
-                )
-        elif parts[0] == "flows":
-            ok = len(parts) >= 3 and (parts[1] in flows or (parts[1] == "*" and flows))
-            if ok and parts[1] == "*":  # every flow at once (e.g. one demand level)
-                ok = len(parts) == 3 and parts[2] in ("rate", "begin", "end", "scale")
-            if ok and parts[2] == "turns":
-                ok = len(parts) == 4 and parts[3] in dict(flows[parts[1]].turns)
-            elif ok and parts[1] != "*":
-                ok = len(parts) == 3 and parts[2] in ("rate", "begin", "end")
-            if not ok:
-                raise v.fail(
-                    full,
-                    "a flow field must be 'flows.<id>.rate|begin|end' ('flows.*.rate' for "
-                    "every flow, 'flows.*.scale' to multiply every flow's rate) or "
-                    "'flows.<id>.turns.<name>' (a turn the flow names) with "
-                    f"id in {list(flows)}",
-                )
-        elif parts[0] == "controller":
-            ok = key == "controller.share" or (
-                len(parts) == 3 and parts[1] == "params" and parts[2] in PARAMETERS
-            )
-            if not ok:
-                raise v.fail(
-                    full,
-                    "a controller field must be 'controller.share' or "
-                    f"'controller.params.<name>' with name in {sorted(PARAMETERS)}",
-                )
-        else:
+        check = _FIELD_CHECKS.get(parts[0])
+        if check is None:
             raise v.fail(full, _SWEEP_HELP)
+        why = check(parts, base)
+        if why:
+            raise v.fail(full, why)
         sweep.append((key, _sweep_values(v, full, spec)))
     return tuple(sweep)
+
+
+def _vehicle_field(parts: list[str], base: Setup) -> str:
+    """Why ``parts`` is not a sweepable vehicle field ("" when it is)."""
+    ids = [x.id for x in base.vehicles]
+    if len(parts) == 3 and parts[1] in ids and parts[2] in ("speed", "start", "to"):
+        return ""
+    return (
+        "a vehicle field must be 'vehicles.<id>.speed', 'vehicles.<id>.start' "
+        f"or 'vehicles.<id>.to' (its exit edge) with id in {ids}"
+    )
+
+
+def _flow_field(parts: list[str], base: Setup) -> str:
+    """Why ``parts`` is not a sweepable flow field ("" when it is)."""
+    flows = {f.id: f for f in base.flows}
+    ok = len(parts) >= 3 and (parts[1] in flows or (parts[1] == "*" and bool(flows)))
+    if ok and parts[1] == "*":  # every flow at once (e.g. one demand level)
+        ok = len(parts) == 3 and parts[2] in ("rate", "begin", "end", "scale")
+    if ok and parts[2] == "turns":
+        ok = len(parts) == 4 and parts[3] in dict(flows[parts[1]].turns)
+    elif ok and parts[1] != "*":
+        ok = len(parts) == 3 and parts[2] in ("rate", "begin", "end")
+    if ok:
+        return ""
+    return (
+        "a flow field must be 'flows.<id>.rate|begin|end' ('flows.*.rate' for "
+        "every flow, 'flows.*.scale' to multiply every flow's rate) or "
+        f"'flows.<id>.turns.<name>' (a turn the flow names) with id in {list(flows)}"
+    )
+
+
+def _pedestrian_field(parts: list[str], base: Setup) -> str:
+    """Why ``parts`` is not a sweepable pedestrian field ("" when it is): a
+    [[pedestrians]] table's rate, begin or end, or every table's at once
+    (``*``, with ``scale`` to multiply every rate)."""
+    walks = [p.id for p in base.pedestrians]
+    every = parts[1:2] == ["*"]
+    fields = ("rate", "begin", "end", "scale") if every else ("rate", "begin", "end")
+    if len(parts) == 3 and (parts[1] in walks or (every and walks)) and parts[2] in fields:
+        return ""
+    return (
+        "a pedestrian field must be 'pedestrians.<id>.rate|begin|end' "
+        "('pedestrians.*.rate|begin|end' for every pedestrian flow, "
+        f"'pedestrians.*.scale' to multiply every rate) with id in {walks} "
+        "(the [[pedestrians]] tables' ids)"
+    )
+
+
+def _controller_field(parts: list[str], base: Setup) -> str:
+    """Why ``parts`` is not a sweepable controller field ("" when it is)."""
+    if parts == ["controller", "share"] or (
+        len(parts) == 3 and parts[1] == "params" and parts[2] in PARAMETERS
+    ):
+        return ""
+    return (
+        "a controller field must be 'controller.share' or "
+        f"'controller.params.<name>' with name in {sorted(PARAMETERS)}"
+    )
+
+
+#: The checks of a sweep field, by its first part.
+_FIELD_CHECKS = {
+    "vehicles": _vehicle_field,
+    "flows": _flow_field,
+    "pedestrians": _pedestrian_field,
+    "controller": _controller_field,
+}
 
 
 def _sweep_values(v: Validator, full: str, spec: Any) -> tuple:
@@ -110,21 +148,21 @@ def check_size(v: Validator, sweep: tuple, repeats: int) -> int:
 def substitute(data: dict, key: str, value: Any) -> None:
     """Put a sweep value into the raw file data at field ``key``."""
     parts = key.split(".")
-    if parts == ["flows", "*", "scale"]:  # a demand level: every rate times the value
+    if parts[1:] == ["*", "scale"]:  # a demand level: every rate times the value
         if isinstance(value, bool) or not isinstance(value, int | float) or value < 0:
             why = f"must be a number >= 0, got {value!r}"
-            raise ScenarioError(f"flows.*.scale {why}", "flows.*.scale", why)
-        for table in data["flows"]:
+            raise ScenarioError(f"{key} {why}", key, why)
+        for table in data[parts[0]]:
             rate = table.get("rate")
             if isinstance(rate, int | float) and not isinstance(rate, bool):
                 table["rate"] = float(rate) * float(value)
         return
-    if parts[:2] == ["flows", "*"]:
-        for table in data["flows"]:
+    if parts[0] in ("flows", "pedestrians") and parts[1] == "*":
+        for table in data[parts[0]]:
             table[parts[2]] = value
         return
-    if parts[0] in ("vehicles", "flows"):
-        default = "v" if parts[0] == "vehicles" else "f"
+    if parts[0] in ("vehicles", "flows", "pedestrians"):
+        default = {"vehicles": "v", "flows": "f", "pedestrians": "p"}[parts[0]]
         table = next(
             t for k, t in enumerate(data[parts[0]]) if t.get("id", f"{default}{k + 1}") == parts[1]
         )
