@@ -15,7 +15,11 @@ every step, whatever its decision said (:class:`YieldToPeople`):
   it) who has not passed its band, and does not wait for people at the kerb;
 - a car that can no longer stop before a crossing (braking at
   :data:`KERB_DECEL` for a person at the kerb, at :data:`BRAKE` for one on the
-  crossing) goes on across it rather than stopping on it;
+  crossing) goes on across it rather than stopping on it, but for a person
+  walking at a zebra's kerb who could reach its band before its body has
+  cleared the crossing at the speed it drives (walking at least
+  :data:`WALK_FAST`): for them it brakes at up to :data:`BRAKE` where it still
+  can;
 - it does not enter a crossing it cannot clear, nor wait on one: while the
   car ahead on its path, if it braked now, would stand with its body less
   than the car's length plus :data:`CLEAR_ROOM` beyond the crossing (and the
@@ -98,6 +102,10 @@ PASSED = 0.5
 #: crossing, up to its emergency braking BRAKE.
 KERB_DECEL = 4.5
 BRAKE = 9.0
+#: The walking speed (m/s) a car assumes at least for someone at a kerb when it
+#: asks whether it clears the crossing before they reach its band (the fast end
+#: of the walking speeds people are given; SUMO's default pedestrian: 1.39).
+WALK_FAST = 1.5
 #: A person moving slower than this (m/s) stands; faster along the axis, walks that way.
 STANDING = 0.2
 #: A command below this (m/s) holds a car; the room (m) a car needs beyond a
@@ -286,6 +294,33 @@ def _turning(c: CrossingMap, z: Zone, at: tuple, vel: tuple) -> bool:
     return bool((ends & towards & band).any())
 
 
+def _reaches_band(c: CrossingMap, z: Zone, people: People, clear: float) -> bool:
+    """Whether anyone walking off a zebra near an end (within :data:`KERB_TURN`
+    of it, not walking away) can reach the band ``z`` the car's body sweeps
+    (their disc within :data:`CLEARANCE` of it) within ``clear`` s, walking at
+    their speed or :data:`WALK_FAST`, whichever is more."""
+    if not c.priority:
+        return False
+    a, u, n, length = _axes(c)
+    d = people.position - a
+    t, w = d @ u, d @ n
+    vt = people.velocity @ u
+    speed = np.hypot(people.velocity[:, 0], people.velocity[:, 1])
+    half = 0.5 * c.width
+    off = ~((t >= 0.0) & (t <= length) & (np.abs(w) <= half))
+    ends = ((t >= -KERB_TURN) & (t < 0.0) & (vt >= -STANDING)) | (
+        (t > length) & (t <= length + KERB_TURN) & (vt <= STANDING)
+    )
+    walking = off & ends & (speed >= STANDING) & (np.abs(w) <= half + KERB_TURN)
+    if not walking.any():
+        return False
+    # distance from each walker to the band's rectangle on the crossing
+    dt_ = np.maximum(np.maximum(z.t_lo - t, t - z.t_hi), 0.0)[walking]
+    dw = np.maximum(np.abs(w) - half, 0.0)[walking]
+    gap = np.hypot(dt_, dw) - PERSON_RADIUS - CLEARANCE
+    return bool((gap <= np.maximum(speed[walking], WALK_FAST) * clear).any())
+
+
 def _stepping_on(c: CrossingMap, t: np.ndarray, w: np.ndarray, people: People) -> bool:
     """Anyone off the crossing (axis coordinates ``t``, ``w``) whose walk held
     straight reaches it within :data:`STEP_ON` s."""
@@ -366,6 +401,22 @@ def _chained(i: int, zones: list[Zone], blocking: Callable, length: float) -> tu
     return on, kerb, turn, standing
 
 
+def _loses_race(i: int, zones: tuple[Zone, ...], people: People, car: tuple) -> bool:
+    """Whether someone at the kerb of zebra ``i``, or of one chained to it
+    (:func:`_chained`), can reach the car's band there before its body has
+    cleared that crossing driving on at its speed; ``car``: its front's arc
+    length (m), speed (m/s) and length (m)."""
+    s_me, v_me, length = car
+    for j in range(i, len(zones)):
+        z = zones[j]
+        if j > i and z.s_in - STOP_GAP - zones[i].s_out >= length + CLEAR_ROOM:
+            break
+        clear = (z.s_out + length - s_me) / max(v_me, STANDING)
+        if _reaches_band(people.walks.crossings[z.crossing], z, people, clear):
+            return True
+    return False
+
+
 def _waited(wave: Waved | None, ids: set[str], v_me: float, dt: float) -> None:
     """Count the step in ``wave`` (:class:`Waved`): the car stands in the box
     held only by people standing still at the kerbs of zebras ``ids``; after
@@ -429,13 +480,13 @@ def yield_speed(
             cap = min(cap, bound)  # it could not clear it
             continue
         on, kerb, turn, standing = _chained(i, zones, blocking, length)
-        stop = v_me * v_me / (2.0 * BRAKE) <= room + 0.5
-        gentle = v_me * v_me / (2.0 * KERB_DECEL) <= room + 0.5
+        stop, gentle = (v_me * v_me / (2.0 * d) <= room + 0.5 for d in (BRAKE, KERB_DECEL))
         # a car moving off (below QUEUED) is on the zebra before a walker
         # turning the corner can see it slow: it waits for them
         kerb = kerb or (turn and v_me < QUEUED)
-        if (on and stop) or ((kerb or standing) and gentle):
-            cap = min(cap, bound)
+        late = kerb and stop and not gentle and _loses_race(i, zones, people, (s_me, v_me, length))
+        if (on and stop) or ((kerb or standing) and gentle) or late:
+            cap = min(cap, bound)  # late: braking hard, as they would reach it first
         # waiting for each other: standing at its stop point, held there by them only
         if standing and not (on or kerb) and bound < QUEUED and s_me > path.entry_s:
             waiting |= {walks.crossings[zones[j].crossing].id for j in standing}

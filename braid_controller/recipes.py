@@ -181,7 +181,10 @@ PAPER_CONDITIONS: dict[str, Recipe] = {
 #: once the only people holding it have stood still at the kerb for 2 s (they
 #: wait for it); version 10 counts a slow car standing short of a zebra's
 #: strip (up to half its width past the zone's edge, where the box's entry can
-#: lie) as before the crossing. Versions 7-10 decide as version 4 without people.
+#: lie) as before the crossing; version 11 brakes hard, where it still can, for
+#: someone walking at a zebra's kerb who would reach the car's band before it
+#: has cleared the crossing, instead of going on because it can no longer stop
+#: gently. Versions 7-11 decide as version 4 without people.
 BRAID = Recipe(
     "the braid driver recommended for real traffic: braid inference deciding when "
     "its situation changes, an order of passage every car derives from what it "
@@ -203,5 +206,5 @@ BRAID = Recipe(
         SpeedLimits(),
         Dynamics(accel_limit=2.6, brake_limit=9.0),
     ),
-    version="braid-10",
+    version="braid-11",
 )

@@ -168,6 +168,23 @@ def test_a_car_too_close_to_stop_goes_on_but_never_into_a_person():
     assert yield_speed(s, 10.0, LENGTH, PATH, ahead, DT) <= safe_speed(20.0 - 0.24, 0.0, DT)
 
 
+def test_a_car_too_late_to_stop_gently_brakes_for_a_walker_who_would_reach_it_first():
+    walks = _walks()
+    z = _zone(walks)
+    room = 8.0  # at 10 m/s: 11.1 m to stop gently, 5.6 m braking hard
+    s = z.s_in - STOP_GAP - room
+    # at the far kerb, 1.7 m beyond the band the car's body sweeps, walking onto
+    # the zebra: there within about 0.6 s, before the car clears it (1.9 s)
+    far = _people(walks, (4.4, 50.0), (-1.2, 0.0))
+    assert yield_speed(s, 10.0, LENGTH, PATH, far, DT) == safe_speed(room, 0.0, DT)
+    for front, _, p in _drive(walks, (4.4, 50.0), (-1.2, 0.0), s0=s, seconds=6.0):
+        # the person's disc never overlaps the car's body (1.8 m wide)
+        assert not (abs(p[0] - 1.8) < 0.9 + 0.24 and front - LENGTH - 0.24 < p[1] < front + 0.24)
+    # at the near kerb, 5.5 m from the band: the car clears the crossing first
+    near = _people(walks, (-4.6, 50.0), (1.2, 0.0))
+    assert yield_speed(s, 10.0, LENGTH, PATH, near, DT) == math.inf
+
+
 def test_a_person_heading_onto_a_zebra_holds_a_car_one_walking_past_does_not():
     walks = _walks()
     room = _zone(walks).s_in - STOP_GAP - 20.0
