@@ -13,10 +13,16 @@ import pytest
 from sumo_net import build_four_way, load_junction
 from sumo_net.build import build_grid
 from sumo_net.crosswalks import read_crossings
+from sumo_net.people import PeopleLog, PersonHit
 from sumo_net.study import cli
 from sumo_net.study.networks import check_network
-from sumo_net.study.pedestrian_measures import pedestrian_los, read_personinfo
+from sumo_net.study.pedestrian_measures import (
+    pedestrian_los,
+    pedestrian_measures,
+    read_personinfo,
+)
 from sumo_net.study.scenario import ScenarioError, load_scenario
+from sumo_net.study.window import Window
 
 ZEBRAS = """
 name = "zebras"
@@ -152,6 +158,21 @@ def test_pedestrian_level_of_service_follows_the_hcm_bounds():
     assert [pedestrian_los(x) for x in (0, 5, 5.1, 10, 20, 30, 45, 46)] == list("AABBCDEF")
     assert pedestrian_los(float("nan")) == ""
     assert len(read_personinfo(Path("/nonexistent/tripinfo.xml"))) == 0
+
+
+def test_a_person_touched_in_the_warm_up_counts_as_vehicle_collisions_do():
+    # people seen first in the warm-up are outside the delays, not the touches
+    log = PeopleLog(
+        hits=[
+            PersonHit("v", "p0", 20.0, 0.0, 0.0, 6.9),
+            PersonHit("v", "p0", 20.1, 0, 0, 6.9, "sumo"),
+        ],
+        seen={"p0": (15.0, 40.0), "p1": (70.0, 90.0)},
+    )
+    m = pedestrian_measures(
+        log, pd.DataFrame(columns=["id", "timeLoss", "waitingTime"]), Window(60, 460)
+    )
+    assert m["people_entered"] == 1 and m["ped_collisions"] == 1 and m["ped_collisions_sumo"] == 1
 
 
 @pytest.mark.slow

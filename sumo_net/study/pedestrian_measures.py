@@ -92,8 +92,10 @@ def pedestrian_measures(log: PeopleLog | None, personinfo: pd.DataFrame, window:
         "ped_los": pedestrian_los(wait),
         "kerb_wait_max_s": float(kerb.max()) if len(kerb) else 0.0,
         "kerb_waits_over_10s": int((kerb > KERB_WAIT_BOUND).sum()),
-        "ped_collisions": sum(1 for h in log.ours() if h.person in inside),
-        "ped_collisions_sumo": sum(1 for h in log.sumo() if h.person in inside),
+        # touches are safety counts of the whole run, warm-up included (as
+        # vehicle collisions are): a person hit before the window was still hit
+        "ped_collisions": len(log.ours()),
+        "ped_collisions_sumo": len(log.sumo()),
         "ped_closest_m": float(near.min()) if len(near) else math.nan,
         "ped_close_calls": int((near < CLOSE_CALL).sum()),
         "ped_pet_min_s": float(pet.min()) if len(pet) else math.nan,
