@@ -16,10 +16,10 @@ every step, whatever its decision said (:class:`YieldToPeople`):
 - a car that can no longer stop before a crossing (braking at
   :data:`KERB_DECEL` for a person at the kerb, at :data:`BRAKE` for one on the
   crossing) goes on across it rather than stopping on it, but for a person
-  walking at a zebra's kerb who could reach its band before its body has
-  cleared the crossing at the speed it drives (walking at least
-  :data:`WALK_FAST`): for them it brakes at up to :data:`BRAKE` where it still
-  can;
+  walking at a zebra's kerb, or along the sidewalk to its corner, who could
+  reach its band before its body has cleared the crossing at the speed it
+  drives (walking at least :data:`WALK_FAST`): for them it brakes at up to
+  :data:`BRAKE` where it still can;
 - it does not enter a crossing it cannot clear, nor wait on one: while the
   car ahead on its path, if it braked now, would stand with its body less
   than the car's length plus :data:`CLEAR_ROOM` beyond the crossing (and the
@@ -453,9 +453,8 @@ def yield_speed(
     waits before the next crossing, not on it (the order of passage holds cars
     at the box's entry, and SUMO lays crossings inside the box); ``wave``: the
     car's :class:`Waved` (None: people standing at a kerb always hold it),
-    updated; ``limit``: a stop allowing at least this (m/s) is not worked out
-    (inf instead: whatever binds below ``limit`` is the same)."""
-    cap = math.inf
+    updated; ``limit``: a stop allowing at least this (m/s) is not worked out (inf)."""
+    cap, car = math.inf, (s_me, v_me, length)
     walks = people.walks
     zones = walks.zones(path)
     found: dict[int, tuple[bool, bool, bool, bool]] = {}
@@ -481,12 +480,13 @@ def yield_speed(
             continue
         on, kerb, turn, standing = _chained(i, zones, blocking, length)
         stop, gentle = (v_me * v_me / (2.0 * d) <= room + 0.5 for d in (BRAKE, KERB_DECEL))
+        # too late to stop gently for someone at the kerb or its corner who would reach it first
+        late = (kerb or turn) and stop and not gentle and _loses_race(i, zones, people, car)
         # a car moving off (below QUEUED) is on the zebra before a walker
         # turning the corner can see it slow: it waits for them
         kerb = kerb or (turn and v_me < QUEUED)
-        late = kerb and stop and not gentle and _loses_race(i, zones, people, (s_me, v_me, length))
         if (on and stop) or ((kerb or standing) and gentle) or late:
-            cap = min(cap, bound)  # late: braking hard, as they would reach it first
+            cap = min(cap, bound)
         # waiting for each other: standing at its stop point, held there by them only
         if standing and not (on or kerb) and bound < QUEUED and s_me > path.entry_s:
             waiting |= {walks.crossings[zones[j].crossing].id for j in standing}
