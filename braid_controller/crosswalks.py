@@ -16,9 +16,9 @@ every step, whatever its decision said (:class:`YieldToPeople`):
 - a car that can no longer stop before a crossing (braking at
   :data:`KERB_DECEL` for a person at the kerb, at :data:`BRAKE` for one on the
   crossing) goes on across it rather than stopping on it, but for a person
-  walking at a zebra's kerb, or along the sidewalk to its corner, who could
-  reach its band before its body has cleared the crossing at the speed it
-  drives (walking at least :data:`WALK_FAST`): for them it brakes at up to
+  walking beyond a zebra's end in line with it (within :data:`KERB_TURN`) who
+  could reach its band before its body has cleared the crossing at the speed
+  it drives (walking at least :data:`WALK_FAST`): for them it brakes at up to
   :data:`BRAKE` where it still can;
 - it does not enter a crossing it cannot clear, nor wait on one: while the
   car ahead on its path, if it braked now, would stand with its body less
@@ -295,10 +295,13 @@ def _turning(c: CrossingMap, z: Zone, at: tuple, vel: tuple) -> bool:
 
 
 def _reaches_band(c: CrossingMap, z: Zone, people: People, clear: float) -> bool:
-    """Whether anyone walking off a zebra near an end (within :data:`KERB_TURN`
-    of it, not walking away) can reach the band ``z`` the car's body sweeps
+    """Whether anyone walking beyond an end of a zebra, in line with it (within
+    :data:`KERB_TURN` of the end, in its width plus :data:`CLEARANCE`; not
+    walking away from it), can reach the band ``z`` the car's body sweeps
     (their disc within :data:`CLEARANCE` of it) within ``clear`` s, walking at
-    their speed or :data:`WALK_FAST`, whichever is more."""
+    their speed or :data:`WALK_FAST`, whichever is more. Only those in line:
+    counting everyone walking to the corner held cars at every zebra (on
+    zebra_100 9 s more delay)."""
     if not c.priority:
         return False
     a, u, n, length = _axes(c)
@@ -311,7 +314,7 @@ def _reaches_band(c: CrossingMap, z: Zone, people: People, clear: float) -> bool
     ends = ((t >= -KERB_TURN) & (t < 0.0) & (vt >= -STANDING)) | (
         (t > length) & (t <= length + KERB_TURN) & (vt <= STANDING)
     )
-    walking = off & ends & (speed >= STANDING) & (np.abs(w) <= half + KERB_TURN)
+    walking = off & ends & (speed >= STANDING) & (np.abs(w) <= half + CLEARANCE)
     if not walking.any():
         return False
     # distance from each walker to the band's rectangle on the crossing
@@ -480,8 +483,8 @@ def yield_speed(
             continue
         on, kerb, turn, standing = _chained(i, zones, blocking, length)
         stop, gentle = (v_me * v_me / (2.0 * d) <= room + 0.5 for d in (BRAKE, KERB_DECEL))
-        # too late to stop gently for someone at the kerb or its corner who would reach it first
-        late = (kerb or turn) and stop and not gentle and _loses_race(i, zones, people, car)
+        # too late to stop gently for someone beyond an end who would reach it first
+        late = stop and not gentle and _loses_race(i, zones, people, car)
         # a car moving off (below QUEUED) is on the zebra before a walker
         # turning the corner can see it slow: it waits for them
         kerb = kerb or (turn and v_me < QUEUED)

@@ -180,14 +180,18 @@ def test_a_car_too_late_to_stop_gently_brakes_for_a_walker_who_would_reach_it_fi
     for front, _, p in _drive(walks, (4.4, 50.0), (-1.2, 0.0), s0=s, seconds=6.0):
         # the person's disc never overlaps the car's body (1.8 m wide)
         assert not (abs(p[0] - 1.8) < 0.9 + 0.24 and front - LENGTH - 0.24 < p[1] < front + 0.24)
-    # walking along the sidewalk to the far corner, 2.1 m from the band: the same
-    corner = _people(walks, (4.6, 47.5), (0.0, 1.3))
+    # walking along the sidewalk across the zebra's line 2.2 m beyond its end
+    # (past the kerb), 3.1 m from the band: the same
+    corner = _people(walks, (5.8, 49.0), (0.0, 1.3))
     assert yield_speed(s, 10.0, LENGTH, PATH, corner, DT) == safe_speed(room, 0.0, DT)
-    # at the near kerb, 5.5 m from the band: the car clears the crossing first
+    # at the near kerb, 5.5 m from the band: the car clears the crossing first;
+    # and someone walking to the far corner beside the zebra's line is not counted
     near = _people(walks, (-4.6, 50.0), (1.2, 0.0))
     assert yield_speed(s, 10.0, LENGTH, PATH, near, DT) == math.inf
-    # the same walkers with the car still able to stop gently: the kerb holds it,
-    # the corner does not (a moving car goes on past a walker who may not turn)
+    beside = _people(walks, (4.6, 47.5), (0.0, 1.3))
+    assert yield_speed(s, 10.0, LENGTH, PATH, beside, DT) == math.inf
+    # with the car still able to stop gently the walker past the kerb does not
+    # hold it (a moving car goes on past a walker who may not turn)
     s = z.s_in - STOP_GAP - 12.0
     assert yield_speed(s, 10.0, LENGTH, PATH, corner, DT) == math.inf
 
