@@ -16,8 +16,8 @@ every step, whatever its decision said (:class:`YieldToPeople`):
 - a car that can no longer stop before a crossing (braking at
   :data:`KERB_DECEL` for a person at the kerb, at :data:`BRAKE` for one on the
   crossing) goes on across it rather than stopping on it, but for a person
-  walking beyond a zebra's end (within :data:`KERB_TURN`), in line with it or
-  towards its axis, who could reach its band before its body has cleared the crossing at the speed
+  walking beyond a zebra's end in line with it (within :data:`KERB_TURN`) who
+  could reach its band before its body has cleared the crossing at the speed
   it drives (walking at least :data:`WALK_FAST`): for them it brakes at up to
   :data:`BRAKE` where it still can;
 - it does not enter a crossing it cannot clear, nor wait on one: while the
@@ -295,26 +295,27 @@ def _turning(c: CrossingMap, z: Zone, at: tuple, vel: tuple) -> bool:
 
 
 def _reaches_band(c: CrossingMap, z: Zone, people: People, clear: float) -> bool:
-    """Whether anyone walking beyond an end of a zebra (within :data:`KERB_TURN`
-    of it, not walking away from it), in line with it (its width plus
-    :data:`CLEARANCE`) or beside it walking towards its axis (within
-    :data:`KERB_TURN`), can reach the band ``z`` the car's body sweeps (their
-    disc within :data:`CLEARANCE` of it) within ``clear`` s, walking at their
-    speed or :data:`WALK_FAST`, whichever is more."""
+    """Whether anyone walking beyond an end of a zebra, in line with it (within
+    :data:`KERB_TURN` of the end, in its width plus :data:`CLEARANCE`; not
+    walking away from it), can reach the band ``z`` the car's body sweeps
+    (their disc within :data:`CLEARANCE` of it) within ``clear`` s, walking at
+    their speed or :data:`WALK_FAST`, whichever is more. Only those in line:
+    counting those beside it walking towards its axis too braked cars hard
+    so often that they stood on the strip's edge, where people walked into
+    them (RiLSA1, three seeds: 10 people touched against 3)."""
     if not c.priority:
         return False
     a, u, n, length = _axes(c)
     d = people.position - a
     t, w = d @ u, d @ n
-    vt, vw = people.velocity @ u, people.velocity @ n
+    vt = people.velocity @ u
     speed = np.hypot(people.velocity[:, 0], people.velocity[:, 1])
     half = 0.5 * c.width
     off = ~((t >= 0.0) & (t <= length) & (np.abs(w) <= half))
     ends = ((t >= -KERB_TURN) & (t < 0.0) & (vt >= -STANDING)) | (
         (t > length) & (t <= length + KERB_TURN) & (vt <= STANDING)
     )
-    towards = (np.abs(w) <= half + KERB_TURN) & (w * vw < 0.0) & (np.abs(vw) > STANDING)
-    walking = off & ends & (speed >= STANDING) & ((np.abs(w) <= half + CLEARANCE) | towards)
+    walking = off & ends & (speed >= STANDING) & (np.abs(w) <= half + CLEARANCE)
     if not walking.any():
         return False
     # distance from each walker to the band's rectangle on the crossing

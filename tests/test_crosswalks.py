@@ -184,15 +184,12 @@ def test_a_car_too_late_to_stop_gently_brakes_for_a_walker_who_would_reach_it_fi
     # (past the kerb), 3.1 m from the band: the same
     corner = _people(walks, (5.8, 49.0), (0.0, 1.3))
     assert yield_speed(s, 10.0, LENGTH, PATH, corner, DT) == safe_speed(room, 0.0, DT)
-    # beside the far end walking to its axis, 2.1 m from the band: the same; one
-    # walking away from the axis there does not count
-    beside = _people(walks, (4.6, 47.5), (0.0, 1.3))
-    assert yield_speed(s, 10.0, LENGTH, PATH, beside, DT) == safe_speed(room, 0.0, DT)
-    leaving = _people(walks, (4.6, 47.5), (0.0, -1.3))
-    assert yield_speed(s, 10.0, LENGTH, PATH, leaving, DT) == math.inf
-    # at the near kerb, 5.5 m from the band: the car clears the crossing first
+    # at the near kerb, 5.5 m from the band: the car clears the crossing first;
+    # and someone walking to the far corner beside the zebra's line is not counted
     near = _people(walks, (-4.6, 50.0), (1.2, 0.0))
     assert yield_speed(s, 10.0, LENGTH, PATH, near, DT) == math.inf
+    beside = _people(walks, (4.6, 47.5), (0.0, 1.3))
+    assert yield_speed(s, 10.0, LENGTH, PATH, beside, DT) == math.inf
     # with the car still able to stop gently the walker past the kerb does not
     # hold it (a moving car goes on past a walker who may not turn)
     s = z.s_in - STOP_GAP - 12.0
