@@ -102,8 +102,8 @@ PASSED = 0.5
 #: crossing, up to its emergency braking BRAKE.
 KERB_DECEL = 4.5
 BRAKE = 9.0
-#: The walking speed (m/s) a car assumes at least for someone at a kerb when it
-#: asks whether it clears the crossing before they reach its band (the fast end
+#: The walking speed (m/s) a car assumes at least for someone beyond a zebra's end
+#: when it asks whether it clears the crossing before they reach its band (the fast end
 #: of the walking speeds people are given; SUMO's default pedestrian: 1.39).
 WALK_FAST = 1.5
 #: A person moving slower than this (m/s) stands; faster along the axis, walks that way.
@@ -406,10 +406,10 @@ def _chained(i: int, zones: list[Zone], blocking: Callable, length: float) -> tu
 
 
 def _loses_race(i: int, zones: tuple[Zone, ...], people: People, car: tuple) -> bool:
-    """Whether someone at the kerb of zebra ``i``, or of one chained to it
+    """Whether someone beyond an end of zebra ``i``, or of one chained to it
     (:func:`_chained`), can reach the car's band there before its body has
-    cleared that crossing driving on at its speed; ``car``: its front's arc
-    length (m), speed (m/s) and length (m)."""
+    cleared that crossing driving on at its speed (:func:`_reaches_band`);
+    ``car``: its front's arc length (m), speed (m/s) and length (m)."""
     s_me, v_me, length = car
     for j in range(i, len(zones)):
         z = zones[j]

@@ -182,9 +182,9 @@ PAPER_CONDITIONS: dict[str, Recipe] = {
 #: wait for it); version 10 counts a slow car standing short of a zebra's
 #: strip (up to half its width past the zone's edge, where the box's entry can
 #: lie) as before the crossing; version 11 brakes hard, where it still can, for
-#: someone walking beyond a zebra's end, in line with it, who would reach the car's band before it
-#: has cleared the crossing, instead of going on because it can no longer stop
-#: gently. Versions 7-11 decide as version 4 without people.
+#: someone walking beyond a zebra's end, in line with it, who would reach the
+#: car's band before it has cleared the crossing, instead of going on because
+#: it can no longer stop gently. Versions 7-11 decide as version 4 without people.
 BRAID = Recipe(
     "the braid driver recommended for real traffic: braid inference deciding when "
     "its situation changes, an order of passage every car derives from what it "
