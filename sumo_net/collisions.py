@@ -8,11 +8,16 @@ axis theorem); touching without interior overlap is not a collision.
 
 from __future__ import annotations
 
+import logging
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
+
+#: Every collision and touch is logged as a warning when it happens (as the
+#: monitors do): one in a warm-up is in no window's measures.
+log = logging.getLogger(__name__)
 
 
 def footprints(
@@ -119,6 +124,7 @@ class CollisionLog:
                 mid = 0.5 * (pos[i] + pos[j])
                 a, b = sorted(key)
                 self.ours.append(Collision(a, b, t, float(mid[0]), float(mid[1]), kind(i, j)))
+                log.warning("t = %.1f s: %s and %s collided (%s)", t, a, b, self.ours[-1].kind)
 
     def add_sumo(
         self,
@@ -143,3 +149,4 @@ class CollisionLog:
                     x = y = math.nan
                     k = "junction"
                 self.sumo.append(Collision(a, b, t, x, y, k))
+                log.warning("t = %.1f s: SUMO reports %s and %s colliding (%s)", t, a, b, k)

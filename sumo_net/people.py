@@ -12,11 +12,16 @@ crossing).
 
 from __future__ import annotations
 
+import logging
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
+
+#: Every collision and touch is logged as a warning when it happens (as the
+#: monitors do): one in a warm-up is in no window's measures.
+log = logging.getLogger(__name__)
 
 #: Radius (m) of a person's disc: half the width of SUMO's pedestrian type (0.48 m).
 PERSON_RADIUS = 0.24
@@ -183,6 +188,7 @@ class PeopleWatch:
                 self.log.hits.append(
                     PersonHit(vids[i], key[1], t, float(x), float(y), float(speed[i]))
                 )
+                log.warning("t = %.1f s: %s touched %s at %.1f m/s", t, vids[i], key[1], speed[i])
 
     def _encroachments(self, t: float, vehicles: tuple, idx: np.ndarray) -> None:
         """Post-encroachment times on a grid of PET_CELL: a person entering a
@@ -234,6 +240,7 @@ class PeopleWatch:
                     self.log.hits.append(
                         PersonHit(vid, pid, t, math.nan, math.nan, math.nan, "sumo")
                     )
+                    log.warning("t = %.1f s: SUMO reports %s touching %s", t, vid, pid)
             else:
                 rest.append((collider, victim))
         return rest

@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from shapely.geometry import Polygon
 
-from sumo_net.collisions import footprints, overlapping_pairs
+from sumo_net.collisions import CollisionLog, footprints, overlapping_pairs
 
 L, W = 4.7, 1.7
 
@@ -63,3 +63,17 @@ def test_agrees_with_shapely(cars):
                 assert (a, b) in got
             elif polys[a].distance(polys[b]) > 1e-6:
                 assert (a, b) not in got
+
+
+def test_a_collision_is_logged_once_when_it_happens(caplog):
+    log = CollisionLog()
+    pos = np.array([[0.0, 0.0], [1.0, 0.0]])
+    with caplog.at_level("WARNING", logger="sumo_net.collisions"):
+        for t in (20.0, 20.1):  # the overlap lasts two steps: one collision, one warning
+            log.add_overlaps(
+                np.array([0]), np.array([1]), ["b", "a"], pos, t, lambda i, j: "junction"
+            )
+            log.add_sumo([("b", "a")], ["b", "a"], pos, t, lambda i, j: "junction")
+    assert len(log.ours) == len(log.sumo) == 1
+    assert caplog.text.count("t = 20.0 s: a and b collided (junction)") == 1
+    assert caplog.text.count("SUMO reports a and b colliding") == 1

@@ -195,7 +195,7 @@ def test_people_walk_across_zebras_and_no_car_touches_them(tmp_path, condition):
     assert set(people.columns) == {"time", "person", "x", "y", "speed"} and len(people) > 100
 
 
-def test_the_watch_counts_a_body_touching_a_person_once_and_the_closest_approach():
+def test_the_watch_counts_a_body_touching_a_person_once_and_the_closest_approach(caplog):
     import numpy as np
 
     from sumo_net.people import PERSON_RADIUS, PeopleWatch, body_distance
@@ -210,11 +210,13 @@ def test_the_watch_counts_a_body_touching_a_person_once_and_the_closest_approach
     assert np.isclose(body_distance(np.array([3.0, 4.9]), front, heading, length, width)[0], 5.0)
     watch = PeopleWatch(0.1)
     vehicles = (("a", "b"), front, heading, np.array([5.0, 0.0]), length, width)
-    for k, x in enumerate((-2.0, -2.0, -2.0, 8.0)):  # touching for three steps, then away
-        y = 0.9 + PERSON_RADIUS - 0.05 if k < 3 else 0.0
-        people = (["p"], np.array([[x, y]]), np.zeros(1), np.zeros(1), [":C_w0"])
-        watch.step(0.1 * k, people, vehicles)
+    with caplog.at_level("WARNING", logger="sumo_net.people"):
+        for k, x in enumerate((-2.0, -2.0, -2.0, 8.0)):  # touching for three steps, then away
+            y = 0.9 + PERSON_RADIUS - 0.05 if k < 3 else 0.0
+            people = (["p"], np.array([[x, y]]), np.zeros(1), np.zeros(1), [":C_w0"])
+            watch.step(0.1 * k, people, vehicles)
     assert [(h.vehicle, h.person, h.time) for h in watch.log.ours()] == [("a", "p", 0.0)]
+    assert caplog.text.count("a touched p at 5.0 m/s") == 1  # logged once, when it happens
     assert watch.log.closest["p"] == 0.0
     assert np.isclose(watch.log.kerb_wait["p"], 0.4)  # standing on a walking area
     rest = watch.sumo_records(0.3, [("a", "p"), ("a", "b")])
