@@ -15,8 +15,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-#: Every collision and touch is logged as a warning when it happens (as the
-#: monitors do): one in a warm-up is in no window's measures.
+#: Every collision is logged when it happens (at INFO: `-v` shows them; they are
+#: counted over the whole run, warm-up included, in every summary and verdict,
+#: and the paper's inattentive conditions collide by the thousand).
 log = logging.getLogger(__name__)
 
 
@@ -124,7 +125,7 @@ class CollisionLog:
                 mid = 0.5 * (pos[i] + pos[j])
                 a, b = sorted(key)
                 self.ours.append(Collision(a, b, t, float(mid[0]), float(mid[1]), kind(i, j)))
-                log.warning("t = %.1f s: %s and %s collided (%s)", t, a, b, self.ours[-1].kind)
+                log.info("t = %.1f s: %s and %s collided (%s)", t, a, b, self.ours[-1].kind)
 
     def add_sumo(
         self,
@@ -149,4 +150,4 @@ class CollisionLog:
                     x = y = math.nan
                     k = "junction"
                 self.sumo.append(Collision(a, b, t, x, y, k))
-                log.warning("t = %.1f s: SUMO reports %s and %s colliding (%s)", t, a, b, k)
+                log.info("t = %.1f s: SUMO reports %s and %s colliding (%s)", t, a, b, k)

@@ -19,9 +19,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-#: Every collision and touch is logged as a warning when it happens (as the
-#: monitors do): one in a warm-up is in no window's measures.
-log = logging.getLogger(__name__)
+#: Every touch of a person is logged as a warning when it happens (as the
+#: monitors' findings are), warm-up included.
+logger = logging.getLogger(__name__)
 
 #: Radius (m) of a person's disc: half the width of SUMO's pedestrian type (0.48 m).
 PERSON_RADIUS = 0.24
@@ -188,7 +188,9 @@ class PeopleWatch:
                 self.log.hits.append(
                     PersonHit(vids[i], key[1], t, float(x), float(y), float(speed[i]))
                 )
-                log.warning("t = %.1f s: %s touched %s at %.1f m/s", t, vids[i], key[1], speed[i])
+                logger.warning(
+                    "t = %.1f s: %s touched %s at %.1f m/s", t, vids[i], key[1], speed[i]
+                )
 
     def _encroachments(self, t: float, vehicles: tuple, idx: np.ndarray) -> None:
         """Post-encroachment times on a grid of PET_CELL: a person entering a
@@ -240,7 +242,7 @@ class PeopleWatch:
                     self.log.hits.append(
                         PersonHit(vid, pid, t, math.nan, math.nan, math.nan, "sumo")
                     )
-                    log.warning("t = %.1f s: SUMO reports %s touching %s", t, vid, pid)
+                    logger.warning("t = %.1f s: SUMO reports %s touching %s", t, vid, pid)
             else:
                 rest.append((collider, victim))
         return rest

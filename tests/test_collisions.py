@@ -68,7 +68,7 @@ def test_agrees_with_shapely(cars):
 def test_a_collision_is_logged_once_when_it_happens(caplog):
     log = CollisionLog()
     pos = np.array([[0.0, 0.0], [1.0, 0.0]])
-    with caplog.at_level("WARNING", logger="sumo_net.collisions"):
+    with caplog.at_level("INFO", logger="sumo_net.collisions"):
         for t in (20.0, 20.1):  # the overlap lasts two steps: one collision, one warning
             log.add_overlaps(
                 np.array([0]), np.array([1]), ["b", "a"], pos, t, lambda i, j: "junction"
