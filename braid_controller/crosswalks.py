@@ -16,11 +16,10 @@ every step, whatever its decision said (:class:`YieldToPeople`):
 - a car that can no longer stop before a crossing (braking at
   :data:`KERB_DECEL` for a person at the kerb, at :data:`BRAKE` for one on the
   crossing) goes on across it rather than stopping on it, but for a person
-  walking beyond a zebra's end (within :data:`KERB_TURN`), in line with it or
-  towards its axis, who could reach its band before its body has cleared the
-  crossing at the speed it drives (walking at least :data:`WALK_FAST`): for
-  them it brakes at up to :data:`BRAKE` where it still can, and stays stopped
-  while anyone would (:attr:`Waved.braked`);
+  walking beyond a zebra's end in line with it (within :data:`KERB_TURN`) who
+  could reach its band before its body has cleared the crossing at the speed
+  it drives (walking at least :data:`WALK_FAST`): for them it brakes at up to
+  :data:`BRAKE` where it still can;
 - it does not enter a crossing it cannot clear, nor wait on one: while the
   car ahead on its path, if it braked now, would stand with its body less
   than the car's length plus :data:`CLEAR_ROOM` beyond the crossing (and the
@@ -242,12 +241,6 @@ class Waved:
 
     mutual: float = 0.0
     crossings: set[str] = field(default_factory=set)
-    #: zebras (ids) at which it braked hard, too late to stop gently, for
-    #: someone who would reach its band first: it stays stopped there while
-    #: anyone would (asked afresh each step, a car slowed enough to stop gently
-    #: no longer counts them, moves on, and brakes again: it crept onto the
-    #: zebra and stood there)
-    braked: set[str] = field(default_factory=set)
 
 
 def _blocking(c: CrossingMap, z: Zone, people: People) -> tuple[bool, bool, bool, bool]:
@@ -302,26 +295,27 @@ def _turning(c: CrossingMap, z: Zone, at: tuple, vel: tuple) -> bool:
 
 
 def _reaches_band(c: CrossingMap, z: Zone, people: People, clear: float) -> bool:
-    """Whether anyone walking beyond an end of a zebra (within :data:`KERB_TURN`
-    of it, not walking away from it), in line with it (its width plus
-    :data:`CLEARANCE`) or beside it walking towards its axis (within
-    :data:`KERB_TURN`), can reach the band ``z`` the car's body sweeps (their
-    disc within :data:`CLEARANCE` of it) within ``clear`` s, walking at their
-    speed or :data:`WALK_FAST`, whichever is more."""
+    """Whether anyone walking beyond an end of a zebra, in line with it (within
+    :data:`KERB_TURN` of the end, in its width plus :data:`CLEARANCE`; not
+    walking away from it), can reach the band ``z`` the car's body sweeps
+    (their disc within :data:`CLEARANCE` of it) within ``clear`` s, walking at
+    their speed or :data:`WALK_FAST`, whichever is more. Only those in line:
+    counting those beside it walking towards its axis too braked cars hard
+    so often that they stood on the strip's edge, where people walked into
+    them (RiLSA1, three seeds: 10 people touched against 3)."""
     if not c.priority:
         return False
     a, u, n, length = _axes(c)
     d = people.position - a
     t, w = d @ u, d @ n
-    vt, vw = people.velocity @ u, people.velocity @ n
+    vt = people.velocity @ u
     speed = np.hypot(people.velocity[:, 0], people.velocity[:, 1])
     half = 0.5 * c.width
     off = ~((t >= 0.0) & (t <= length) & (np.abs(w) <= half))
     ends = ((t >= -KERB_TURN) & (t < 0.0) & (vt >= -STANDING)) | (
         (t > length) & (t <= length + KERB_TURN) & (vt <= STANDING)
     )
-    towards = (np.abs(w) <= half + KERB_TURN) & (w * vw < 0.0) & (np.abs(vw) > STANDING)
-    walking = off & ends & (speed >= STANDING) & ((np.abs(w) <= half + CLEARANCE) | towards)
+    walking = off & ends & (speed >= STANDING) & (np.abs(w) <= half + CLEARANCE)
     if not walking.any():
         return False
     # distance from each walker to the band's rectangle on the crossing
@@ -427,26 +421,6 @@ def _loses_race(i: int, zones: tuple[Zone, ...], people: People, car: tuple) -> 
     return False
 
 
-def _late(
-    i: int, zones: tuple, people: People, car: tuple, gentle: bool, wave: Waved | None
-) -> bool:
-    """Whether a car that can still stop before zebra ``i`` (braking at up to
-    :data:`BRAKE`) brakes for someone who would reach its band first
-    (:func:`_loses_race`): when it can no longer stop gently, or when it braked
-    so there before (``wave.braked``, kept while anyone would; None: no memory)."""
-    zebra = people.walks.crossings[zones[i].crossing].id
-    kept = wave is not None and zebra in wave.braked
-    if gentle and not kept:
-        return False
-    if _loses_race(i, zones, people, car):
-        if wave is not None:
-            wave.braked.add(zebra)
-        return True
-    if kept:
-        wave.braked.discard(zebra)
-    return False
-
-
 def _waited(wave: Waved | None, ids: set[str], v_me: float, dt: float) -> None:
     """Count the step in ``wave`` (:class:`Waved`): the car stands in the box
     held only by people standing still at the kerbs of zebras ``ids``; after
@@ -511,7 +485,7 @@ def yield_speed(
         on, kerb, turn, standing = _chained(i, zones, blocking, length)
         stop, gentle = (v_me * v_me / (2.0 * d) <= room + 0.5 for d in (BRAKE, KERB_DECEL))
         # too late to stop gently for someone beyond an end who would reach it first
-        late = stop and _late(i, zones, people, car, gentle, wave)
+        late = stop and not gentle and _loses_race(i, zones, people, car)
         # a car moving off (below QUEUED) is on the zebra before a walker
         # turning the corner can see it slow: it waits for them
         kerb = kerb or (turn and v_me < QUEUED)

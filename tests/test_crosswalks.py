@@ -184,37 +184,16 @@ def test_a_car_too_late_to_stop_gently_brakes_for_a_walker_who_would_reach_it_fi
     # (past the kerb), 3.1 m from the band: the same
     corner = _people(walks, (5.8, 49.0), (0.0, 1.3))
     assert yield_speed(s, 10.0, LENGTH, PATH, corner, DT) == safe_speed(room, 0.0, DT)
-    # beside the far end walking to its axis, 2.1 m from the band: the same; one
-    # walking away from the axis there does not count
-    beside = _people(walks, (4.6, 47.5), (0.0, 1.3))
-    assert yield_speed(s, 10.0, LENGTH, PATH, beside, DT) == safe_speed(room, 0.0, DT)
-    leaving = _people(walks, (4.6, 47.5), (0.0, -1.3))
-    assert yield_speed(s, 10.0, LENGTH, PATH, leaving, DT) == math.inf
-    # at the near kerb, 5.5 m from the band: the car clears the crossing first
+    # at the near kerb, 5.5 m from the band: the car clears the crossing first;
+    # and someone walking to the far corner beside the zebra's line is not counted
     near = _people(walks, (-4.6, 50.0), (1.2, 0.0))
     assert yield_speed(s, 10.0, LENGTH, PATH, near, DT) == math.inf
+    beside = _people(walks, (4.6, 47.5), (0.0, 1.3))
+    assert yield_speed(s, 10.0, LENGTH, PATH, beside, DT) == math.inf
     # with the car still able to stop gently the walker past the kerb does not
     # hold it (a moving car goes on past a walker who may not turn)
     s = z.s_in - STOP_GAP - 12.0
     assert yield_speed(s, 10.0, LENGTH, PATH, corner, DT) == math.inf
-
-
-def test_a_car_that_braked_late_stays_stopped_while_the_walker_would_reach_it():
-    walks = _walks()
-    z = _zone(walks)
-    s = z.s_in - STOP_GAP - 8.0
-    beside = _people(walks, (4.6, 47.5), (0.0, 1.3))
-    wave = Waved()
-    assert yield_speed(s, 10.0, LENGTH, PATH, beside, DT, wave=wave) < math.inf
-    # slowed so far that it could stop gently: without the memory it would go on
-    # (and brake again, creeping onto the zebra), with it it stays held
-    s += 5.0
-    assert yield_speed(s, 3.0, LENGTH, PATH, beside, DT) == math.inf
-    assert yield_speed(s, 3.0, LENGTH, PATH, beside, DT, wave=wave) == safe_speed(3.0, 0.0, DT)
-    # once nobody would reach the band any more, it is let go and forgets
-    gone = _people(walks, (4.6, 40.0), (0.0, -1.3))
-    assert yield_speed(s, 3.0, LENGTH, PATH, gone, DT, wave=wave) == math.inf
-    assert not wave.braked
 
 
 def test_a_person_heading_onto_a_zebra_holds_a_car_one_walking_past_does_not():
