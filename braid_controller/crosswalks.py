@@ -300,9 +300,11 @@ def _reaches_band(c: CrossingMap, z: Zone, people: People, clear: float) -> bool
     walking away from it), can reach the band ``z`` the car's body sweeps
     (their disc within :data:`CLEARANCE` of it) within ``clear`` s, walking at
     their speed or :data:`WALK_FAST`, whichever is more. Only those in line:
-    counting those beside it walking towards its axis too braked cars hard
-    so often that they stood on the strip's edge, where people walked into
-    them (RiLSA1, three seeds: 10 people touched against 3)."""
+    counting those beside it walking towards its axis too made the brake
+    flip-flop as cars slowed, and they crept onto the strip where people
+    walked into them (RiLSA1, three seeds: 10 people touched against 3); kept
+    until they passed, it held cars for every walker near a zebra's end
+    (RiLSA1 61.8 s against 46.8, as many touches)."""
     if not c.priority:
         return False
     a, u, n, length = _axes(c)
