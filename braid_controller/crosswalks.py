@@ -190,6 +190,14 @@ def _axes(c: CrossingMap) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
     return c.axes
 
 
+def _frame(c: CrossingMap, people: People) -> tuple[np.ndarray, ...]:
+    """Everyone's position (t, w) (m) and velocity (vt, vw) (m/s) in the axes
+    of crossing ``c`` (the conventions above)."""
+    a, u, n, _ = _axes(c)
+    d = people.position - a
+    return d @ u, d @ n, people.velocity @ u, people.velocity @ n
+
+
 def _zone(k: int, c: CrossingMap, s: np.ndarray, pts: np.ndarray) -> Zone | None:
     a, u, n, length = _axes(c)
     d = pts - a
@@ -248,10 +256,8 @@ def _blocking(c: CrossingMap, z: Zone, people: People) -> tuple[bool, bool, bool
     the car must wait for who moves, anyone beyond the kerb who may turn onto
     the zebra: a car about to move off waits for them too, anyone standing
     still at a zebra's kerb: the car waits for them unless they wait for it)."""
-    a, u, n, length = _axes(c)
-    d = people.position - a
-    t, w = d @ u, d @ n
-    vt, vw = people.velocity @ u, people.velocity @ n
+    length = _axes(c)[3]
+    t, w, vt, vw = _frame(c, people)
     near = (np.abs(w) <= 0.5 * c.width + CLEARANCE) & (t >= -KERB) & (t <= length + KERB)
     if not near.any():
         turning = c.priority and _turning(c, z, (t, w), (vt, vw))
@@ -307,10 +313,8 @@ def _reaches_band(c: CrossingMap, z: Zone, people: People, clear: float) -> bool
     (RiLSA1 61.8 s against 46.8, as many touches)."""
     if not c.priority:
         return False
-    a, u, n, length = _axes(c)
-    d = people.position - a
-    t, w = d @ u, d @ n
-    vt = people.velocity @ u
+    length = _axes(c)[3]
+    t, w, vt, _ = _frame(c, people)
     speed = np.hypot(people.velocity[:, 0], people.velocity[:, 1])
     half = 0.5 * c.width
     off = ~((t >= 0.0) & (t <= length) & (np.abs(w) <= half))
@@ -390,7 +394,17 @@ def _room(s_me: float, z: Zone, slow: bool) -> float | None:
     return None
 
 
-def _chained(i: int, zones: list[Zone], blocking: Callable, length: float) -> tuple:
+def _chain(i: int, zones: tuple[Zone, ...], length: float) -> range:
+    """Zone ``i`` and every zone after it so soon that a car stopping for that
+    one would stand on this one (a right turn between two zebras at a tight
+    corner): indices into ``zones``."""
+    j = i + 1
+    while j < len(zones) and zones[j].s_in - STOP_GAP - zones[i].s_out < length + CLEAR_ROOM:
+        j += 1
+    return range(i, j)
+
+
+def _chained(i: int, zones: tuple[Zone, ...], blocking: Callable, length: float) -> tuple:
     """What holds a car at crossing ``i`` (on, kerb, turning, standing at the
     kerb; see :func:`_blocking`), with every crossing so soon after it that a
     car stopping for that one would stand on this one (a right turn between
@@ -398,9 +412,7 @@ def _chained(i: int, zones: list[Zone], blocking: Callable, length: float) -> tu
     it would not clear it; and the zones (indices) whose people stand still."""
     on, kerb, turn, still = blocking(i)
     standing = [i] if still else []
-    for j in range(i + 1, len(zones)):
-        if zones[j].s_in - STOP_GAP - zones[i].s_out >= length + CLEAR_ROOM:
-            break
+    for j in _chain(i, zones, length)[1:]:
         on_j, kerb_j, turn_j, still_j = blocking(j)
         on, kerb, turn = on or on_j, kerb or kerb_j, turn or turn_j
         standing += [j] if still_j else []
@@ -413,10 +425,8 @@ def _loses_race(i: int, zones: tuple[Zone, ...], people: People, car: tuple) -> 
     cleared that crossing driving on at its speed (:func:`_reaches_band`);
     ``car``: its front's arc length (m), speed (m/s) and length (m)."""
     s_me, v_me, length = car
-    for j in range(i, len(zones)):
+    for j in _chain(i, zones, length):
         z = zones[j]
-        if j > i and z.s_in - STOP_GAP - zones[i].s_out >= length + CLEAR_ROOM:
-            break
         clear = (z.s_out + length - s_me) / max(v_me, STANDING)
         if _reaches_band(people.walks.crossings[z.crossing], z, people, clear):
             return True
@@ -486,12 +496,12 @@ def yield_speed(
             continue
         on, kerb, turn, standing = _chained(i, zones, blocking, length)
         stop, gentle = (v_me * v_me / (2.0 * d) <= room + 0.5 for d in (BRAKE, KERB_DECEL))
-        # too late to stop gently for someone beyond an end who would reach it first
-        late = stop and not gentle and _loses_race(i, zones, people, car)
         # a car moving off (below QUEUED) is on the zebra before a walker
         # turning the corner can see it slow: it waits for them
         kerb = kerb or (turn and v_me < QUEUED)
-        if (on and stop) or ((kerb or standing) and gentle) or late:
+        held_here = (on and stop) or ((kerb or standing) and gentle)
+        # too late to stop gently for someone beyond an end who would reach it first
+        if held_here or (stop and not gentle and _loses_race(i, zones, people, car)):
             cap = min(cap, bound)
         # waiting for each other: standing at its stop point, held there by them only
         if standing and not (on or kerb) and bound < QUEUED and s_me > path.entry_s:

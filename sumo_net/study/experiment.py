@@ -427,7 +427,7 @@ def _run(
         out.trajectories = res.load_trajectories()
     if keep_result:
         out.result, out.junction, out.drivers = res, j, labels
-        out.tables = _tables(res, tripinfo, conflicts, labels, stats)
+        out.tables = _tables(res, tripinfo, conflicts, labels, stats, out.events)
         if setup.has_demand:
             out.tables["queues"] = queue_table(res, j)
         _keep_trajectory_file(res)  # keep the streamed table past the work dir
@@ -490,7 +490,7 @@ def _run_network(
         out.trajectories = res.load_trajectories()
     if keep_result:
         out.result, out.junction, out.drivers = res, n, factory.labels
-        out.tables = _tables(res, tripinfo, conflicts, factory.labels, stats)
+        out.tables = _tables(res, tripinfo, conflicts, factory.labels, stats, out.events)
         out.tables["junctions"] = junction_table(per)
         out.tables["crossings"] = res.network.crossing_table()
         out.tables["unfinished"] = unfinished_table(res, factory.labels)
@@ -654,13 +654,13 @@ def _events(res: RunResult, labels: dict) -> dict[str, pd.DataFrame]:
 
 
 def _tables(
-    res: RunResult, tripinfo: pd.DataFrame, conflicts, labels: dict, stats: list[dict]
+    res: RunResult, tripinfo: pd.DataFrame, conflicts, labels: dict, stats: list[dict], events: dict
 ) -> dict:
     """The per-vehicle tables ``run`` writes: tripinfo, SSM conflicts and
     collisions with the controller that drove each vehicle, people's touches
-    and tracks, and every braid decision."""
+    (``events``, :func:`_events`) and tracks, and every braid decision."""
     tables = {"tripinfo": tripinfo.assign(controller=_controllers(tripinfo.id, labels))}
-    tables.update(_events(res, labels))
+    tables.update(events)
     decisions = decision_table(stats)
     if len(decisions):
         tables["decisions"] = decisions

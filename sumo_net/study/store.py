@@ -148,7 +148,7 @@ def _gather(target: Path, sources: list[tuple[tuple, Path]]) -> None:
     parts = []
     for k, f in found:
         part = pd.read_csv(f)
-        for key, value in zip(ROW_KEYS, k, strict=True):
-            part.insert(ROW_KEYS.index(key), key, value)
+        for pos, (key, value) in enumerate(zip(ROW_KEYS, k, strict=True)):
+            part.insert(pos, key, value)
         parts.append(part)
     write_atomic(target, pd.concat(parts, ignore_index=True).to_csv(index=False))

@@ -58,17 +58,20 @@ def _vehicle_field(parts: list[str], base: Setup) -> str:
     )
 
 
+def _rate_field(parts: list[str], ids: list[str]) -> bool:
+    """Whether ``parts`` is ``<kind>.<id>.rate|begin|end`` with id in ``ids``,
+    or ``<kind>.*.rate|begin|end|scale`` (every table at once, e.g. one
+    demand level; ``scale`` multiplies every rate)."""
+    every = parts[1:2] == ["*"]
+    fields = ("rate", "begin", "end", "scale") if every else ("rate", "begin", "end")
+    return len(parts) == 3 and (parts[1] in ids or (every and bool(ids))) and parts[2] in fields
+
+
 def _flow_field(parts: list[str], base: Setup) -> str:
     """Why ``parts`` is not a sweepable flow field ("" when it is)."""
     flows = {f.id: f for f in base.flows}
-    ok = len(parts) >= 3 and (parts[1] in flows or (parts[1] == "*" and bool(flows)))
-    if ok and parts[1] == "*":  # every flow at once (e.g. one demand level)
-        ok = len(parts) == 3 and parts[2] in ("rate", "begin", "end", "scale")
-    if ok and parts[2] == "turns":
-        ok = len(parts) == 4 and parts[3] in dict(flows[parts[1]].turns)
-    elif ok and parts[1] != "*":
-        ok = len(parts) == 3 and parts[2] in ("rate", "begin", "end")
-    if ok:
+    turn = len(parts) == 4 and parts[1] in flows and parts[2] == "turns"
+    if _rate_field(parts, list(flows)) or (turn and parts[3] in dict(flows[parts[1]].turns)):
         return ""
     return (
         "a flow field must be 'flows.<id>.rate|begin|end' ('flows.*.rate' for "
@@ -82,9 +85,7 @@ def _pedestrian_field(parts: list[str], base: Setup) -> str:
     [[pedestrians]] table's rate, begin or end, or every table's at once
     (``*``, with ``scale`` to multiply every rate)."""
     walks = [p.id for p in base.pedestrians]
-    every = parts[1:2] == ["*"]
-    fields = ("rate", "begin", "end", "scale") if every else ("rate", "begin", "end")
-    if len(parts) == 3 and (parts[1] in walks or (every and walks)) and parts[2] in fields:
+    if _rate_field(parts, walks):
         return ""
     return (
         "a pedestrian field must be 'pedestrians.<id>.rate|begin|end' "
